@@ -1,0 +1,1 @@
+"""Benchmarks behind ``lagr bench``: each module measures figures for the table."""

@@ -1,0 +1,83 @@
+"""``lagr bench``: run the benchmark suite, print a table, write JSON.
+
+Each entry of ``SUITES`` is a module with ``run(quick: bool) -> list[Figure]``;
+its key is the figure prefix ``--only`` selects by (``--only zenoh,codec``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from bench.figures import Figure
+
+SUITES: dict[str, str] = {
+    "codec": "bench.codec",
+    "zenoh": "bench.zenoh_latency",
+}
+
+
+def _fmt(value: float | None) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if abs(value) >= 100:
+        return f"{value:.0f}"
+    if abs(value) >= 1:
+        return f"{value:.2f}"
+    return f"{value:.3g}"
+
+
+def format_table(figures: list[Figure]) -> str:
+    header = ("figure", "value", "unit", "target", "meets", "peer", "peer value", "ratio")
+    rows = [
+        (
+            f.name,
+            _fmt(f.value),
+            f.unit,
+            f.target or "-",
+            {True: "yes", False: "NO", None: "-"}[f.meets],
+            f.peer or "-",
+            _fmt(f.peer_value),
+            _fmt(f.ratio),
+        )
+        for f in figures
+    ]
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+    lines = ["  ".join(str(c).ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() for row in [header, *rows]]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    notes = [f"  {f.name}: {f.note}" for f in figures if f.note]
+    return "\n".join(lines + (["", "notes:", *notes] if notes else []))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="lagr bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--only", metavar="NAMES", help=f"comma-separated figure prefixes ({', '.join(SUITES)})")
+    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the figures as JSON")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run, noisier figures)")
+    args = parser.parse_args(argv)
+    wanted = [n.strip() for n in args.only.split(",")] if args.only else list(SUITES)
+    unknown = [n for n in wanted if n.split(".")[0] not in SUITES]
+    if unknown:
+        parser.error(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(SUITES)}")
+    figures: list[Figure] = []
+    for suite in dict.fromkeys(n.split(".")[0] for n in wanted):
+        print(f"lagr bench: running {suite} ...", file=sys.stderr, flush=True)
+        start = time.monotonic()
+        results = importlib.import_module(SUITES[suite]).run(quick=args.quick)
+        figures += [f for f in results if any(f.name.startswith(n) for n in wanted)]
+        print(f"lagr bench: {suite} done in {time.monotonic() - start:.1f} s", file=sys.stderr, flush=True)
+    print(format_table(figures))
+    if args.json:
+        args.json.write_text(json.dumps([f.as_dict() for f in figures], indent=2) + "\n")
+        print(f"wrote {args.json}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,108 @@
+"""Starting and stopping host processes: the router and any ``python -m`` host.
+
+Used by the launcher, the benchmarks and the tests alike, so they all start
+processes the same way: a new process group per child (so a stop reaches its
+children too), readiness read from a line the child prints, and a stop that
+escalates from SIGTERM to SIGKILL after a grace period.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+
+from lagr.netutil import free_port, tcp_endpoint
+
+READY_MARK = "lagr router: listening on"
+
+
+class ProcessStartError(RuntimeError):
+    """A child exited or stayed silent before it was ready."""
+
+
+class Child:
+    """A child process whose stdout lines are read on a thread."""
+
+    def __init__(self, argv: Sequence[str], env: dict[str, str] | None = None, name: str = "") -> None:
+        self.argv = list(argv)
+        self.name = name or " ".join(argv[:3])
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.output: list[str] = []
+        self.proc = subprocess.Popen(
+            self.argv,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            env={**os.environ, **(env or {})},
+            start_new_session=True,
+        )
+        self._reader = threading.Thread(target=self._read, daemon=True)
+        self._reader.start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.output.append(line)
+            self.lines.put(line)
+
+    def wait_for_line(self, mark: str, timeout_s: float) -> str:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise ProcessStartError(f"{self.name}: no {mark!r} within {timeout_s:g} s:\n{self.text()}")
+            try:
+                line = self.lines.get(timeout=min(remaining, 0.1))
+            except queue.Empty:
+                if self.proc.poll() is not None and self.lines.empty():
+                    self._reader.join(timeout=1.0)
+                    raise ProcessStartError(
+                        f"{self.name}: exited with {self.proc.returncode} before {mark!r}:\n{self.text()}"
+                    ) from None
+                continue
+            if mark in line:
+                return line
+
+    def text(self) -> str:
+        return "".join(self.output)
+
+    def stop(self, grace_s: float = 3.0) -> int:
+        """SIGTERM the process group, then SIGKILL after ``grace_s``."""
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+            try:
+                self.proc.wait(timeout=grace_s)
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(self.proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                self.proc.wait(timeout=5.0)
+        self._reader.join(timeout=1.0)
+        return self.proc.returncode
+
+
+def python_module(module: str, *args: str) -> list[str]:
+    return [sys.executable, "-m", module, *args]
+
+
+@contextmanager
+def router_process(port: int | None = None, timeout_s: float = 15.0) -> Iterator[str]:
+    """A ``lagr router`` on a free loopback port; yields its endpoint."""
+    endpoint = tcp_endpoint(port or free_port())
+    child = Child(python_module("deploy.router", "--listen", endpoint), name="router")
+    try:
+        child.wait_for_line(READY_MARK, timeout_s)
+        yield endpoint
+    finally:
+        child.stop()

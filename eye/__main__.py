@@ -1,0 +1,3 @@
+from eye.host import main
+
+raise SystemExit(main())

@@ -1,0 +1,303 @@
+"""The lifecycle every host shares: arguments, session, clock, status, stop.
+
+A host subclasses :class:`Host`, sets ``name`` (its key path, such as
+``planner`` or ``eye/left``), and overrides :meth:`setup` (declare
+subscriptions and publishers; nothing of the kind happens in ``__init__``),
+:meth:`run` (the main loop; the default waits for the stop signal) and
+:meth:`teardown`. ``Host.main`` parses the command line, opens the Zenoh
+session, announces a liveliness token ``<ns>/alive/<name>``, publishes its
+counters on ``<ns>/<name>/status`` at 1 Hz as a DiagnosticArray, and stops
+cleanly within 2 s on SIGINT or SIGTERM.
+
+Subscriptions made with :meth:`Host.subscribe` decode with the shared codec;
+a malformed sample is counted and dropped, and an exception in a handler is
+logged and counted, never fatal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import sys
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import zenoh
+
+from lagr import messages
+from lagr.clock import Clock, SimClock, WallClock
+from lagr.keys import KeyExprError, Keys
+from lagr.session import (
+    RouterUnreachable,
+    SessionConfigError,
+    SessionOptions,
+    add_session_arguments,
+    open_session,
+)
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+EXIT_UNREACHABLE = 3
+EXIT_FAILED = 4
+
+STATUS_PERIOD_S = 1.0
+
+
+class HostError(RuntimeError):
+    """A host cannot start; the message is shown to the user as it is."""
+
+
+class TypedPublisher:
+    """A Zenoh publisher that encodes one message type and counts what it sends."""
+
+    def __init__(self, host: Host, key: str, typename: str) -> None:
+        self.key = key
+        self.typename = typename
+        self._host = host
+        self._publisher = host.session.declare_publisher(
+            key, encoding=zenoh.Encoding(messages.encoding_for(typename))
+        )
+
+    def put(self, msg: Any) -> None:
+        self._publisher.put(messages.encode(msg))
+        self._host.count("out")
+
+    def undeclare(self) -> None:
+        self._publisher.undeclare()
+
+
+class Host:
+    """Base of every host process. See the module docstring."""
+
+    name = "host"
+    description = ""
+    default_mode = "client"
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+        self.keys = Keys.resolve(args.ns)
+        self.name = self.host_name(args)
+        self.log = logging.getLogger(self.name)
+        self.stop_event = threading.Event()
+        self.counters: Counter[str] = Counter()
+        self._counter_lock = threading.Lock()
+        self.session: zenoh.Session | None = None
+        self.clock: Clock = WallClock()
+        self._declared: list[Any] = []
+        self._status_thread: threading.Thread | None = None
+        self._status_publisher: TypedPublisher | None = None
+        self._token = None
+        self.started_at = time.monotonic()
+
+    # --- what subclasses override ------------------------------------------
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        """Add this host's own options."""
+
+    @classmethod
+    def host_name(cls, args: argparse.Namespace) -> str:
+        return cls.name
+
+    def setup(self) -> None:
+        """Declare subscriptions and publishers; called once the session is open."""
+
+    def run(self) -> None:
+        """The main loop; must return soon after ``stop_event`` is set."""
+        self.stop_event.wait()
+
+    def teardown(self) -> None:
+        """Release what setup made (declared entities are released anyway)."""
+
+    def on_clock_jump(self, old: float, new: float) -> None:
+        """The clock went back from ``old`` to ``new``: reset time-based state."""
+        self.log.warning("clock jumped back from %.3f to %.3f s; resetting time-based state", old, new)
+
+    def status_values(self) -> dict[str, str]:
+        """Extra key/values for the status message."""
+        return {}
+
+    # --- helpers for subclasses --------------------------------------------
+
+    def count(self, what: str, n: int = 1) -> None:
+        with self._counter_lock:
+            self.counters[what] += n
+
+    def publisher(self, key: str, typename: str) -> TypedPublisher:
+        pub = TypedPublisher(self, key, typename)
+        self._declared.append(pub)
+        return pub
+
+    def subscribe(self, key: str, typename: str, handler: Callable[[Any], None]) -> Any:
+        """Call ``handler(msg)`` for every valid ``typename`` sample on ``key``."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            self.count("in")
+            try:
+                msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), typename)
+            except messages.DecodeError as exc:
+                self.count("malformed")
+                self._log_rarely("malformed", "dropped malformed sample on %s: %s", str(sample.key_expr), exc)
+                return
+            try:
+                handler(msg)
+            except Exception:  # a handler bug must not take the host down
+                self.count("handler_errors")
+                self.log.exception("handler for %s failed; sample dropped", key)
+                self.count("dropped")
+
+        subscriber = self.session.declare_subscriber(key, on_sample)
+        self._declared.append(subscriber)
+        return subscriber
+
+    def _log_rarely(self, kind: str, fmt: str, *args: Any) -> None:
+        # The first few of each kind are worth reading; a flood is not.
+        n = self.counters[kind]
+        if n <= 3 or n in (10, 100, 1000) or n % 10000 == 0:
+            self.log.warning(fmt + " (%d so far)", *args, n)
+
+    # --- machinery ---------------------------------------------------------
+
+    def start(self) -> None:
+        options = SessionOptions.from_args(self.args)
+        self.session = open_session(options, self.default_mode)
+        if self.args.clock == "sim":
+            clock = SimClock()
+            clock.attach(self.session, self.keys.clock())
+            self.clock = clock
+        self.clock.on_jump(self.on_clock_jump)
+        self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
+        self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
+        self.setup()
+        self._status_thread = threading.Thread(target=self._status_loop, name=f"{self.name}-status", daemon=True)
+        self._status_thread.start()
+        self.log.info("started (ns=%s, clock=%s)", self.keys.ns, self.args.clock)
+
+    def status_message(self) -> Any:
+        with self._counter_lock:
+            counters = dict(self.counters)
+        values = {"uptime_s": f"{time.monotonic() - self.started_at:.1f}", "pid": str(os.getpid())}
+        for name in ("in", "out", "dropped", "malformed"):
+            values[name] = str(counters.pop(name, 0))
+        values.update({name: str(value) for name, value in sorted(counters.items())})
+        if isinstance(self.clock, SimClock):
+            values["clock_malformed"] = str(self.clock.malformed)
+        values["clock_epoch"] = str(self.clock.epoch)
+        values.update(self.status_values())
+        kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
+        status = messages.default(
+            "diagnostic_msgs/msg/DiagnosticStatus",
+            level=0,
+            name=self.name,
+            message="running",
+            hardware_id=self.name,
+            values=[kv(key=k, value=v) for k, v in values.items()],
+        )
+        return messages.default(
+            "diagnostic_msgs/msg/DiagnosticArray",
+            header=messages.header(self.clock.now()),
+            status=[status],
+        )
+
+    def _status_loop(self) -> None:
+        # Status runs on wall time so a paused simulation still shows liveness.
+        while not self.stop_event.wait(STATUS_PERIOD_S):
+            try:
+                self._status_publisher.put(self.status_message())
+            except Exception:
+                self.log.exception("status publish failed")
+
+    def request_stop(self, *_: Any) -> None:
+        self.stop_event.set()
+
+    def close(self) -> None:
+        self.stop_event.set()
+        if self._status_thread is not None:
+            self._status_thread.join(timeout=1.0)
+        try:
+            self.teardown()
+        except Exception:
+            self.log.exception("teardown failed")
+        for entity in reversed(self._declared):
+            try:
+                entity.undeclare()
+            except Exception:
+                pass
+        self._declared.clear()
+        self.clock.close()
+        if self._token is not None:
+            self._token.undeclare()
+            self._token = None
+        if self.session is not None:
+            self.session.close()
+            self.session = None
+        self.log.info("stopped")
+
+    # --- entry point -------------------------------------------------------
+
+    @classmethod
+    def build_parser(cls) -> argparse.ArgumentParser:
+        parser = argparse.ArgumentParser(
+            prog=f"python -m {cls.__module__.split('.')[0]}",
+            description=cls.description or cls.__doc__,
+        )
+        add_common_arguments(parser, cls.default_mode)
+        cls.add_arguments(parser)
+        return parser
+
+    @classmethod
+    def main(cls, argv: Sequence[str] | None = None) -> int:
+        parser = cls.build_parser()
+        args = parser.parse_args(argv)
+        configure_logging(args.log_level)
+        try:
+            host = cls(args)
+        except (KeyExprError, HostError, ValueError) as exc:
+            parser.exit(EXIT_USAGE, f"{parser.prog}: error: {exc}\n")
+        return run_host(host)
+
+
+def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "client") -> None:
+    parser.add_argument("--ns", default=None, help="key namespace (default: $LAGR_NS or 'lagr')")
+    parser.add_argument(
+        "--clock",
+        choices=("wall", "sim"),
+        default=os.environ.get("LAGR_CLOCK", "wall"),
+        help="time source: wall time, or the simulator's <ns>/clock (default: $LAGR_CLOCK or wall)",
+    )
+    parser.add_argument("--log-level", default=os.environ.get("LAGR_LOG", "INFO"), help="logging level (default INFO)")
+    add_session_arguments(parser, default_mode)
+
+
+def configure_logging(level: str) -> None:
+    logging.basicConfig(
+        level=getattr(logging, str(level).upper(), logging.INFO),
+        format="%(asctime)s %(levelname)-7s [%(name)s] %(message)s",
+        stream=sys.stderr,
+    )
+
+
+def run_host(host: Host) -> int:
+    """Start, run and stop ``host`` with signal handling; return the exit code."""
+    previous = {sig: signal.signal(sig, host.request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        try:
+            host.start()
+        except (RouterUnreachable, SessionConfigError, HostError) as exc:
+            print(f"{host.name}: {exc}", file=sys.stderr)
+            return EXIT_UNREACHABLE if isinstance(exc, RouterUnreachable) else EXIT_USAGE
+        try:
+            host.run()
+        except Exception:
+            host.log.exception("host failed")
+            return EXIT_FAILED
+        return EXIT_OK
+    finally:
+        host.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -1,0 +1,195 @@
+"""The wire codec: ROS 2 message types serialised as CDR with rosbags.
+
+One typestore holds the standard ROS 2 types plus the project's own
+``lagr_msgs`` definitions (the ``.msg`` files beside this module), so every
+payload on Zenoh is a ROS 2 CDR message and every recording is a standard ROS 2
+MCAP. The Zenoh encoding of a sample names its type:
+``application/cdr;<type>``.
+
+Decoding never raises anything but :class:`DecodeError`.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from importlib import resources
+from typing import Any
+
+import numpy as np
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.base import Nodetype
+
+ENCODING_PREFIX = "application/cdr;"
+
+# The standard types the wire contract uses, beside every lagr_msgs type.
+STANDARD_WIRE_TYPES = (
+    "builtin_interfaces/msg/Time",
+    "std_msgs/msg/Header",
+    "std_msgs/msg/String",
+    "sensor_msgs/msg/Image",
+    "sensor_msgs/msg/CameraInfo",
+    "sensor_msgs/msg/Imu",
+    "sensor_msgs/msg/NavSatFix",
+    "nav_msgs/msg/Odometry",
+    "nav_msgs/msg/OccupancyGrid",
+    "nav_msgs/msg/Path",
+    "geometry_msgs/msg/TwistStamped",
+    "geometry_msgs/msg/PoseStamped",
+    "geometry_msgs/msg/PointStamped",
+    "rosgraph_msgs/msg/Clock",
+    "diagnostic_msgs/msg/DiagnosticArray",
+    "visualization_msgs/msg/MarkerArray",
+)
+
+
+class DecodeError(ValueError):
+    """A payload is not a valid CDR message of the expected type.
+
+    Raised for garbage, truncated payloads, payloads of another type, a
+    wrong Zenoh encoding, and unknown type names. It is the only exception
+    :func:`decode` and :func:`decode_sample` raise.
+    """
+
+
+def _project_msg_sources() -> dict[str, str]:
+    folder = resources.files("lagr") / "msgs" / "lagr_msgs" / "msg"
+    return {
+        f"lagr_msgs/msg/{entry.name.removesuffix('.msg')}": entry.read_text()
+        for entry in folder.iterdir()
+        if entry.name.endswith(".msg")
+    }
+
+
+@cache
+def typestore():
+    """The one typestore: ROS 2 Jazzy plus lagr_msgs."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types: dict = {}
+    for name, text in sorted(_project_msg_sources().items()):
+        types.update(get_types_from_msg(text, name))
+    store.register(types)
+    return store
+
+
+def project_types() -> tuple[str, ...]:
+    return tuple(sorted(_project_msg_sources()))
+
+
+def wire_types() -> tuple[str, ...]:
+    """Every type that may travel on the wire."""
+    return STANDARD_WIRE_TYPES + project_types()
+
+
+def msg_class(typename: str):
+    try:
+        return typestore().types[typename]
+    except KeyError:
+        raise DecodeError(f"unknown message type {typename!r}") from None
+
+
+def encoding_for(typename: str) -> str:
+    return ENCODING_PREFIX + typename
+
+
+def type_from_encoding(encoding: str) -> str | None:
+    """The type named by a Zenoh encoding string, or None if it names none."""
+    if encoding.startswith(ENCODING_PREFIX):
+        return encoding[len(ENCODING_PREFIX):]
+    return None
+
+
+def encode(msg: Any) -> bytes:
+    """Serialise a message object to little-endian CDR."""
+    return bytes(typestore().serialize_cdr(msg, msg.__msgtype__))
+
+
+def decode(payload: bytes | bytearray | memoryview, typename: str) -> Any:
+    """Deserialise CDR bytes as ``typename``; raise DecodeError otherwise."""
+    store = typestore()
+    if typename not in store.types:
+        raise DecodeError(f"unknown message type {typename!r}")
+    try:
+        return store.deserialize_cdr(bytes(payload), typename)
+    except Exception as exc:  # rosbags raises many kinds on garbage
+        raise DecodeError(f"not a valid {typename}: {exc}") from None
+
+
+def decode_sample(payload: bytes | memoryview, encoding: str, typename: str) -> Any:
+    """Decode a Zenoh sample whose encoding must name ``typename``."""
+    named = type_from_encoding(encoding)
+    if named != typename:
+        raise DecodeError(f"expected {typename}, sample is encoded as {encoding!r}")
+    return decode(payload, typename)
+
+
+# --- construction helpers -------------------------------------------------
+
+_BASE_DEFAULTS: dict[str, Any] = {
+    "bool": False,
+    "string": "",
+    "float32": 0.0,
+    "float64": 0.0,
+}
+
+_NUMPY_DTYPES = {
+    "bool": np.bool_,
+    "byte": np.uint8,
+    "char": np.uint8,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
+
+
+def _default_field(desc: tuple) -> Any:
+    kind, detail = desc
+    if kind == Nodetype.NAME:
+        return default(detail)
+    if kind == Nodetype.BASE:
+        return _BASE_DEFAULTS.get(detail[0], 0)
+    inner, length = detail
+    if inner[0] == Nodetype.BASE and inner[1][0] != "string":
+        return np.zeros(length if kind == Nodetype.ARRAY else 0, dtype=_NUMPY_DTYPES[inner[1][0]])
+    if kind == Nodetype.ARRAY:
+        return [_default_field(inner) for _ in range(length)]
+    return []
+
+
+def default(typename: str, **fields: Any) -> Any:
+    """A message of ``typename`` with zero values, overridden by ``fields``."""
+    cls = msg_class(typename)
+    _, fielddefs = typestore().fielddefs[typename]
+    values = {name: _default_field(desc) for name, desc in fielddefs}
+    unknown = set(fields) - set(values)
+    if unknown:
+        raise TypeError(f"{typename} has no field(s) {sorted(unknown)}")
+    values.update(fields)
+    return cls(**values)
+
+
+def time_msg(t: float) -> Any:
+    """builtin_interfaces/Time for ``t`` seconds."""
+    if not math.isfinite(t) or t < 0:
+        t = 0.0
+    sec = int(t)
+    nanosec = int(round((t - sec) * 1e9))
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return msg_class("builtin_interfaces/msg/Time")(sec=sec, nanosec=nanosec)
+
+
+def seconds(stamp: Any) -> float:
+    """Seconds of a builtin_interfaces/Time."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def header(t: float, frame_id: str = "") -> Any:
+    return msg_class("std_msgs/msg/Header")(stamp=time_msg(t), frame_id=frame_id)

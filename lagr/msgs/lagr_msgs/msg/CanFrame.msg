@@ -1,0 +1,8 @@
+# One classic CAN frame, laid out as ROS can_msgs/msg/Frame so CAN tooling reads it.
+std_msgs/Header header
+uint32 id
+bool is_rtr
+bool is_extended
+bool is_error
+uint8 dlc
+uint8[8] data

@@ -1,0 +1,154 @@
+"""Zenoh session set-up: a JSON5 file per host plus command-line overrides.
+
+Multicast scouting is forced off whatever the file says: sessions only ever
+reach the explicit endpoints they are given. When the router cannot be
+reached in time, :func:`open_session` raises :class:`RouterUnreachable` with
+a one-line message naming the endpoint, which the host prints and exits on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import json5
+import zenoh
+
+DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+MODES = ("client", "peer", "router")
+
+
+class SessionConfigError(ValueError):
+    """A Zenoh config file or override that cannot be used."""
+
+
+class RouterUnreachable(RuntimeError):
+    """No router answered at the configured endpoints within the timeout."""
+
+
+@dataclass
+class SessionOptions:
+    """What a host's command line says about its Zenoh session."""
+
+    config_file: Path | None = None
+    mode: str | None = None
+    connect: list[str] = field(default_factory=list)
+    listen: list[str] = field(default_factory=list)
+    connect_timeout_s: float = 10.0
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> SessionOptions:
+        return cls(
+            config_file=Path(args.zenoh_config) if args.zenoh_config else None,
+            mode=args.mode,
+            connect=list(args.connect or []),
+            listen=list(args.listen or []),
+            connect_timeout_s=args.connect_timeout,
+        )
+
+
+def add_session_arguments(parser: argparse.ArgumentParser, default_mode: str = "client") -> None:
+    group = parser.add_argument_group("Zenoh session")
+    group.add_argument(
+        "--zenoh-config",
+        metavar="FILE",
+        help="JSON5 Zenoh config (see deploy/zenoh/); multicast scouting is always forced off",
+    )
+    group.add_argument(
+        "--mode", choices=MODES, default=None, help=f"session mode (default {default_mode} unless the file says)"
+    )
+    group.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help=f"endpoint to connect to, e.g. {DEFAULT_ROUTER} (repeatable)",
+    )
+    group.add_argument("--listen", action="append", metavar="ENDPOINT", help="endpoint to listen on (repeatable)")
+    group.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="seconds to wait for the router before giving up (default 10)",
+    )
+
+
+def load_config_file(path: Path) -> dict:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SessionConfigError(f"{path}: cannot read Zenoh config: {exc.strerror}") from None
+    try:
+        data = json5.loads(text)
+    except ValueError as exc:
+        raise SessionConfigError(f"{path}: not valid JSON5: {exc}") from None
+    if not isinstance(data, dict):
+        raise SessionConfigError(f"{path}: a Zenoh config must be an object at the top level")
+    return data
+
+
+def build_config_dict(options: SessionOptions, default_mode: str = "client") -> dict:
+    """The effective config as a plain dict (file, then overrides, then safety)."""
+    data = load_config_file(options.config_file) if options.config_file else {}
+    mode = options.mode or data.get("mode") or default_mode
+    if mode not in MODES:
+        raise SessionConfigError(f"Zenoh mode {mode!r} is not one of {', '.join(MODES)}")
+    data["mode"] = mode
+    connect = data.setdefault("connect", {})
+    listen = data.setdefault("listen", {})
+    if not isinstance(connect, dict) or not isinstance(listen, dict):
+        raise SessionConfigError("Zenoh config: 'connect' and 'listen' must be objects")
+    if options.connect:
+        connect["endpoints"] = list(options.connect)
+    if options.listen:
+        listen["endpoints"] = list(options.listen)
+    if mode == "client" and not connect.get("endpoints"):
+        connect["endpoints"] = [DEFAULT_ROUTER]
+    if mode == "router" and not listen.get("endpoints"):
+        listen["endpoints"] = [DEFAULT_ROUTER]
+    if mode != "router" and connect.get("endpoints"):
+        connect["timeout_ms"] = int(options.connect_timeout_s * 1000)
+        connect["exit_on_failure"] = True
+    scouting = data.setdefault("scouting", {})
+    if not isinstance(scouting, dict):
+        raise SessionConfigError("Zenoh config: 'scouting' must be an object")
+    multicast = scouting.setdefault("multicast", {})
+    if not isinstance(multicast, dict):
+        raise SessionConfigError("Zenoh config: 'scouting.multicast' must be an object")
+    multicast["enabled"] = False  # never multicast, whatever the file says
+    return data
+
+
+def build_config(options: SessionOptions, default_mode: str = "client") -> zenoh.Config:
+    data = build_config_dict(options, default_mode)
+    try:
+        return zenoh.Config.from_json5(json.dumps(data))
+    except Exception as exc:
+        where = options.config_file or "command line"
+        raise SessionConfigError(f"{where}: Zenoh rejected the config: {exc}") from None
+
+
+def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh.Session:
+    """Open a session; raise RouterUnreachable naming the endpoints on failure."""
+    config = build_config(options, default_mode)
+    try:
+        return zenoh.open(config)
+    except zenoh.ZError as exc:
+        data = build_config_dict(options, default_mode)
+        endpoints = data.get("connect", {}).get("endpoints") or data.get("listen", {}).get("endpoints") or []
+        where = ", ".join(map(str, endpoints)) or "(no endpoint)"
+        if data["mode"] == "router" or "listen" in str(exc).lower() or "bind" in str(exc).lower():
+            raise RouterUnreachable(f"cannot open Zenoh {data['mode']} session on {where}: {exc}") from None
+        raise RouterUnreachable(
+            f"cannot reach the Zenoh router at {where} within {options.connect_timeout_s:g} s"
+            " (is `lagr router` running? use --connect to point elsewhere)"
+        ) from None
+
+
+def open_client(endpoints: list[str] | str, timeout_s: float = 10.0) -> zenoh.Session:
+    """A plain client session on explicit endpoints, for tools and tests."""
+    if isinstance(endpoints, str):
+        endpoints = [endpoints]
+    return open_session(SessionOptions(connect=list(endpoints), connect_timeout_s=timeout_s), "client")

@@ -1,0 +1,1 @@
+"""The LAGR low-level computer: CAN driver, pose, watchdog, bumper reflex, hazards."""

@@ -1,0 +1,3 @@
+from lowlevel.host import main
+
+raise SystemExit(main())

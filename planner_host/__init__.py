@@ -1,0 +1,1 @@
+"""The LAGR planning computer: mapper, planner, arbiter and feedback."""

@@ -1,0 +1,3 @@
+from planner_host.host import main
+
+raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""The vehicle itself: pymunk physics, cameras, the vehicle's CAN side, the clock."""

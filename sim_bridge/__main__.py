@@ -1,0 +1,3 @@
+from sim_bridge.host import main
+
+raise SystemExit(main())

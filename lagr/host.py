@@ -188,6 +188,7 @@ class Host:
         if isinstance(self.clock, SimClock):
             values["clock_malformed"] = str(self.clock.malformed)
         values["clock_epoch"] = str(self.clock.epoch)
+        values["time_s"] = f"{self.clock.now():.3f}"
         values.update(self.status_values())
         kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
         status = messages.default(

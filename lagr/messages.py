@@ -109,10 +109,24 @@ def decode(payload: bytes | bytearray | memoryview, typename: str) -> Any:
     store = typestore()
     if typename not in store.types:
         raise DecodeError(f"unknown message type {typename!r}")
+    raw = bytes(payload)
+    if len(raw) < 4 or raw[:2] not in (b"\x00\x00", b"\x00\x01"):
+        raise DecodeError(f"not a valid {typename}: no CDR encapsulation header")
+    msgdef = store.get_msgdef(typename)
+    func = msgdef.deserialize_cdr_le if raw[1] else msgdef.deserialize_cdr_be
+    body = raw[4:]
     try:
-        return store.deserialize_cdr(bytes(payload), typename)
+        message, end = func(body, 0, msgdef.cls, store)
     except Exception as exc:  # rosbags raises many kinds on garbage
         raise DecodeError(f"not a valid {typename}: {exc}") from None
+    # rosbags slices strings without checking their length, so a truncated
+    # payload can "decode"; the end position tells. Up to 3 bytes of padding
+    # may follow the last field.
+    if end > len(body):
+        raise DecodeError(f"not a valid {typename}: payload truncated ({len(raw)} bytes, needs {end + 4})")
+    if end + 3 < len(body):
+        raise DecodeError(f"not a valid {typename}: {len(body) - end} bytes beyond the message")
+    return message
 
 
 def decode_sample(payload: bytes | memoryview, encoding: str, typename: str) -> Any:

@@ -23,7 +23,7 @@ import zenoh
 from bench.figures import Figure, percentile
 from deploy.processes import Child, python_module, router_process
 from lagr.keys import Keys
-from lagr.session import open_client
+from lagr.session import open_client, wait_for_subscribers
 
 KEYS = Keys("lagrbench")
 STAMP = struct.Struct("<qI")  # send time (ns), sequence
@@ -86,7 +86,8 @@ def run(quick: bool = False) -> list[Figure]:
             _wait_for_subscriber(session)
             small = session.declare_publisher(KEYS.bench("small"), express=True)
             stereo = session.declare_publisher(KEYS.bench("stereo"), express=True)
-            time.sleep(0.2)  # let the router propagate the subscriber's interest before timing
+            if not (wait_for_subscribers(small) and wait_for_subscribers(stereo)):
+                raise RuntimeError("benchmark subscriber never matched")
             _send(small, small_n, 100, 0.001)
             _send(stereo, stereo_n, stereo_size, 0.05)
             time.sleep(0.2)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -152,3 +153,15 @@ def open_client(endpoints: list[str] | str, timeout_s: float = 10.0) -> zenoh.Se
     if isinstance(endpoints, str):
         endpoints = [endpoints]
     return open_session(SessionOptions(connect=list(endpoints), connect_timeout_s=timeout_s), "client")
+
+
+def wait_for_subscribers(publisher: zenoh.Publisher, timeout_s: float = 10.0) -> bool:
+    """Block until some subscriber matches ``publisher``; False on timeout."""
+    matched = threading.Event()
+    listener = publisher.declare_matching_listener(lambda status: status.matching and matched.set())
+    try:
+        if publisher.matching_status.matching:
+            return True
+        return matched.wait(timeout_s)
+    finally:
+        listener.undeclare()

@@ -15,6 +15,7 @@ from deploy.processes import Child, python_module
 from lagr import messages
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
+from lagr.session import wait_for_subscribers
 
 KEYS = Keys()
 
@@ -56,6 +57,7 @@ def test_host_follows_sim_clock_and_reports_a_backwards_jump(router, client, hos
         KEYS.clock(), encoding=zenoh.Encoding(messages.encoding_for("rosgraph_msgs/msg/Clock"))
     )
     child = host_process("planner_host", "--clock", "sim")
+    assert wait_for_subscribers(clock)
     _publish_clock(clock, 500.0)
     status = inbox.wait_for(lambda items: next((s for s in items if s["time_s"] == "500.000"), None))
     assert status["clock_epoch"] == "0"

@@ -12,7 +12,7 @@ import time
 import zenoh
 
 from lagr import messages
-from lagr.session import open_client
+from lagr.session import open_client, wait_for_subscribers
 
 
 def odometry(i: int):
@@ -28,12 +28,9 @@ def odometry(i: int):
 def main(endpoint: str, key: str, count: int) -> int:
     session = open_client(endpoint)
     publisher = session.declare_publisher(key, encoding=zenoh.Encoding(messages.encoding_for("nav_msgs/msg/Odometry")))
-    deadline = time.monotonic() + 20
-    while not publisher.matching_status.matching:
-        if time.monotonic() > deadline:
-            print("no subscriber matched", file=sys.stderr)
-            return 1
-        time.sleep(0.01)
+    if not wait_for_subscribers(publisher, 20):
+        print("no subscriber matched", file=sys.stderr)
+        return 1
     for i in range(count):
         publisher.put(messages.encode(odometry(i)))
     time.sleep(0.2)  # give the last samples time to leave before the session closes

@@ -72,7 +72,7 @@ def test_cul_de_sac_opening_fits_the_circle_but_not_the_body():
     # Right behind the opening the passage is blocked straight ahead ...
     assert world.distance_to_obstacles(7.25, 0.0) < 0
     # ... and the kinked corridor is narrower than turning in place needs.
-    corridor = _hgap(world, 0.7, 6.0, 7.5)  # between the east wall and the blocking log
+    corridor = _hgap(world, 0.7, 6.0, 7.2)  # between the east wall and the blocking log
     assert corridor == pytest.approx(0.85, abs=0.02)
     assert corridor < 2 * robot.CIRCUMSCRIBED_RADIUS_M
     # The open side (west) is wide open.
@@ -99,7 +99,8 @@ BAD_CASES = [
     (GOOD.replace("radius: 0.25, ", ""), "obstacles[0].radius: missing"),
     (GOOD.replace("radius: 0.25", "radius: big"), "obstacles[0].radius: must be a number, got 'big'"),
     (GOOD.replace("radius: 0.25", "radius: -1"), "obstacles[0].radius: must be positive"),
-    (GOOD.replace("start: {x: 0.0, y: 0.0", "start: {x: 4.0, y: 1.5"), "start: the robot at (4.0, 1.5) would be inside"),
+    (GOOD.replace("start: {x: 0.0, y: 0.0", "start: {x: 4.0, y: 1.5"),
+     "start: the robot at (4.0, 1.5) would be inside"),
     (GOOD.replace("goal: {x: 20.0", "goal: {x: 99.0"), "goal: (99.0, 0.0) is outside the bounds"),
     (GOOD.replace("from: [6.0, -3.0], ", ""), "obstacles[1].from: missing"),
     (GOOD.replace("[[9, -1], [10, -1.2], [10.2, -0.2]]", "[[9, -1]]"), "obstacles[2].polygon: must be a list of at"),

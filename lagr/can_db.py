@@ -1,0 +1,119 @@
+"""The vehicle's CAN protocol: one DBC file (``lagr/vehicle.dbc``) read with
+cantools by both sides of the bus, the simulator's vehicle and the low-level
+host, plus the checks cantools leaves to the application: checksum, signal
+ranges and rolling counters.
+
+Decoding a frame either returns ``(name, signals)`` or raises
+:class:`CanFrameError` whose ``kind`` says what was wrong (``unknown_id``,
+``wrong_dlc``, ``checksum``, ``out_of_range``, ``undecodable``), so a host can
+drop and count it per kind.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from importlib import resources
+
+import can
+import cantools
+
+ENCODER_TICKS_PER_M = 2000.0
+COMMAND_TIMEOUT_S = 0.5  # vehicle-side watchdog on DRIVE_CMD
+MODES = {"AUTO": 0, "RC": 1, "STOPPED": 2}
+_CHECKSUMMED = {"DRIVE_CMD"}
+
+
+class CanFrameError(ValueError):
+    """A frame that does not fit the DBC; ``kind`` names the problem."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
+def dbc_path() -> str:
+    return str(resources.files("lagr") / "vehicle.dbc")
+
+
+@cache
+def database() -> cantools.database.can.Database:
+    return cantools.database.load_file(dbc_path())
+
+
+def frame_id(name: str) -> int:
+    return database().get_message_by_name(name).frame_id
+
+
+def cycle_time_s(name: str) -> float:
+    return database().get_message_by_name(name).cycle_time / 1000.0
+
+
+def _checksum(data: bytes) -> int:
+    return sum(data[:7]) & 0xFF
+
+
+def encode(name: str, signals: dict[str, float], timestamp: float = 0.0) -> can.Message:
+    """A python-can message for DBC message ``name``; values are clipped to range."""
+    message = database().get_message_by_name(name)
+    values = {}
+    for signal in message.signals:
+        value = signals.get(signal.name, 0)
+        if signal.minimum is not None and signal.maximum is not None:
+            value = min(max(value, signal.minimum), signal.maximum)
+        values[signal.name] = value
+    data = bytearray(message.encode(values, strict=False))
+    if name in _CHECKSUMMED:
+        data[7] = _checksum(data)
+    return can.Message(arbitration_id=message.frame_id, data=bytes(data), is_extended_id=False, timestamp=timestamp)
+
+
+def decode(msg: can.Message) -> tuple[str, dict[str, float]]:
+    """``(name, signals)`` of a frame; CanFrameError if it does not fit the DBC."""
+    try:
+        message = database().get_message_by_frame_id(msg.arbitration_id)
+    except KeyError:
+        raise CanFrameError("unknown_id", f"unknown CAN id 0x{msg.arbitration_id:X}") from None
+    if msg.is_error_frame or msg.is_remote_frame or msg.dlc != message.length or len(msg.data) != message.length:
+        raise CanFrameError("wrong_dlc", f"{message.name}: DLC {msg.dlc}, expected {message.length}")
+    if message.name in _CHECKSUMMED and msg.data[7] != _checksum(msg.data):
+        raise CanFrameError("checksum", f"{message.name}: bad checksum")
+    try:
+        signals = message.decode(bytes(msg.data), decode_choices=False, scaling=True)
+    except Exception as exc:  # cantools raises a variety on bad data
+        raise CanFrameError("undecodable", f"{message.name}: {exc}") from None
+    for signal in message.signals:
+        value = signals[signal.name]
+        if signal.minimum is not None and not signal.minimum - 1e-9 <= value <= signal.maximum + 1e-9:
+            raise CanFrameError("out_of_range", f"{message.name}.{signal.name} = {value} outside "
+                                                f"[{signal.minimum}, {signal.maximum}]")
+    return message.name, signals
+
+
+class RollingCounter:
+    """Tracks a 4-bit rolling counter per message; ``check`` says if one skipped."""
+
+    def __init__(self, modulo: int = 16) -> None:
+        self.modulo = modulo
+        self._last: dict[str, int] = {}
+
+    def check(self, name: str, counter: int) -> bool:
+        """True if ``counter`` follows the last one seen for ``name`` (or is the first)."""
+        last = self._last.get(name)
+        self._last[name] = int(counter)
+        return last is None or int(counter) == (last + 1) % self.modulo
+
+    def reset(self) -> None:
+        self._last.clear()
+
+
+class CounterSource:
+    """Produces the next rolling counter value per message name."""
+
+    def __init__(self, modulo: int = 16) -> None:
+        self.modulo = modulo
+        self._next: dict[str, int] = {}
+
+    def next(self, name: str) -> int:
+        value = self._next.get(name, 0)
+        self._next[name] = (value + 1) % self.modulo
+        return value

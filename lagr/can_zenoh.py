@@ -1,0 +1,151 @@
+"""A python-can interface that carries CAN frames over Zenoh.
+
+Registered as the ``zenoh`` interface (entry point group ``can.interface``),
+so ``can.Bus(interface="zenoh", channel="vehicle")`` works in any process or
+host on the Zenoh network, and so do python-can's own tools::
+
+    python -m can.logger -i zenoh -c vehicle --connect=tcp/127.0.0.1:7447
+    python -m can.player -i zenoh -c vehicle trace.asc
+
+Frames travel as ``lagr_msgs/CanFrame`` (``can_msgs/Frame`` layout) on
+``<ns>/can/<channel>``. It stands in for a kernel ``vcan`` (not available
+here) and for python-can's ``udp_multicast`` (multicast is not allowed); on a
+robot the same host code runs on ``socketcan``.
+
+Options (keyword arguments or a python-can config file): ``ns`` (default
+``$LAGR_NS`` or ``lagr``), ``connect`` (comma-separated Zenoh endpoints,
+default ``$LAGR_ZENOH_CONNECT`` or ``tcp/127.0.0.1:7447``), ``session`` (an
+open Zenoh session to share, so frames keep their order with the host's
+other traffic), ``receive_own_messages``, ``can_filters``.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import time
+import uuid
+from typing import Any
+
+import can
+import numpy as np
+import zenoh
+
+from lagr import messages
+from lagr.keys import Keys
+from lagr.session import DEFAULT_ROUTER, open_client
+
+FRAME_TYPE = "lagr_msgs/msg/CanFrame"
+_QUEUE_LIMIT = 10_000
+
+
+def frame_to_msg(frame: can.Message) -> Any:
+    data = np.zeros(8, dtype=np.uint8)
+    payload = bytes(frame.data or b"")[:8]
+    data[: len(payload)] = np.frombuffer(payload, dtype=np.uint8)
+    stamp = frame.timestamp or time.time()
+    return messages.default(
+        FRAME_TYPE,
+        header=messages.header(stamp, frame.channel if isinstance(frame.channel, str) else ""),
+        id=frame.arbitration_id,
+        is_rtr=bool(frame.is_remote_frame),
+        is_extended=bool(frame.is_extended_id),
+        is_error=bool(frame.is_error_frame),
+        dlc=int(frame.dlc),
+        data=data,
+    )
+
+
+def msg_to_frame(msg: Any, channel: str, is_rx: bool = True) -> can.Message:
+    dlc = min(int(msg.dlc), 8)
+    return can.Message(
+        timestamp=messages.seconds(msg.header.stamp),
+        arbitration_id=int(msg.id),
+        is_extended_id=bool(msg.is_extended),
+        is_remote_frame=bool(msg.is_rtr),
+        is_error_frame=bool(msg.is_error),
+        dlc=dlc,
+        data=bytes(np.asarray(msg.data, dtype=np.uint8)[:dlc]),
+        channel=channel,
+        is_rx=is_rx,
+    )
+
+
+class ZenohBus(can.BusABC):
+    """python-can bus over Zenoh (see the module docstring)."""
+
+    def __init__(
+        self,
+        channel: Any = "vehicle",
+        can_filters: can.typechecking.CanFilters | None = None,
+        receive_own_messages: bool = False,
+        ns: str | None = None,
+        connect: str | list[str] | None = None,
+        session: zenoh.Session | None = None,
+        connect_timeout: float = 10.0,
+        **kwargs: Any,
+    ) -> None:
+        self.channel = str(channel or "vehicle")
+        self._keys = Keys.resolve(ns)
+        self.key = self._keys.can(self.channel)
+        self.receive_own_messages = bool(receive_own_messages)
+        self._id = uuid.uuid4().bytes
+        self._queue: queue.Queue[can.Message] = queue.Queue(maxsize=_QUEUE_LIMIT)
+        self.dropped = 0
+        self.malformed = 0
+        self._owns_session = session is None
+        if session is None:
+            endpoints = connect or os.environ.get("LAGR_ZENOH_CONNECT") or DEFAULT_ROUTER
+            if isinstance(endpoints, str):
+                endpoints = [e.strip() for e in endpoints.split(",") if e.strip()]
+            try:
+                session = open_client(endpoints, float(connect_timeout))
+            except Exception as exc:
+                raise can.CanInitializationError(str(exc)) from None
+        self._session = session
+        self._publisher = session.declare_publisher(
+            self.key, encoding=zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
+        )
+        self._subscriber = session.declare_subscriber(self.key, self._on_sample)
+        self.channel_info = f"Zenoh CAN on {self.key}"
+        super().__init__(channel=self.channel, can_filters=can_filters, **kwargs)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        attachment = sample.attachment
+        own = attachment is not None and attachment.to_bytes() == self._id
+        if own and not self.receive_own_messages:
+            return
+        try:
+            msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), FRAME_TYPE)
+        except messages.DecodeError:
+            self.malformed += 1
+            return
+        frame = msg_to_frame(msg, self.channel, is_rx=not own)
+        try:
+            self._queue.put_nowait(frame)
+        except queue.Full:
+            self.dropped += 1
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        try:
+            return self._queue.get(timeout=timeout) if timeout != 0 else self._queue.get_nowait(), False
+        except queue.Empty:
+            return None, False
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if len(msg.data or b"") > 8 or msg.is_fd:
+            raise can.CanOperationError("the zenoh interface carries classic CAN frames (at most 8 data bytes)")
+        self._publisher.put(messages.encode(frame_to_msg(msg)), attachment=self._id)
+
+    def shutdown(self) -> None:
+        if self._is_shutdown:
+            return
+        super().shutdown()
+        self._subscriber.undeclare()
+        self._publisher.undeclare()
+        if self._owns_session:
+            self._session.close()
+
+    @staticmethod
+    def _detect_available_configs() -> list[dict]:
+        return [{"interface": "zenoh", "channel": "vehicle"}]

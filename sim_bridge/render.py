@@ -1,0 +1,446 @@
+"""Camera rendering by ray casting against the world's simple solids.
+
+Every obstacle of a world file is a simple solid: trees and bushes are
+upright cylinders, logs are capsules lying on the ground, rocks are upright
+prisms. So a pixel's colour is found exactly by intersecting its ray with the
+ground plane and with the few solids whose screen-space box covers it — no
+mesh, no GPU. Surfaces are textured by their own coordinates (the ground by
+world position, a trunk by angle and height), so both cameras of a stereo
+pair see the same texture at the same place and block matching works; the
+base colours (grass, dirt, mud, bark, leaves, rock) are what a colour
+classifier can learn from.
+
+``render`` returns the RGB image, the true depth along the optical axis
+(NaN for sky) and a label image (``LABELS``) for evaluation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from sim_bridge.world import Bush, Log, Tree, World
+
+LABELS = {"sky": 0, "grass": 1, "dirt": 2, "mud": 3, "tree": 10, "log": 11, "rock": 12, "bush": 13}
+GROUND_COLOURS = {"grass": (72, 118, 42), "dirt": (128, 98, 68), "mud": (78, 60, 44)}
+OBSTACLE_COLOURS = {"tree": (92, 62, 42), "log": (120, 92, 64), "rock": (128, 126, 120), "bush": (34, 74, 52)}
+TEXTURE_CONTRAST = {"grass": 0.55, "dirt": 0.45, "mud": 0.25, "tree": 0.6, "log": 0.55, "rock": 0.5, "bush": 0.7}
+SKY_TOP, SKY_HORIZON = np.array([120, 160, 215], np.float32), np.array([200, 215, 230], np.float32)
+SUN = np.array([0.4, 0.3, 0.87]) / np.linalg.norm([0.4, 0.3, 0.87])
+MAX_RANGE_M = 60.0
+_TEXTURE_SIZE = 1024
+_OCTAVES_M = (0.02, 0.07, 0.3)  # texel sizes of the noise octaves
+
+
+def _noise_texture(rng: np.random.Generator) -> np.ndarray:
+    """Tileable smooth noise in [-1, 1], one channel."""
+    noise = rng.standard_normal((_TEXTURE_SIZE, _TEXTURE_SIZE)).astype(np.float32)
+    pad = 8  # blur a wrapped copy so the texture stays seamless when tiled
+    noise = cv2.GaussianBlur(np.pad(noise, pad, mode="wrap"), (0, 0), 1.2)[pad:-pad, pad:-pad]
+    noise /= 3.0 * noise.std()
+    return np.clip(noise, -1.0, 1.0)
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+# optical axes (x right, y down, z forward) expressed in a forward-left-up body frame
+OPTICAL_IN_BODY = np.array([[0, 0, 1.0], [-1, 0, 0], [0, -1, 0]])
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    width: int
+    height: int
+    fx: float
+
+    @property
+    def cx(self) -> float:
+        return (self.width - 1) / 2.0
+
+    @property
+    def cy(self) -> float:
+        return (self.height - 1) / 2.0
+
+    @classmethod
+    def from_hfov(cls, width: int, height: int, hfov_deg: float) -> Intrinsics:
+        return cls(width, height, (width / 2.0) / math.tan(math.radians(hfov_deg) / 2.0))
+
+
+class Scene:
+    """A world prepared for ray casting: solids as arrays, ground textures."""
+
+    def __init__(self, world: World, seed: int = 0) -> None:
+        self.world = world
+        rng = np.random.default_rng(seed + 7919)
+        self.noise = [_noise_texture(rng) for _ in _OCTAVES_M]
+        self.solids = split_solids(world.obstacles)
+        boxes = [_solid_box(solid) for solid in self.solids]
+        self.corners = np.array(
+            [np.vstack([np.c_[fp, np.zeros(4)], np.c_[fp, np.full(4, h)]]) for fp, h in boxes]
+        ).reshape(-1, 8, 3) if boxes else np.zeros((0, 8, 3))
+        # zone raster at 0.1 m: index into ZONE_ORDER
+        b = world.bounds
+        self.zone_res = 0.1
+        self.zone_origin = (b.xmin, b.ymin)
+        nx = int(math.ceil((b.xmax - b.xmin) / self.zone_res)) + 1
+        ny = int(math.ceil((b.ymax - b.ymin) / self.zone_res)) + 1
+        self.zone_order = ("grass", "dirt", "mud")
+        raster = np.zeros((ny, nx), np.uint8)
+        for zone in world.zones:
+            pts = np.array(
+                [[(x - b.xmin) / self.zone_res, (y - b.ymin) / self.zone_res] for x, y in zone.polygon], np.int32
+            )
+            cv2.fillPoly(raster, [pts], self.zone_order.index(zone.kind))
+        self.zone_raster = raster
+        self.zone_colour = np.array([GROUND_COLOURS[k] for k in self.zone_order], np.float32)
+        self.zone_contrast = np.array([TEXTURE_CONTRAST[k] for k in self.zone_order], np.float32)
+        self.zone_label = np.array([LABELS[k] for k in self.zone_order], np.uint8)
+
+    def texture(self, u: np.ndarray, v: np.ndarray, phase: float = 0.0) -> np.ndarray:
+        """Multi-octave noise in about [-1, 1] at surface coordinates (u, v) metres."""
+        n = u.size
+        # remap wants 2-D maps of fewer than 32767 rows: fold the samples into rows of 512
+        rows = -(-n // 512)
+        u = u.reshape(-1).astype(np.float32, copy=False)
+        v = v.reshape(-1).astype(np.float32, copy=False)
+        if rows * 512 != n:
+            u = np.pad(u, (0, rows * 512 - n))
+            v = np.pad(v, (0, rows * 512 - n))
+        u, v = u.reshape(rows, 512), v.reshape(rows, 512)
+        total = np.zeros((rows, 512), np.float32)
+        for octave, (size, tex) in enumerate(zip(_OCTAVES_M, self.noise, strict=True)):
+            mu = (u + np.float32(phase * (octave + 1))) * np.float32(1 / size)
+            mv = (v - np.float32(phase * 0.7)) * np.float32(1 / size)
+            sampled = cv2.remap(tex, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
+            total += sampled * np.float32(0.6 * 0.55 ** octave)
+        return total.reshape(-1)[:n]
+
+
+def camera_rotation(robot_yaw: float, mount_yaw: float, pitch_down: float) -> np.ndarray:
+    """Rotation taking optical-frame vectors into the map frame."""
+    return rot_z(robot_yaw) @ rot_z(mount_yaw) @ rot_y(pitch_down) @ OPTICAL_IN_BODY
+
+
+class Camera:
+    """One rectified pinhole camera's rays, prepared once."""
+
+    def __init__(self, intrinsics: Intrinsics) -> None:
+        self.k = intrinsics
+        u, v = np.meshgrid(np.arange(intrinsics.width, dtype=float), np.arange(intrinsics.height, dtype=float))
+        rays = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fx, np.ones_like(u)], -1)
+        norm = np.linalg.norm(rays, axis=-1, keepdims=True)
+        self.rays = (rays / norm).reshape(-1, 3)  # unit rays, optical frame
+        self.depth_per_t = (1.0 / norm).reshape(-1)  # optical z of a unit ray
+        self.row_fraction = (v / max(1, intrinsics.height - 1)).reshape(-1).astype(np.float32)
+        self.rays = self.rays.astype(np.float32)
+        self._ground_cache: dict = {}
+        self._noise_pool: np.ndarray | None = None
+
+    def ground_geometry(self, rotation_z_row: np.ndarray, height: float):
+        """Ray length to the ground, ground mask and sky colours.
+
+        They depend only on the camera's height and on how its rays tilt (the
+        bottom row of its rotation), not on where the robot is or which way it
+        faces, so they are computed once per mount and cached.
+        """
+        key = (np.round(rotation_z_row, 9).tobytes(), round(float(height), 9))
+        cached = self._ground_cache.get(key)
+        if cached is None:
+            dz = self.rays.astype(np.float64) @ rotation_z_row
+            horizontal = np.sqrt(np.maximum(0.0, 1.0 - dz * dz))
+            with np.errstate(divide="ignore"):
+                t = -height / np.minimum(dz, -1e-9)
+            ground = (dz < -1e-6) & (t * horizontal < MAX_RANGE_M)
+            t[~ground] = np.inf
+            frac = self.row_fraction[~ground][:, None]
+            sky = (SKY_TOP * (1 - frac) + SKY_HORIZON * frac).astype(np.float32)
+            cached = (t, ground, sky)
+            if len(self._ground_cache) > 16:
+                self._ground_cache.clear()
+            self._ground_cache[key] = cached
+        return cached
+
+    def pixel_noise(self, rng: np.random.Generator, sigma: float) -> np.ndarray:
+        """Sensor noise for one image: a random window of a pre-drawn pool."""
+        size = self.k.width * self.k.height * 3
+        if self._noise_pool is None:
+            self._noise_pool = rng.standard_normal(size * 4, dtype=np.float32)
+        offset = int(rng.integers(0, size * 3))
+        return (self._noise_pool[offset:offset + size] * sigma).reshape(-1, 3)
+
+    def project(self, points_map: np.ndarray, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+        """Pixel coordinates (u, v, z) of map points."""
+        local = (points_map - position) @ rotation  # rotation.T applied to row vectors
+        z = local[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = self.k.fx * local[:, 0] / z + self.k.cx
+            v = self.k.fx * local[:, 1] / z + self.k.cy
+        return np.stack([u, v, z], -1)
+
+
+def _solid_box(solid) -> tuple[np.ndarray, float]:
+    """Footprint box corners (4×2) and height of a solid."""
+    if isinstance(solid, Tree | Bush):
+        r = solid.radius
+        xs, ys, h = (solid.x - r, solid.x + r), (solid.y - r, solid.y + r), solid.height
+    elif isinstance(solid, Log):
+        r = solid.radius
+        xs = (min(solid.start[0], solid.end[0]) - r, max(solid.start[0], solid.end[0]) + r)
+        ys = (min(solid.start[1], solid.end[1]) - r, max(solid.start[1], solid.end[1]) + r)
+        h = 2 * r
+    else:
+        poly = np.array(solid.polygon)
+        xs, ys, h = (poly[:, 0].min(), poly[:, 0].max()), (poly[:, 1].min(), poly[:, 1].max()), solid.height
+    return np.array([[xs[0], ys[0]], [xs[1], ys[0]], [xs[1], ys[1]], [xs[0], ys[1]]]), h
+
+
+def _intersect_cylinder(o, d, solid):
+    """Ray vs upright cylinder (side and top). Returns t, normal, (u, v) surface coords."""
+    ox, oy = o[0] - solid.x, o[1] - solid.y
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    a = dx * dx + dy * dy
+    b = 2 * (ox * dx + oy * dy)
+    c = ox * ox + oy * oy - solid.radius ** 2
+    disc = b * b - 4 * a * c
+    t = np.full(len(d), np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_side = (-b - np.sqrt(disc)) / (2 * a)
+    z = o[2] + t_side * dz
+    side = (disc > 0) & (t_side > 0) & (z >= 0) & (z <= solid.height)
+    t[side] = t_side[side]
+    if o[2] > solid.height:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_top = (solid.height - o[2]) / dz
+        hx, hy = ox + t_top * dx, oy + t_top * dy
+        top = (dz < 0) & (hx * hx + hy * hy <= solid.radius ** 2) & (t_top < t)
+        t[top] = t_top[top]
+    else:
+        top = np.zeros(len(d), bool)
+    px, py, pz = ox + t * dx, oy + t * dy, o[2] + t * dz
+    normal = np.stack([px / solid.radius, py / solid.radius, np.zeros_like(px)], -1)
+    normal[top] = (0, 0, 1)
+    angle = np.arctan2(py, px)
+    su = np.where(top, px, angle * solid.radius)
+    sv = np.where(top, py, pz)
+    return t, normal, su, sv
+
+
+def _intersect_capsule(o, d, solid):
+    """Ray vs capsule lying on the ground (Quilez's formula), unit rays."""
+    a3 = np.array([solid.start[0], solid.start[1], solid.radius])
+    b3 = np.array([solid.end[0], solid.end[1], solid.radius])
+    r = solid.radius
+    ba = b3 - a3
+    oa = o - a3
+    baba = ba @ ba
+    bard = d @ ba
+    baoa = oa @ ba
+    rdoa = d @ oa
+    oaoa = oa @ oa
+    qa = baba - bard * bard
+    qb = baba * rdoa - baoa * bard
+    qc = baba * oaoa - baoa * baoa - r * r * baba
+    h = qb * qb - qa * qc
+    t = np.full(len(d), np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_body = (-qb - np.sqrt(h)) / qa
+    y = baoa + t_body * bard
+    body = (h >= 0) & (t_body > 0) & (y > 0) & (y < baba)
+    t[body] = t_body[body]
+    for end, select in ((a3, ~body & (y <= 0)), (b3, ~body & (y >= baba))):
+        oc = o - end
+        cb = d @ oc
+        cc = oc @ oc - r * r
+        ch = cb * cb - cc
+        with np.errstate(invalid="ignore"):
+            t_cap = -cb - np.sqrt(ch)
+        cap = select & (h >= 0) & (ch > 0) & (t_cap > 0)
+        t[cap] = t_cap[cap]
+    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
+    along = np.clip(((p - a3) @ ba) / baba, 0.0, 1.0)
+    axis_point = a3 + along[:, None] * ba
+    radial = p - axis_point
+    with np.errstate(invalid="ignore"):
+        normal = radial / r
+    side = np.cross(ba / math.sqrt(baba), [0, 0, 1.0])
+    angle = np.arctan2(radial[:, 2], radial @ side)
+    return t, normal, along * math.sqrt(baba), angle * r
+
+
+def _intersect_prism(o, d, solid):
+    """Ray vs upright polygonal prism (sides and top)."""
+    poly = np.array(solid.polygon, dtype=np.float64)
+    n = len(poly)
+    t = np.full(len(d), np.inf)
+    su = np.zeros(len(d))
+    sv = np.zeros(len(d))
+    normal = np.zeros((len(d), 3))
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    perimeter = 0.0
+    for i in range(n):
+        p0, p1 = poly[i], poly[(i + 1) % n]
+        e = p1 - p0
+        length = math.hypot(*e)
+        denom = dx * e[1] - dy * e[0]
+        w = p0 - o[:2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            te = (w[0] * e[1] - w[1] * e[0]) / denom
+            s = (w[0] * dy - w[1] * dx) / denom
+        z = o[2] + te * dz
+        hit = (te > 0) & (s >= 0) & (s <= 1) & (z >= 0) & (z <= solid.height) & (te < t)
+        t[hit] = te[hit]
+        su[hit] = perimeter + s[hit] * length
+        sv[hit] = z[hit]
+        outward = np.array([e[1], -e[0], 0.0]) / length
+        normal[hit] = outward if (outward[:2] @ (poly.mean(0) - p0)) < 0 else -outward
+        perimeter += length
+    if o[2] > solid.height:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_top = (solid.height - o[2]) / dz
+        hx, hy = o[0] + t_top * dx, o[1] + t_top * dy
+        inside = np.zeros(len(d), bool)
+        for i in range(n):
+            (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                crosses = ((y1 > hy) != (y2 > hy)) & (hx < x1 + (hy - y1) * (x2 - x1) / (y2 - y1))
+            inside ^= crosses
+        top = (dz < 0) & inside & (t_top < t)
+        t[top] = t_top[top]
+        su[top], sv[top] = hx[top], hy[top]
+        normal[top] = (0, 0, 1)
+    return t, normal, su, sv
+
+
+def _intersect(o, d, solid):
+    if isinstance(solid, Tree | Bush):
+        return _intersect_cylinder(o, d, solid)
+    if isinstance(solid, Log):
+        return _intersect_capsule(o, d, solid)
+    return _intersect_prism(o, d, solid)
+
+
+@dataclass
+class Frame:
+    rgb: np.ndarray  # H×W×3 uint8
+    depth: np.ndarray  # H×W float32, metres along the optical axis, NaN for sky
+    label: np.ndarray  # H×W uint8, LABELS
+
+
+_NEAR = 0.05
+_BOX_EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
+
+
+def screen_box(camera: Camera, corners: np.ndarray, position: np.ndarray, rotation: np.ndarray):
+    """Pixel box (u0, u1, v0, v1) covering a 3-D box, clipped at the near plane; None if unseen."""
+    k = camera.k
+    local = (corners - position) @ rotation
+    front = local[:, 2] > _NEAR
+    if not front.any():
+        return None
+    points = [local[front]]
+    if not front.all():
+        for a, b in _BOX_EDGES:
+            if front[a] != front[b]:
+                f = (_NEAR - local[a, 2]) / (local[b, 2] - local[a, 2])
+                points.append((local[a] + f * (local[b] - local[a]))[None, :])
+    pts = np.vstack(points)
+    u = k.fx * pts[:, 0] / pts[:, 2] + k.cx
+    v = k.fx * pts[:, 1] / pts[:, 2] + k.cy
+    u0, u1 = int(max(0, math.floor(u.min()))), int(min(k.width - 1, math.ceil(u.max())))
+    v0, v1 = int(max(0, math.floor(v.min()))), int(min(k.height - 1, math.ceil(v.max())))
+    if u0 > u1 or v0 > v1:
+        return None
+    return u0, u1, v0, v1
+
+
+def split_solids(solids, max_length: float = 3.0) -> list:
+    """Long logs as chains of short capsules: the same surface, tighter screen boxes."""
+    out = []
+    for solid in solids:
+        if isinstance(solid, Log):
+            (x0, y0), (x1, y1) = solid.start, solid.end
+            pieces = max(1, int(math.ceil(math.hypot(x1 - x0, y1 - y0) / max_length)))
+            for i in range(pieces):
+                a, b = i / pieces, (i + 1) / pieces
+                out.append(Log((x0 + a * (x1 - x0), y0 + a * (y1 - y0)), (x0 + b * (x1 - x0), y0 + b * (y1 - y0)),
+                               solid.radius))
+        else:
+            out.append(solid)
+    return out
+
+
+def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndarray,
+           rng: np.random.Generator | None = None, noise_sigma: float = 0.0) -> Frame:
+    """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
+    k = camera.k
+    d = camera.rays @ rotation.T.astype(np.float32)  # unit rays in the map frame
+    t, ground, sky_colour = camera.ground_geometry(rotation[2], position[2])
+    t = t.copy()
+
+    # ground plane below the horizon (within range), sky above
+    tg = np.where(ground, t, 0.0).astype(np.float32)
+    gx = position[0] + tg * d[:, 0]
+    gy = position[1] + tg * d[:, 1]
+    zx = np.clip(((gx - scene.zone_origin[0]) * (1 / scene.zone_res)).astype(np.int32), 0,
+                 scene.zone_raster.shape[1] - 1)
+    zy = np.clip(((gy - scene.zone_origin[1]) * (1 / scene.zone_res)).astype(np.int32), 0,
+                 scene.zone_raster.shape[0] - 1)
+    zone = scene.zone_raster[zy, zx]
+    shade = 1.0 + scene.zone_contrast[zone] * scene.texture(gx, gy)
+    colour = np.take(scene.zone_colour, zone, axis=0) * shade[:, None]
+    colour[~ground] = sky_colour
+    label = scene.zone_label[zone]
+    label[~ground] = LABELS["sky"]
+
+    # solids, each only over its screen-space box
+    if len(scene.solids):
+        local = (scene.corners - position) @ rotation  # S×8×3 in the optical frame
+        near = np.hypot(scene.corners[..., 0] - position[0], scene.corners[..., 1] - position[1]).min(axis=1)
+        in_front = local[..., 2] > _NEAR
+        with np.errstate(divide="ignore", invalid="ignore"):
+            us = k.fx * local[..., 0] / local[..., 2] + k.cx
+            vs = k.fx * local[..., 1] / local[..., 2] + k.cy
+    for index, solid in enumerate(scene.solids):
+        if near[index] > MAX_RANGE_M or not in_front[index].any():
+            continue
+        if in_front[index].all():
+            u0, u1 = int(max(0, math.floor(us[index].min()))), int(min(k.width - 1, math.ceil(us[index].max())))
+            v0, v1 = int(max(0, math.floor(vs[index].min()))), int(min(k.height - 1, math.ceil(vs[index].max())))
+            if u0 > u1 or v0 > v1:
+                continue
+        else:
+            box = screen_box(camera, scene.corners[index], position, rotation)
+            if box is None:
+                continue
+            u0, u1, v0, v1 = box
+        idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
+        ts, normal, su, sv = _intersect(position, d[idx], solid)
+        closer = ts < t[idx]
+        if not np.any(closer):
+            continue
+        hit = idx[closer]
+        t[hit] = ts[closer]
+        kind = solid.kind
+        light = 0.55 + 0.45 * np.clip(normal[closer] @ SUN, 0.0, 1.0)
+        tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su[closer], sv[closer], phase=index * 1.37)
+        colour[hit] = np.array(OBSTACLE_COLOURS[kind], np.float32) * (light * tex)[:, None]
+        label[hit] = LABELS[kind]
+
+    if rng is not None and noise_sigma > 0:
+        colour += camera.pixel_noise(rng, noise_sigma)
+    np.clip(colour, 0, 255, out=colour)
+    rgb = colour.astype(np.uint8).reshape(k.height, k.width, 3)
+    depth = (t * camera.depth_per_t).astype(np.float32)
+    depth[~np.isfinite(depth)] = np.nan
+    return Frame(rgb, depth.reshape(k.height, k.width), label.reshape(k.height, k.width))

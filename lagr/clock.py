@@ -55,6 +55,20 @@ class Clock:
         """Block until the clock has a time (immediate for wall time)."""
         return True
 
+    # Lock-step bookkeeping: a rate loop is "idle" while it waits for a time
+    # still ahead; a participant acks a tick once all its loops are idle.
+    def _loop_register(self) -> int:
+        return 0
+
+    def _loop_waiting(self, loop: int, target: float) -> None:
+        pass
+
+    def _loop_busy(self, loop: int) -> None:
+        pass
+
+    def _loop_unregister(self, loop: int) -> None:
+        pass
+
     def every(self, hz: float, stop: threading.Event) -> Iterator[float]:
         """Yield the time at ``hz`` in this clock until ``stop`` is set.
 
@@ -66,22 +80,26 @@ class Clock:
         period = 1.0 / hz
         if not self.wait_started(stop):
             return
-        next_t = self.now()
-        while not stop.is_set():
-            epoch = self.epoch
-            if not self.wait_until(next_t, stop):
-                if stop.is_set():
-                    return
-                next_t = self.now()  # jumped back: start over from the new time
-                continue
-            if self.epoch != epoch:
-                next_t = self.now()
-                continue
-            now = self.now()
-            yield now
-            next_t += period
-            if now - next_t > period:
-                next_t = now + period
+        loop = self._loop_register()
+        try:
+            next_t = self.now()
+            while not stop.is_set():
+                epoch = self.epoch
+                self._loop_waiting(loop, next_t)
+                reached = self.wait_until(next_t, stop)
+                self._loop_busy(loop)
+                if not reached or self.epoch != epoch:
+                    if stop.is_set():
+                        return
+                    next_t = self.now()  # jumped back: start over from the new time
+                    continue
+                now = self.now()
+                yield now
+                next_t += period
+                if now - next_t > period:
+                    next_t = now + period
+        finally:
+            self._loop_unregister(loop)
 
     def close(self) -> None:
         pass
@@ -116,6 +134,13 @@ class SimClock(Clock):
         self.malformed = 0
         self.samples = 0
         self._subscriber = None
+        self._time_ns = 0
+        self._loops: dict[int, float | None] = {}
+        self._next_loop = 1
+        self._ack: Callable[[int], None] | None = None
+        self._ack_thread: threading.Thread | None = None
+        self._closed = False
+        self.acks = 0
 
     def attach(self, session, key: str) -> None:
         self._subscriber = session.declare_subscriber(key, self._on_sample)
@@ -128,12 +153,13 @@ class SimClock(Clock):
         except messages.DecodeError:
             self.malformed += 1
             return
-        self.feed(messages.seconds(msg.clock))
+        self.feed(messages.seconds(msg.clock), msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
-    def feed(self, t: float) -> None:
+    def feed(self, t: float, stamp_ns: int | None = None) -> None:
         jumped_from = None
         with self._cond:
             self.samples += 1
+            self._time_ns = int(round(t * 1e9)) if stamp_ns is None else stamp_ns
             if self._time is not None and t < self._time - _JUMP_TOLERANCE_S:
                 jumped_from = self._time
                 self.epoch += 1
@@ -167,7 +193,61 @@ class SimClock(Clock):
                 self._cond.wait(_POLL_S)
             return self.epoch == epoch
 
+    # --- lock-step participation ------------------------------------------------
+
+    def enable_lockstep(self, ack: Callable[[int], None]) -> None:
+        """Call ``ack(tick_ns)`` once per clock tick, when every rate loop is idle."""
+        self._ack = ack
+        self._ack_thread = threading.Thread(target=self._ack_loop, name="lockstep-ack", daemon=True)
+        self._ack_thread.start()
+
+    def _loop_register(self) -> int:
+        with self._cond:
+            loop = self._next_loop
+            self._next_loop += 1
+            self._loops[loop] = None
+            return loop
+
+    def _loop_waiting(self, loop: int, target: float) -> None:
+        with self._cond:
+            self._loops[loop] = target
+            self._cond.notify_all()
+
+    def _loop_busy(self, loop: int) -> None:
+        with self._cond:
+            self._loops[loop] = None
+
+    def _loop_unregister(self, loop: int) -> None:
+        with self._cond:
+            self._loops.pop(loop, None)
+            self._cond.notify_all()
+
+    def _idle(self) -> bool:
+        now = self._time
+        return all(target is not None and target > now for target in self._loops.values())
+
+    def _ack_loop(self) -> None:
+        acked: int | None = None
+        while True:
+            with self._cond:
+                while not self._closed and (self._time is None or self._time_ns == acked or not self._idle()):
+                    self._cond.wait(_POLL_S)
+                if self._closed:
+                    return
+                tick = self._time_ns
+            try:
+                self._ack(tick)
+                self.acks += 1
+            except Exception:  # a closing session must not kill the thread noisily
+                pass
+            acked = tick
+
     def close(self) -> None:
+        with self._cond:
+            self._closed = True
+            self._cond.notify_all()
+        if self._ack_thread is not None:
+            self._ack_thread.join(timeout=1.0)
         if self._subscriber is not None:
             self._subscriber.undeclare()
             self._subscriber = None

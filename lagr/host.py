@@ -77,6 +77,7 @@ class Host:
     name = "host"
     description = ""
     default_mode = "client"
+    clock_source = False  # the simulator publishes the clock rather than following it
 
     def __init__(self, args: argparse.Namespace) -> None:
         self.args = args
@@ -172,11 +173,25 @@ class Host:
             self.clock = clock
         self.clock.on_jump(self.on_clock_jump)
         self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
+        if getattr(self.args, "lockstep_participant", False) and not self.clock_source:
+            self._join_lockstep()
         self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
         self.setup()
         self._status_thread = threading.Thread(target=self._status_loop, name=f"{self.name}-status", daemon=True)
         self._status_thread.start()
         self.log.info("started (ns=%s, clock=%s)", self.keys.ns, self.args.clock)
+
+    def _join_lockstep(self) -> None:
+        if not isinstance(self.clock, SimClock):
+            raise HostError("--lockstep needs --clock sim")
+        done = self.publisher(self.keys.lockstep_done(self.name), "lagr_msgs/msg/LockstepTick")
+        tick_type = "lagr_msgs/msg/LockstepTick"
+
+        def ack(tick_ns: int) -> None:
+            done.put(messages.default(tick_type, host=self.name, tick=tick_ns))
+
+        self.clock.enable_lockstep(ack)
+        self._declared.append(self.session.liveliness().declare_token(self.keys.lockstep_member(self.name)))
 
     def status_message(self) -> Any:
         with self._counter_lock:
@@ -272,6 +287,12 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
         help="time source: wall time, or the simulator's <ns>/clock (default: $LAGR_CLOCK or wall)",
     )
     parser.add_argument("--log-level", default=os.environ.get("LAGR_LOG", "INFO"), help="logging level (default INFO)")
+    parser.add_argument(
+        "--lockstep",
+        dest="lockstep_participant",
+        action="store_true",
+        help="take part in the simulator's lock-step (needs --clock sim): sim time waits for this host",
+    )
     add_session_arguments(parser, default_mode)
 
 

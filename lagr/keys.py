@@ -55,9 +55,6 @@ class Keys:
     def clock(self) -> str:
         return f"{self.ns}/clock"
 
-    def lockstep_join(self) -> str:
-        return f"{self.ns}/lockstep/join"
-
     def lockstep_done(self, host: str) -> str:
         return f"{self.ns}/lockstep/done/{host}"
 
@@ -70,6 +67,21 @@ class Keys:
 
     def truth(self, what: str) -> str:
         return f"{self.ns}/sim/truth/{what}"
+
+    def sim_control(self) -> str:
+        return f"{self.ns}/sim/control"
+
+    def lockstep_member(self, host: str) -> str:
+        return f"{self.ns}/lockstep/member/{host}"
+
+    def lockstep_member_all(self) -> str:
+        return f"{self.ns}/lockstep/member/**"
+
+    def host_from_member(self, key: str) -> str:
+        return key.removeprefix(f"{self.ns}/lockstep/member/")
+
+    def host_from_done(self, key: str) -> str:
+        return key.removeprefix(f"{self.ns}/lockstep/done/")
 
     def truth_all(self) -> str:
         return f"{self.ns}/sim/truth/**"

@@ -1,22 +1,235 @@
-"""The simulator host process (``python -m sim_bridge``).
+"""The simulator host process (``python -m sim_bridge``): the vehicle itself.
 
-Foundation stage: the process runs the shared host lifecycle (session,
-liveliness, status). The vehicle model, cameras, CAN side and clock come
-with the simulator issue.
+Each tick (10 ms of sim time) it steps the pymunk physics at the physics rate,
+exchanges CAN frames with the low-level host exactly as the real vehicle
+would (``can.Bus(interface="zenoh")``), renders the stereo pairs when due,
+publishes ground truth for evaluation, and only then publishes the clock for
+that tick. Free-running (``--rtf X``) it paces sim time at X × wall time;
+in lock-step (``--lockstep``) it waits after every tick until all
+participating hosts have answered it (see ``sim_bridge.lockstep``).
 """
 
 from __future__ import annotations
 
+import argparse
+import math
+import time
 from collections.abc import Sequence
 
-from lagr.host import Host
+import numpy as np
+
+from lagr import images, messages
+from lagr.can_zenoh import ZenohBus
+from lagr.clock import SimClock
+from lagr.host import Host, HostError
+from lagr.keys import PAIRS
+from sim_bridge.cameras import CameraRig, RigParams
+from sim_bridge.lockstep import LockstepCoordinator
+from sim_bridge.markers import world_markers
+from sim_bridge.render import Scene
+from sim_bridge.sensors import Sensors
+from sim_bridge.vehicle import Vehicle
+from sim_bridge.vehicle_can import VehicleCanSide
+from sim_bridge.world import WorldError, load_world
+
+TICK_S = 0.01
+
+
+def camera_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"camera size must be WxH, e.g. 320x240, got {text!r}") from None
+    if not (64 <= w <= 640 and 48 <= h <= 480):
+        raise argparse.ArgumentTypeError(f"camera size {w}x{h} is outside 64x48 .. 640x480")
+    return w, h
+
+
+def positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
 
 
 class SimBridge(Host):
-    """The vehicle and its world, standing in for the LAGR robot."""
+    """The LAGR vehicle in a pymunk world: physics, cameras, CAN side, clock."""
 
     name = "sim"
+    clock_source = True
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        group = parser.add_argument_group("simulation")
+        group.add_argument("--world", default="cul_de_sac", help="shipped world name or path to a world YAML")
+        group.add_argument("--rtf", type=positive, default=1.0, help="free-run at this real-time factor (default 1)")
+        group.add_argument("--seed", type=int, default=0, help="seed of sensor and image noise (default 0)")
+        group.add_argument("--camera-size", type=camera_size, default=(320, 240), metavar="WxH",
+                           help="image size per camera, up to 640x480 (default 320x240)")
+        group.add_argument("--camera-hz", type=positive, default=4.0, help="stereo pair rate per pair (default 4)")
+        group.add_argument("--no-cameras", action="store_true", help="do not render (physics and CAN only)")
+        group.add_argument("--physics-hz", type=positive, default=200.0, help="physics step rate (default 200)")
+        group.add_argument("--can-channel", default="vehicle", help="CAN channel on the zenoh bus (default vehicle)")
+        group.add_argument("--duration", type=positive, default=None, metavar="S", help="stop after S sim seconds")
+        group.add_argument("--expect", action="append", default=[], metavar="HOST",
+                           help="in lock-step, wait for this participant before the first tick (repeatable)")
+        group.add_argument("--expect-timeout", type=positive, default=60.0, metavar="S",
+                           help="how long to wait for --expect hosts (default 60)")
+        group.add_argument("--drop-after", type=positive, default=10.0, metavar="S",
+                           help="in lock-step, drop a participant silent for S wall seconds (default 10)")
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        super().__init__(args)
+        try:
+            self.world = load_world(args.world)
+        except WorldError as exc:
+            raise HostError(str(exc)) from None
+        self.lockstep = bool(args.lockstep_participant)
+        self.sim_clock = SimClock()
+        self.clock = self.sim_clock
+        self.sim_time = 0.0
+        self.ticks = 0
+        self.rtf_measured = 0.0
+
+    def setup(self) -> None:
+        args = self.args
+        self.rng = np.random.default_rng(args.seed)
+        self.vehicle = Vehicle(self.world)
+        self.sensors = Sensors(self.world, self.vehicle, self.rng)
+        self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
+        self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors)
+        width, height = args.camera_size
+        self.rig = CameraRig(RigParams(width=width, height=height))
+        self.scene = None if args.no_cameras else Scene(self.world, args.seed)
+        self.camera_due = {pair: i * 0.5 / args.camera_hz for i, pair in enumerate(PAIRS)}
+        self.pub_clock = self.publisher(self.keys.clock(), "rosgraph_msgs/msg/Clock")
+        self.pub_stereo = {p: self.publisher(self.keys.stereo(p), "lagr_msgs/msg/StereoPair") for p in PAIRS}
+        self.pub_depth = {p: self.publisher(self.keys.truth(f"{p}/depth"), "sensor_msgs/msg/Image") for p in PAIRS}
+        self.pub_label = {p: self.publisher(self.keys.truth(f"{p}/label"), "sensor_msgs/msg/Image") for p in PAIRS}
+        self.pub_truth = self.publisher(self.keys.truth("state"), "lagr_msgs/msg/SimTruth")
+        self.pub_markers = self.publisher(self.keys.truth("markers"), "visualization_msgs/msg/MarkerArray")
+        self.subscribe(self.keys.sim_control(), "lagr_msgs/msg/SimControl", self._on_control)
+        self.coordinator = (
+            LockstepCoordinator(self.session, self.keys, drop_after_s=args.drop_after) if self.lockstep else None
+        )
+        self.log.info("world %s (%d obstacles), %s, seed %d", self.world.name, len(self.world.obstacles),
+                      "lock-step" if self.lockstep else f"free-running at {args.rtf:g}x", args.seed)
+
+    def _on_control(self, msg) -> None:
+        if not all(math.isfinite(v) for v in (msg.rc_left_speed, msg.rc_right_speed)):
+            self.count("dropped")
+            return
+        self.can_side.estop = bool(msg.estop)
+        self.can_side.rc_active = bool(msg.rc_active)
+        self.can_side.rc_speeds = (float(msg.rc_left_speed), float(msg.rc_right_speed))
+
+    # --- one tick -----------------------------------------------------------------
+
+    def _physics(self, until: float) -> None:
+        dt = 1.0 / self.args.physics_hz
+        while self.vehicle.time + dt / 2 < until:
+            self.can_side.poll(self.vehicle.time)
+            self.can_side.apply(self.vehicle.time)
+            self.vehicle.step(dt)
+
+    def _cameras(self, t: float) -> None:
+        if self.scene is None:
+            return
+        for pair in PAIRS:
+            if t + 1e-9 < self.camera_due[pair]:
+                continue
+            self.camera_due[pair] += 1.0 / self.args.camera_hz
+            left, right = self.rig.render_pair(self.scene, self.vehicle.pose, pair, self.rng)
+            msg = images.stereo_pair_msg(t, pair, left.rgb, right.rgb, self.rig.intrinsics.fx,
+                                         self.rig.params.baseline_m, self.rig.left_in_base(pair))
+            self.pub_stereo[pair].put(msg)
+            frame = f"{pair}_left_optical"
+            self.pub_depth[pair].put(images.image_msg(left.depth, t, frame, "32FC1"))
+            self.pub_label[pair].put(images.image_msg(left.label, t, frame, "mono8"))
+
+    def _truth(self, t: float) -> None:
+        v = self.vehicle
+        x, y, yaw = v.pose
+        speed, _ = v.velocity_body()
+        self.pub_truth.put(messages.default(
+            "lagr_msgs/msg/SimTruth",
+            header=messages.header(t, "map"), x=x, y=y, yaw=yaw, v=speed, omega=v.yaw_rate,
+            in_contact=v.in_contact, bumper=v.bumper, collisions=v.collisions,
+            contact_x=np.array([p[0] for p in v.contact_points], float),
+            contact_y=np.array([p[1] for p in v.contact_points], float),
+            left_wheel_speed=v.left.speed, right_wheel_speed=v.right.speed,
+            left_current=v.left.current(v.params), right_current=v.right.current(v.params),
+            ground=v.ground_kind(), watchdog_fault=self.can_side.watchdog_fault, real_time_factor=self.rtf_measured,
+        ))
+
+    def tick(self) -> None:
+        self.ticks += 1
+        t = self.ticks * TICK_S
+        self._physics(t)
+        self.can_side.send_due(t)
+        self._cameras(t)
+        if self.ticks % 2 == 0:
+            self._truth(t)
+        if self.ticks % 500 == 1:
+            self.pub_markers.put(world_markers(self.world, t))
+        stamp = messages.time_msg(t)
+        self.pub_clock.put(messages.default("rosgraph_msgs/msg/Clock", clock=stamp))
+        self.sim_time = t
+        self.sim_clock.feed(t)
+        if self.coordinator is not None:
+            self.coordinator.wait_tick(stamp.sec * 1_000_000_000 + stamp.nanosec, self.stop_event)
+
+    def run(self) -> None:
+        if self.coordinator is not None and self.args.expect:
+            self.log.info("lock-step: waiting for %s", ", ".join(self.args.expect))
+            missing = self.coordinator.wait_for_members(set(self.args.expect), self.stop_event,
+                                                        self.args.expect_timeout)
+            if missing:
+                self.log.warning("lock-step: starting without %s (not there after %.0f s)", ", ".join(sorted(missing)),
+                                 self.args.expect_timeout)
+        wall_start = time.monotonic()
+        window = (wall_start, 0.0)
+        while not self.stop_event.is_set():
+            self.tick()
+            now = time.monotonic()
+            if now - window[0] >= 1.0:
+                self.rtf_measured = (self.sim_time - window[1]) / (now - window[0])
+                window = (now, self.sim_time)
+            if self.args.duration is not None and self.sim_time >= self.args.duration - 1e-9:
+                self.log.info("reached --duration %.1f s of sim time", self.args.duration)
+                break
+            if self.coordinator is None:
+                delay = wall_start + self.sim_time / self.args.rtf - time.monotonic()
+                if delay > 0 and self.stop_event.wait(delay):
+                    break
+
+    def status_values(self) -> dict[str, str]:
+        values = {
+            "sim_time_s": f"{self.sim_time:.2f}",
+            "real_time_factor": f"{self.rtf_measured:.2f}",
+            "collisions": str(self.vehicle.collisions) if hasattr(self, "vehicle") else "0",
+            "can_sent": str(getattr(getattr(self, "can_side", None), "sent", 0)),
+            "can_commands": str(getattr(getattr(self, "can_side", None), "commands", 0)),
+        }
+        side = getattr(self, "can_side", None)
+        if side is not None:
+            values.update({f"can_rejected_{k}": str(v) for k, v in side.rejected.items()})
+            values["watchdog_fault"] = str(side.watchdog_fault)
+        if getattr(self, "coordinator", None) is not None:
+            values["lockstep_members"] = ",".join(sorted(self.coordinator.active()))
+            values["lockstep_dropped"] = ",".join(sorted(self.coordinator.dropped))
+        return values
+
+    def teardown(self) -> None:
+        if getattr(self, "coordinator", None) is not None:
+            self.coordinator.close()
+        if getattr(self, "bus", None) is not None:
+            self.bus.shutdown()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     return SimBridge.main(argv)
+

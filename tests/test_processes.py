@@ -117,8 +117,8 @@ def test_host_stops_on_sigterm_within_2s_and_drops_its_token(router, client, hos
     child.proc.send_signal(signal.SIGTERM)
     code = child.proc.wait(timeout=5)
     elapsed = time.monotonic() - start
-    assert code == 0
-    assert elapsed < 2.0, f"took {elapsed:.2f} s to stop"
+    assert code == 0, child.text()
+    assert elapsed < 2.0, f"took {elapsed:.2f} s to stop:\n{child.text()}"
     inbox.wait_for(lambda items: zenoh.SampleKind.DELETE in items, timeout=5)
     assert not [pid for pid in children if _alive(pid)], "left child processes behind"
     assert "stopped" in child.text()

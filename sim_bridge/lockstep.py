@@ -1,0 +1,110 @@
+"""The simulator's side of lock-step: sim time advances one tick only once
+every participating host has finished the previous one.
+
+Hosts announce participation with a liveliness token under
+``<ns>/lockstep/member/<host>`` and answer each clock tick on
+``<ns>/lockstep/done/<host>`` with the tick's stamp in nanoseconds. A host
+whose token disappears (it stopped or crashed) is dropped at once; one that
+stays but stops answering is named in a warning after ``warn_after_s`` and
+dropped after ``drop_after_s`` of wall time, so the simulation never hangs
+silently. A dropped host that answers again is taken back.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+
+import zenoh
+
+from lagr import messages
+from lagr.keys import Keys
+
+log = logging.getLogger("sim")
+
+
+class LockstepCoordinator:
+    def __init__(self, session: zenoh.Session, keys: Keys, warn_after_s: float = 2.0, drop_after_s: float = 10.0):
+        self.keys = keys
+        self.warn_after_s = warn_after_s
+        self.drop_after_s = drop_after_s
+        self._cond = threading.Condition()
+        self.members: set[str] = set()
+        self.dropped: set[str] = set()
+        self._done: dict[str, int] = {}
+        self.malformed = 0
+        self.waited_s = 0.0
+        self._liveliness = session.liveliness().declare_subscriber(
+            keys.lockstep_member_all(), self._on_member, history=True
+        )
+        self._acks = session.declare_subscriber(keys.lockstep_done_all(), self._on_done)
+
+    def _on_member(self, sample: zenoh.Sample) -> None:
+        host = self.keys.host_from_member(str(sample.key_expr))
+        with self._cond:
+            if sample.kind == zenoh.SampleKind.PUT:
+                if host not in self.members:
+                    log.info("lock-step: %s joined", host)
+                self.members.add(host)
+                self.dropped.discard(host)
+            else:
+                if host in self.members:
+                    log.warning("lock-step: %s left (its session ended); no longer waiting for it", host)
+                self.members.discard(host)
+            self._cond.notify_all()
+
+    def _on_done(self, sample: zenoh.Sample) -> None:
+        try:
+            msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "lagr_msgs/msg/LockstepTick")
+        except messages.DecodeError:
+            self.malformed += 1
+            return
+        host = self.keys.host_from_done(str(sample.key_expr))
+        with self._cond:
+            self._done[host] = int(msg.tick)
+            if host in self.dropped:
+                log.warning("lock-step: %s answers again; waiting for it from now on", host)
+                self.dropped.discard(host)
+            self._cond.notify_all()
+
+    def wait_for_members(self, expected: set[str], stop: threading.Event, timeout_s: float) -> set[str]:
+        """Block until every expected host joined; return the ones still missing."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while not expected <= self.members and not stop.is_set() and time.monotonic() < deadline:
+                self._cond.wait(0.1)
+            return expected - self.members
+
+    def active(self) -> set[str]:
+        with self._cond:
+            return self.members - self.dropped
+
+    def wait_tick(self, tick_ns: int, stop: threading.Event) -> list[str]:
+        """Block until every active member acked ``tick_ns``; return hosts dropped meanwhile."""
+        start = time.monotonic()
+        warned = False
+        newly_dropped: list[str] = []
+        with self._cond:
+            while not stop.is_set():
+                missing = [h for h in self.members - self.dropped if self._done.get(h, -1) < tick_ns]
+                if not missing:
+                    break
+                waited = time.monotonic() - start
+                if waited > self.drop_after_s:
+                    for host in missing:
+                        log.warning("lock-step: %s has not answered for %.1f s; dropping it", host, waited)
+                        self.dropped.add(host)
+                        newly_dropped.append(host)
+                    continue
+                if waited > self.warn_after_s and not warned:
+                    log.warning("lock-step: waiting for %s (%.1f s without an answer)", ", ".join(sorted(missing)),
+                                waited)
+                    warned = True
+                self._cond.wait(0.05)
+        self.waited_s += time.monotonic() - start
+        return newly_dropped
+
+    def close(self) -> None:
+        self._liveliness.undeclare()
+        self._acks.undeclare()

@@ -1,0 +1,124 @@
+"""The vehicle DBC and the python-can ``zenoh`` interface."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+
+import can
+import pytest
+
+from deploy.processes import Child, python_module
+from lagr import can_db
+
+
+def test_cantools_dump_reads_the_dbc():
+    result = subprocess.run([sys.executable, "-m", "cantools", "dump", can_db.dbc_path()], capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    for name in ("DRIVE_CMD", "WHEEL_SPEEDS", "ENCODERS", "MOTOR_CURRENTS", "VEHICLE_STATUS", "IMU_RATES",
+                 "GPS_POSITION"):
+        assert name in result.stdout
+
+
+def test_drive_command_is_50hz_and_feedback_rates():
+    assert can_db.cycle_time_s("DRIVE_CMD") == pytest.approx(0.02)
+    assert can_db.cycle_time_s("WHEEL_SPEEDS") == pytest.approx(0.02)
+    assert can_db.cycle_time_s("GPS_POSITION") == pytest.approx(0.2)
+
+
+def test_round_trip_through_the_dbc():
+    frame = can_db.encode("DRIVE_CMD", {"LeftSpeed": 0.5, "RightSpeed": -0.25, "Enable": 1, "Counter": 3})
+    name, signals = can_db.decode(frame)
+    assert name == "DRIVE_CMD"
+    assert signals["LeftSpeed"] == pytest.approx(0.5) and signals["RightSpeed"] == pytest.approx(-0.25)
+    assert signals["Enable"] == 1 and signals["Counter"] == 3
+
+
+@pytest.mark.parametrize("frame, kind", [
+    (can.Message(arbitration_id=0x7FF, data=bytes(8), is_extended_id=False), "unknown_id"),
+    (can.Message(arbitration_id=0x100, data=bytes(4), is_extended_id=False), "wrong_dlc"),
+    (can.Message(arbitration_id=0x100, data=bytes([1, 0, 0, 0, 1, 0, 0, 0]), is_extended_id=False), "checksum"),
+    (can.Message(arbitration_id=0x100, data=bytes([0xFF, 0x7F, 0, 0, 1, 0, 0, (0xFF + 0x7F + 1) & 0xFF]),
+                 is_extended_id=False), "out_of_range"),
+])
+def test_malformed_frames_are_classified(frame, kind):
+    with pytest.raises(can_db.CanFrameError) as info:
+        can_db.decode(frame)
+    assert info.value.kind == kind
+
+
+def test_rolling_counter_detects_a_skip():
+    counter = can_db.RollingCounter()
+    assert counter.check("X", 14) and counter.check("X", 15) and counter.check("X", 0)
+    assert not counter.check("X", 2)
+
+
+def test_zenoh_bus_between_processes_with_filters_and_own_messages(router):
+    a = can.Bus(interface="zenoh", channel="vehicle", connect=router)
+    b = can.Bus(interface="zenoh", channel="vehicle", connect=router, receive_own_messages=True,
+                can_filters=[{"can_id": 0x100, "can_mask": 0x7FF}])
+    try:
+        # a real second process sends through the router
+        sender = subprocess.run([sys.executable, "-c", (
+            "import can, time\n"
+            f"bus = can.Bus(interface='zenoh', channel='vehicle', connect='{router}')\n"
+            "time.sleep(0.5)\n"
+            "bus.send(can.Message(arbitration_id=0x200, data=[9], is_extended_id=False))\n"
+            "bus.send(can.Message(arbitration_id=0x100, data=[1, 2, 3], is_extended_id=False))\n"
+            "time.sleep(0.3)\n"
+            "bus.shutdown()\n")], capture_output=True, text=True, timeout=60)
+        assert sender.returncode == 0, sender.stderr
+        got = b.recv(5.0)
+        assert got is not None and got.arbitration_id == 0x100 and bytes(got.data) == b"\x01\x02\x03"
+        assert got.is_rx
+        assert b.recv(0.3) is None, "the filter drops 0x200"
+        b.send(can.Message(arbitration_id=0x100, data=[7], is_extended_id=False))
+        own = b.recv(2.0)
+        assert own is not None and not own.is_rx, "own messages come back marked as sent"
+        from_b = [a.recv(2.0) for _ in range(3)]
+        assert [m.arbitration_id for m in from_b if m] == [0x200, 0x100, 0x100]
+        assert a.recv(0.3) is None, "a does not receive its own frames"
+    finally:
+        a.shutdown()
+        b.shutdown()
+
+
+def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):
+    trace = tmp_path / "trace.asc"
+    logger = Child([sys.executable, "-m", "can.logger", "-i", "zenoh", "-c", "vehicle", "--bus-kwargs",
+                    f"connect={router}", "-f", str(trace)], name="can.logger")
+    try:
+        logger.wait_for_line("Connected to ZenohBus", 30)
+        sim = subprocess.run(python_module("sim_bridge", "--connect", router, "--no-cameras", "--duration", "2",
+                                           "--rtf", "2"), capture_output=True, text=True, timeout=60)
+        assert sim.returncode == 0, sim.stderr
+    finally:
+        logger.proc.send_signal(2)
+        logger.proc.wait(timeout=10)
+    text = trace.read_text()
+    assert " 201 " in text and " 300 " in text, "wheel speed and IMU frames appear in the trace"
+    # the recorded trace plays back onto the bus and a listener decodes it
+    listener = can.Bus(interface="zenoh", channel="vehicle", connect=router)
+    decoded: list[str] = []
+    done = threading.Event()
+
+    def listen():
+        while not done.is_set():
+            frame = listener.recv(0.2)
+            if frame is not None:
+                decoded.append(can_db.decode(frame)[0])
+
+    thread = threading.Thread(target=listen)
+    thread.start()
+    try:
+        player = subprocess.run([sys.executable, "-m", "can.player", "-i", "zenoh", "-c", "vehicle", "--bus-kwargs",
+                                 f"connect={router}", "--ignore-timestamps", str(trace)], capture_output=True,
+                                text=True, timeout=60)
+        assert player.returncode == 0, player.stderr
+    finally:
+        done.set()
+        thread.join(5)
+        listener.shutdown()
+    assert "WHEEL_SPEEDS" in decoded and "IMU_RATES" in decoded

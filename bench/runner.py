@@ -20,6 +20,7 @@ from bench.figures import Figure
 SUITES: dict[str, str] = {
     "codec": "bench.codec",
     "zenoh": "bench.zenoh_latency",
+    "sim": "bench.sim",
 }
 
 

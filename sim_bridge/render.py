@@ -44,6 +44,21 @@ def _noise_texture(rng: np.random.Generator) -> np.ndarray:
     return np.clip(noise, -1.0, 1.0)
 
 
+# Row-wise products spelled out: numpy hands ``N×3 @ 3`` to BLAS, whose idle
+# worker threads spin and cost a whole core in a process that renders 16
+# images a second.
+def _dot(a: np.ndarray, v) -> np.ndarray:
+    return a[:, 0] * v[0] + a[:, 1] * v[1] + a[:, 2] * v[2]
+
+
+def _rotate(a: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Rows of ``a`` rotated by ``r`` (a @ r.T) without BLAS."""
+    out = np.empty_like(a)
+    for i in range(3):
+        out[:, i] = a[:, 0] * r[i, 0] + a[:, 1] * r[i, 1] + a[:, 2] * r[i, 2]
+    return out
+
+
 def rot_z(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
@@ -244,9 +259,9 @@ def _intersect_capsule(o, d, solid):
     ba = b3 - a3
     oa = o - a3
     baba = ba @ ba
-    bard = d @ ba
+    bard = _dot(d, ba)
     baoa = oa @ ba
-    rdoa = d @ oa
+    rdoa = _dot(d, oa)
     oaoa = oa @ oa
     qa = baba - bard * bard
     qb = baba * rdoa - baoa * bard
@@ -260,7 +275,7 @@ def _intersect_capsule(o, d, solid):
     t[body] = t_body[body]
     for end, select in ((a3, ~body & (y <= 0)), (b3, ~body & (y >= baba))):
         oc = o - end
-        cb = d @ oc
+        cb = _dot(d, oc)
         cc = oc @ oc - r * r
         ch = cb * cb - cc
         with np.errstate(invalid="ignore"):
@@ -384,7 +399,7 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
            rng: np.random.Generator | None = None, noise_sigma: float = 0.0) -> Frame:
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
     k = camera.k
-    d = camera.rays @ rotation.T.astype(np.float32)  # unit rays in the map frame
+    d = _rotate(camera.rays, rotation.astype(np.float32))  # unit rays in the map frame
     t, ground, sky_colour = camera.ground_geometry(rotation[2], position[2])
     t = t.copy()
 
@@ -432,7 +447,7 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         hit = idx[closer]
         t[hit] = ts[closer]
         kind = solid.kind
-        light = 0.55 + 0.45 * np.clip(normal[closer] @ SUN, 0.0, 1.0)
+        light = 0.55 + 0.45 * np.clip(_dot(normal[closer], SUN), 0.0, 1.0)
         tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su[closer], sv[closer], phase=index * 1.37)
         colour[hit] = np.array(OBSTACLE_COLOURS[kind], np.float32) * (light * tex)[:, None]
         label[hit] = LABELS[kind]

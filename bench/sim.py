@@ -74,6 +74,8 @@ def run(quick: bool = False) -> list[Figure]:
         Figure("sim.render_ms", cul, "ms", "<= 8", note=f"320x240, median of {repeat} on cul_de_sac; "
                f"forest {forest:.1f} ms, open_field {open_field:.1f} ms"),
         Figure("sim.render_ms_forest", forest, "ms", "<= 8"),
+        Figure("sim.camera_share", 4 * 4 * cul / 1000.0, "cores", "<= 0.15",
+               note="four cameras at 4 Hz at the cul_de_sac render cost"),
         Figure("sim.physics_rtf", physics, "x", ">= 50", note="vehicle + contacts at 200 Hz, no cameras, no I/O"),
         Figure("sim.cpu_share_rtf1", share, "cores", note="cul_de_sac at RTF 1: physics, CAN, 4 cameras at 4 Hz, "
                "truth and clock publishing"),

@@ -156,7 +156,7 @@ class Camera:
         rays = np.stack([(u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fx, np.ones_like(u)], -1)
         norm = np.linalg.norm(rays, axis=-1, keepdims=True)
         self.rays = (rays / norm).reshape(-1, 3)  # unit rays, optical frame
-        self.depth_per_t = (1.0 / norm).reshape(-1)  # optical z of a unit ray
+        self.depth_per_t = (1.0 / norm).reshape(-1).astype(np.float32)  # optical z of a unit ray
         self.row_fraction = (v / max(1, intrinsics.height - 1)).reshape(-1).astype(np.float32)
         self.rays = self.rays.astype(np.float32)
         self._ground_cache: dict = {}
@@ -180,7 +180,7 @@ class Camera:
             t[~ground] = np.inf
             frac = self.row_fraction[~ground][:, None]
             sky = (SKY_TOP * (1 - frac) + SKY_HORIZON * frac).astype(np.float32)
-            cached = (t, ground, sky)
+            cached = (t.astype(np.float32), ground, sky, np.where(ground, t, 0.0).astype(np.float32))
             if len(self._ground_cache) > 16:
                 self._ground_cache.clear()
             self._ground_cache[key] = cached
@@ -220,35 +220,35 @@ def _solid_box(solid) -> tuple[np.ndarray, float]:
     return np.array([[xs[0], ys[0]], [xs[1], ys[0]], [xs[1], ys[1]], [xs[0], ys[1]]]), h
 
 
-def _intersect_cylinder(o, d, solid):
-    """Ray vs upright cylinder (side and top). Returns t, normal, (u, v) surface coords."""
+def _intersect_cylinder(o, d, solid) -> np.ndarray:
+    """Ray length to an upright cylinder (side or top), inf where missed."""
     ox, oy = o[0] - solid.x, o[1] - solid.y
     dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
     a = dx * dx + dy * dy
     b = 2 * (ox * dx + oy * dy)
     c = ox * ox + oy * oy - solid.radius ** 2
     disc = b * b - 4 * a * c
-    t = np.full(len(d), np.inf)
     with np.errstate(invalid="ignore", divide="ignore"):
         t_side = (-b - np.sqrt(disc)) / (2 * a)
     z = o[2] + t_side * dz
-    side = (disc > 0) & (t_side > 0) & (z >= 0) & (z <= solid.height)
-    t[side] = t_side[side]
+    t = np.where((disc > 0) & (t_side > 0) & (z >= 0) & (z <= solid.height), t_side, np.inf)
     if o[2] > solid.height:
         with np.errstate(divide="ignore", invalid="ignore"):
             t_top = (solid.height - o[2]) / dz
         hx, hy = ox + t_top * dx, oy + t_top * dy
         top = (dz < 0) & (hx * hx + hy * hy <= solid.radius ** 2) & (t_top < t)
         t[top] = t_top[top]
-    else:
-        top = np.zeros(len(d), bool)
-    px, py, pz = ox + t * dx, oy + t * dy, o[2] + t * dz
+    return t
+
+
+def _surface_cylinder(p, solid):
+    px, py, pz = p[:, 0] - solid.x, p[:, 1] - solid.y, p[:, 2]
+    top = pz >= solid.height - 1e-6
     normal = np.stack([px / solid.radius, py / solid.radius, np.zeros_like(px)], -1)
     normal[top] = (0, 0, 1)
-    angle = np.arctan2(py, px)
-    su = np.where(top, px, angle * solid.radius)
+    su = np.where(top, px, np.arctan2(py, px) * solid.radius)
     sv = np.where(top, py, pz)
-    return t, normal, su, sv
+    return normal, su, sv
 
 
 def _intersect_capsule(o, d, solid):
@@ -282,15 +282,19 @@ def _intersect_capsule(o, d, solid):
             t_cap = -cb - np.sqrt(ch)
         cap = select & (h >= 0) & (ch > 0) & (t_cap > 0)
         t[cap] = t_cap[cap]
-    p = o + np.where(np.isfinite(t), t, 0.0)[:, None] * d
-    along = np.clip(((p - a3) @ ba) / baba, 0.0, 1.0)
-    axis_point = a3 + along[:, None] * ba
-    radial = p - axis_point
-    with np.errstate(invalid="ignore"):
-        normal = radial / r
+    return t
+
+
+def _surface_capsule(p, solid):
+    a3 = np.array([solid.start[0], solid.start[1], solid.radius])
+    ba = np.array([solid.end[0], solid.end[1], solid.radius]) - a3
+    baba = ba @ ba
+    along = np.clip(_dot(p - a3, ba) / baba, 0.0, 1.0)
+    radial = p - (a3 + along[:, None] * ba)
+    normal = radial / solid.radius
     side = np.cross(ba / math.sqrt(baba), [0, 0, 1.0])
-    angle = np.arctan2(radial[:, 2], radial @ side)
-    return t, normal, along * math.sqrt(baba), angle * r
+    angle = np.arctan2(radial[:, 2], _dot(radial, side))
+    return normal, along * math.sqrt(baba), angle * solid.radius
 
 
 def _intersect_prism(o, d, solid):
@@ -338,11 +342,13 @@ def _intersect_prism(o, d, solid):
 
 
 def _intersect(o, d, solid):
+    """Ray lengths to ``solid`` and a function shading the hits: (normal, u, v) of hit points."""
     if isinstance(solid, Tree | Bush):
-        return _intersect_cylinder(o, d, solid)
+        return _intersect_cylinder(o, d, solid), lambda p, hit: _surface_cylinder(p, solid)
     if isinstance(solid, Log):
-        return _intersect_capsule(o, d, solid)
-    return _intersect_prism(o, d, solid)
+        return _intersect_capsule(o, d, solid), lambda p, hit: _surface_capsule(p, solid)
+    t, normal, su, sv = _intersect_prism(o, d, solid)
+    return t, lambda p, hit: (normal[hit], su[hit], sv[hit])
 
 
 @dataclass
@@ -400,11 +406,10 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
     k = camera.k
     d = _rotate(camera.rays, rotation.astype(np.float32))  # unit rays in the map frame
-    t, ground, sky_colour = camera.ground_geometry(rotation[2], position[2])
+    t, ground, sky_colour, tg = camera.ground_geometry(rotation[2], position[2])
     t = t.copy()
 
     # ground plane below the horizon (within range), sky above
-    tg = np.where(ground, t, 0.0).astype(np.float32)
     gx = position[0] + tg * d[:, 0]
     gy = position[1] + tg * d[:, 1]
     zx = np.clip(((gx - scene.zone_origin[0]) * (1 / scene.zone_res)).astype(np.int32), 0,
@@ -440,15 +445,16 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
                 continue
             u0, u1, v0, v1 = box
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
-        ts, normal, su, sv = _intersect(position, d[idx], solid)
+        ts, shade_hits = _intersect(position, d[idx], solid)
         closer = ts < t[idx]
         if not np.any(closer):
             continue
         hit = idx[closer]
         t[hit] = ts[closer]
+        normal, su, sv = shade_hits(position + ts[closer][:, None] * d[hit], closer)
         kind = solid.kind
-        light = 0.55 + 0.45 * np.clip(_dot(normal[closer], SUN), 0.0, 1.0)
-        tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su[closer], sv[closer], phase=index * 1.37)
+        light = 0.55 + 0.45 * np.clip(_dot(normal, SUN), 0.0, 1.0)
+        tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
         colour[hit] = np.array(OBSTACLE_COLOURS[kind], np.float32) * (light * tex)[:, None]
         label[hit] = LABELS[kind]
 
@@ -456,6 +462,6 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         colour += camera.pixel_noise(rng, noise_sigma)
     np.clip(colour, 0, 255, out=colour)
     rgb = colour.astype(np.uint8).reshape(k.height, k.width, 3)
-    depth = (t * camera.depth_per_t).astype(np.float32)
-    depth[~np.isfinite(depth)] = np.nan
+    depth = t * camera.depth_per_t
+    depth[np.isinf(depth)] = np.nan
     return Frame(rgb, depth.reshape(k.height, k.width), label.reshape(k.height, k.width))

@@ -21,8 +21,9 @@ def test_footprints():
     assert robot.OPTIMISTIC_RADIUS_M == pytest.approx(0.30)
     assert robot.CIRCUMSCRIBED_RADIUS_M == pytest.approx(0.81, abs=0.01)
     assert robot.circumscribed_radius(0.1) > robot.CIRCUMSCRIBED_RADIUS_M
-    grown = robot.pessimistic_corners(0.1)
-    assert grown[:, 0].max() == pytest.approx(0.25)
+    grown = robot.pessimistic_corners()
+    assert grown[:, 0].max() == pytest.approx(0.15 + robot.DEFAULT_SAFETY_MARGIN_M)
+    assert grown[:, 1].max() - grown[:, 1].min() == pytest.approx(0.60 + 2 * robot.DEFAULT_SAFETY_MARGIN_M)
     assert robot.TOP_SPEED_MPS == pytest.approx(1.3)
 
 

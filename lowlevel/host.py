@@ -1,20 +1,173 @@
-"""The low-level host process (``python -m lowlevel``).
+"""The low-level host process (``python -m lowlevel``): the only host on the
+vehicle's CAN bus.
 
-Foundation stage: the shared host lifecycle only. The CAN driver, pose
-filter, watchdog, bumper reflex and hazards come with the low-level issue.
+It wires :class:`lowlevel.core.LowLevelCore` to Zenoh: the arbiter's
+``geometry_msgs/TwistStamped`` on ``<ns>/planner/cmd`` in, and out the pose
+(``nav_msgs/Odometry`` in ``map`` at 50 Hz on ``<ns>/lowlevel/odom``), the
+IMU and GPS republished as ``sensor_msgs/Imu`` and ``NavSatFix``, and hazards
+(``lagr_msgs/Hazard``). A reader thread takes frames off the bus; the 50 Hz
+loop (in the system clock) sends DRIVE_CMD and the pose.
+
+On a robot::
+
+    python -m lowlevel --can-interface socketcan --can-channel can0 --datum 33.7756,-84.3963
 """
 
 from __future__ import annotations
 
+import argparse
+import math
+import threading
 from collections.abc import Sequence
 
-from lagr.host import Host
+import can
+import numpy as np
+
+from lagr import messages
+from lagr.host import Host, HostError
+from lowlevel.bus import add_bus_arguments, bus_config, open_bus
+from lowlevel.core import LowLevelCore, Outputs
+from lowlevel.hazards import Hazard
+
+
+def float_tuple(count: int, what: str):
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}") from None
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
+        return values
+    return parse
+
+
+def quaternion_z(yaw: float):
+    q = messages.default("geometry_msgs/msg/Quaternion")
+    q.z, q.w = math.sin(yaw / 2), math.cos(yaw / 2)
+    return q
 
 
 class LowLevel(Host):
     """The LAGR low-level computer: the only host on the vehicle's CAN bus."""
 
     name = "lowlevel"
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        add_bus_arguments(parser)
+        group = parser.add_argument_group("pose")
+        group.add_argument("--datum", type=float_tuple(2, "--datum"), metavar="LAT,LON",
+                           help="map origin (default: the first GPS fix)")
+        group.add_argument("--initial-pose", type=float_tuple(3, "--initial-pose"), metavar="X,Y,YAW",
+                           help="known start pose in map (default: position from GPS, heading from the GPS track)")
+        parser.add_argument("--rate", type=float, default=50.0, help="drive command and pose rate, Hz (default 50)")
+
+    def setup(self) -> None:
+        try:
+            self.bus_description = bus_config(self.args)
+            self.bus = open_bus(self.args, session=self.session, ns=self.keys.ns)
+        except can.CanInitializationError as exc:
+            raise HostError(str(exc)) from None
+        self.pub_odom = self.publisher(self.keys.odom(), "nav_msgs/msg/Odometry")
+        self.pub_imu = self.publisher(self.keys.imu(), "sensor_msgs/msg/Imu")
+        self.pub_gps = self.publisher(self.keys.gps(), "sensor_msgs/msg/NavSatFix")
+        self.pub_hazard = self.publisher(self.keys.hazard(), "lagr_msgs/msg/Hazard")
+        self.core = LowLevelCore(
+            self.bus, self.clock.now,
+            Outputs(odom=self._publish_odom, imu=self._publish_imu, gps=self._publish_gps,
+                    hazard=self._publish_hazard),
+            datum=self.args.datum, initial_pose=self.args.initial_pose,
+        )
+        self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
+        self.reader = threading.Thread(target=self._read_bus, name="can-reader", daemon=True)
+        self.reader.start()
+        self.log.info("CAN bus %s:%s", self.bus_description["interface"], self.bus_description["channel"])
+
+    # --- inputs ------------------------------------------------------------------
+
+    def _on_cmd(self, msg) -> None:
+        twist = msg.twist
+        if not self.core.command(float(twist.linear.x), float(twist.angular.z), messages.seconds(msg.header.stamp)):
+            self.count("dropped")
+
+    def _read_bus(self) -> None:
+        while not self.stop_event.is_set():
+            try:
+                frame = self.bus.recv(timeout=0.1)
+            except can.CanError as exc:
+                self.count("bus_errors")
+                self.log.warning("CAN receive failed: %s", exc)
+                self.stop_event.wait(0.1)
+                continue
+            if frame is not None:
+                self.core.on_frame(frame)
+
+    def run(self) -> None:
+        for _ in self.clock.every(self.args.rate, self.stop_event):
+            try:
+                self.core.tick()
+            except can.CanError as exc:
+                self.count("bus_errors")
+                self.log.warning("CAN send failed: %s", exc)
+
+    def on_clock_jump(self, old: float, new: float) -> None:
+        super().on_clock_jump(old, new)
+        self.core.reset_time()
+
+    # --- outputs -----------------------------------------------------------------
+
+    def _publish_odom(self, t: float, pose) -> None:
+        x, y, yaw = pose.pose
+        msg = messages.default("nav_msgs/msg/Odometry", header=messages.header(t, "map"), child_frame_id="base_link")
+        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+        msg.pose.pose.orientation = quaternion_z(yaw)
+        msg.pose.covariance = pose.covariance_6x6().reshape(-1)
+        msg.twist.twist.linear.x = pose.v
+        msg.twist.twist.angular.z = pose.omega
+        msg.twist.covariance = np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1)
+        self.pub_odom.put(msg)
+
+    def _publish_imu(self, t: float, gyro, accel, yaw: float) -> None:
+        msg = messages.default("sensor_msgs/msg/Imu", header=messages.header(t, "base_link"))
+        msg.orientation = quaternion_z(yaw)
+        msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = gyro
+        msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = accel
+        msg.orientation_covariance = np.diag([1e-4, 1e-4, 1e-2]).reshape(-1)
+        self.pub_imu.put(msg)
+
+    def _publish_gps(self, t: float, lat: float, lon: float, alt: float, status: dict) -> None:
+        msg = messages.default("sensor_msgs/msg/NavSatFix", header=messages.header(t, "gps"), latitude=lat,
+                               longitude=lon, altitude=alt)
+        msg.status.status = 0 if status.get("FixType", 1) >= 1 else -1
+        msg.status.service = 1
+        hdop = status.get("Hdop", 1.0)
+        msg.position_covariance = np.diag([(hdop * 2.5) ** 2, (hdop * 2.5) ** 2, (hdop * 5) ** 2]).reshape(-1)
+        msg.position_covariance_type = 1
+        self.pub_gps.put(msg)
+
+    def _publish_hazard(self, hazard: Hazard) -> None:
+        msg = messages.default("lagr_msgs/msg/Hazard", header=messages.header(hazard.time, "map"), kind=hazard.kind,
+                               magnitude=float(hazard.magnitude))
+        msg.position.x, msg.position.y = hazard.x, hazard.y
+        self.pub_hazard.put(msg)
+        self.log.info("hazard %s at (%.2f, %.2f)", ("bumper", "motor current", "wheel slip")[hazard.kind],
+                      hazard.x, hazard.y)
+
+    def status_values(self) -> dict[str, str]:
+        core = getattr(self, "core", None)
+        if core is None:
+            return {}
+        values = core.status()
+        values["bus"] = f"{self.bus_description['interface']}:{self.bus_description['channel']}"
+        values["bus_state"] = str(getattr(self.bus, "state", "unknown")).rsplit(".", 1)[-1]
+        return values
+
+    def teardown(self) -> None:
+        if getattr(self, "reader", None) is not None:
+            self.reader.join(timeout=1.0)
+        if getattr(self, "bus", None) is not None:
+            self.bus.shutdown()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -22,6 +22,8 @@ Schedule = Callable[[float], tuple[float, float]]
 
 
 class Driver:
+    """Sends DRIVE_CMD frames on the CAN bus (plays the low-level host)."""
+
     def __init__(self, endpoint: str, schedule: Schedule, name: str = "test/driver", ack_delay_s: float = 0.0,
                  lockstep: bool = True) -> None:
         self.keys = Keys()
@@ -51,15 +53,19 @@ class Driver:
         self.thread = threading.Thread(target=self._loop, daemon=True)
         self.thread.start()
 
+    rate_hz = 50.0
+
     def _loop(self) -> None:
-        for t in self.clock.every(50.0, self.stop):
+        for t in self.clock.every(self.rate_hz, self.stop):
             command = self.schedule(t)
             if command is None:
                 continue
-            left, right = command
-            self.bus.send(can_db.encode("DRIVE_CMD", {"LeftSpeed": left, "RightSpeed": right, "Enable": 1,
-                                                      "Counter": self.counters.next("DRIVE_CMD")}))
+            self.send(t, *command)
             self.sent += 1
+
+    def send(self, t: float, left: float, right: float) -> None:
+        self.bus.send(can_db.encode("DRIVE_CMD", {"LeftSpeed": left, "RightSpeed": right, "Enable": 1,
+                                                  "Counter": self.counters.next("DRIVE_CMD")}))
 
     def close(self) -> None:
         self.stop.set()
@@ -93,6 +99,45 @@ class TruthRecorder:
 
     def at(self, t: float):
         return min(self.states, key=lambda m: abs(messages.seconds(m.header.stamp) - t))
+
+    def close(self) -> None:
+        self._sub.undeclare()
+
+
+class Commander(Driver):
+    """Publishes the arbiter's TwistStamped (v, ω) on <ns>/planner/cmd at 10 Hz (plays the planner)."""
+
+    rate_hz = 10.0
+
+    def __init__(self, endpoint: str, schedule: Schedule, name: str = "test/commander", **kwargs) -> None:
+        self._publisher = None
+        super().__init__(endpoint, schedule, name, **kwargs)
+
+    def send(self, t: float, v: float, omega: float) -> None:
+        if self._publisher is None:
+            self._publisher = self.session.declare_publisher(
+                self.keys.cmd(), encoding=messages.encoding_for("geometry_msgs/msg/TwistStamped"))
+        msg = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(t, "base_link"))
+        msg.twist.linear.x, msg.twist.angular.z = v, omega
+        self._publisher.put(messages.encode(msg))
+
+    def close(self) -> None:
+        super_close = super().close
+        if self._publisher is not None:
+            self.stop.set()
+            self.thread.join(timeout=2.0)
+            self._publisher.undeclare()
+            self._publisher = None
+        super_close()
+
+
+class OdomRecorder:
+    """Collects the low-level host's pose messages."""
+
+    def __init__(self, session) -> None:
+        self.items: list = []
+        self._sub = session.declare_subscriber(Keys().odom(), lambda s: self.items.append(messages.decode_sample(
+            s.payload.to_bytes(), str(s.encoding), "nav_msgs/msg/Odometry")))
 
     def close(self) -> None:
         self._sub.undeclare()

@@ -1,0 +1,245 @@
+"""The low-level computer's logic on one CAN bus, without Zenoh.
+
+It reads every frame through the DBC (malformed frames are dropped and
+counted per kind), keeps the pose filter and the hazard detector fed,
+shapes the planner's commands into DRIVE_CMD frames, and runs the bumper
+reflex: the frame that closes the bump switch is answered at once with a
+DRIVE_CMD that drives no wheel forward, before any other host hears of it.
+Outputs leave through the callbacks of :class:`Outputs`, so the same core
+runs on the Zenoh host, on a python-can ``virtual`` bus in tests, and on
+``socketcan`` on a robot.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import can
+
+from lagr import can_db, geo
+from lowlevel.commands import CommandRejected, CommandShaper
+from lowlevel.hazards import HazardDetector
+from lowlevel.pose import PoseFilter, wheel_yaw_rate
+
+log = logging.getLogger("lowlevel")
+
+
+def _noop(*_args) -> None:
+    pass
+
+
+@dataclass
+class Outputs:
+    odom: Callable = _noop  # (t, filter)
+    imu: Callable = _noop  # (t, gyro (3,), accel (3,), yaw)
+    gps: Callable = _noop  # (t, lat, lon, alt, status dict)
+    hazard: Callable = _noop  # (Hazard)
+
+
+@dataclass
+class VehicleState:
+    bumper: bool = False
+    estop: bool = False
+    mode: int = 0
+    watchdog_fault: bool = False
+    wheel_speeds: tuple[float, float] = (0.0, 0.0)
+    currents: tuple[float, float] = (0.0, 0.0)
+    gyro: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    accel: tuple[float, float, float] = (0.0, 0.0, 9.81)
+    gps_status: dict = field(default_factory=dict)
+
+
+MODE_NAMES = {v: k for k, v in can_db.MODES.items()}
+
+
+class LowLevelCore:
+    def __init__(self, bus: can.BusABC, now: Callable[[], float], outputs: Outputs | None = None,
+                 datum: tuple[float, float] | None = None, initial_pose: tuple[float, float, float] | None = None,
+                 shaper: CommandShaper | None = None) -> None:
+        self.bus = bus
+        self.now = now
+        self.out = outputs or Outputs()
+        self.datum = datum
+        self.shaper = shaper or CommandShaper()
+        self.pose = PoseFilter()
+        if initial_pose is not None:
+            self.pose.set_pose(*initial_pose)
+        self.hazards = HazardDetector()
+        self.state = VehicleState()
+        self.rolling = can_db.RollingCounter()
+        self.counters = can_db.CounterSource()
+        self.errors: Counter[str] = Counter()
+        self.frames: Counter[str] = Counter()
+        self.commands_rejected: Counter[str] = Counter()
+        self.sent = 0
+        self.lock = threading.RLock()
+        self._ticks: tuple[int, int] | None = None
+        self._last_encoder_time: float | None = None
+        self._last_send: float | None = None
+
+    # --- frames from the vehicle ---------------------------------------------------
+
+    def on_frame(self, frame: can.Message) -> None:
+        if frame.arbitration_id == can_db.frame_id("DRIVE_CMD"):
+            return  # our own commands, seen on a bus that echoes them
+        try:
+            name, signals = can_db.decode(frame)
+        except can_db.CanFrameError as exc:
+            self.errors[exc.kind] += 1
+            return
+        if "Counter" in signals and not self.rolling.check(name, signals["Counter"]):
+            self.errors["counter_skip"] += 1
+        self.frames[name] += 1
+        with self.lock:
+            handler = getattr(self, f"_on_{name.lower()}", None)
+            if handler is not None:
+                handler(signals, frame.timestamp)
+
+    def _on_wheel_speeds(self, s, _t) -> None:
+        self.state.wheel_speeds = (s["LeftSpeed"], s["RightSpeed"])
+
+    def _on_motor_currents(self, s, _t) -> None:
+        self.state.currents = (s["LeftCurrent"], s["RightCurrent"])
+        for hazard in self.hazards.currents(*self.state.currents, self.pose.pose, self.now()):
+            self.out.hazard(hazard)
+
+    def _on_imu_rates(self, s, _t) -> None:
+        self.state.gyro = (s["RollRate"], s["PitchRate"], s["YawRate"])
+        self.out.imu(self.now(), self.state.gyro, self.state.accel, self.pose.pose[2])
+
+    def _on_imu_accel(self, s, _t) -> None:
+        self.state.accel = (s["AccelX"], s["AccelY"], s["AccelZ"])
+
+    def _on_encoders(self, s, stamp: float) -> None:
+        ticks = (int(s["LeftTicks"]), int(s["RightTicks"]))
+        if self._ticks is None:
+            self._ticks, self._last_encoder_time = ticks, stamp
+            return
+        dl = (ticks[0] - self._ticks[0]) / can_db.ENCODER_TICKS_PER_M
+        dr = (ticks[1] - self._ticks[1]) / can_db.ENCODER_TICKS_PER_M
+        dt = self._encoder_period(stamp)
+        self._ticks = ticks
+        if max(abs(dl), abs(dr)) > 1.0:
+            self.errors["encoder_jump"] += 1
+            return
+        gyro = self.state.gyro[2]
+        wheel_rate = wheel_yaw_rate(*self.state.wheel_speeds)
+        grip = self.hazards.grip  # < 1 while slipping: scale the travel by what the robot really made
+        self.pose.predict(grip * (dl + dr) / 2.0, gyro, dt, slipping=grip < 1.0)
+        self.hazards.wheels((dl + dr) / 2.0, wheel_rate, gyro - self.pose.x[3], dt)
+        gripping = not self.state.bumper and max(self.state.currents) < self.hazards.params.current_low_a
+        if gripping and grip == 1.0:
+            self.pose.observe_wheel_yaw_rate(gyro, wheel_rate)
+
+    def _encoder_period(self, stamp: float) -> float:
+        """Time since the last encoder frame: its stamps where they are plausible, else the DBC cycle.
+
+        socketcan stamps frames on arrival and the zenoh bus carries the
+        sender's stamps, both good; a bus that stamps with another clock (or
+        not at all) falls back on the nominal 20 ms, as does a jittery one.
+        """
+        nominal = can_db.cycle_time_s("ENCODERS")
+        previous, self._last_encoder_time = self._last_encoder_time, stamp
+        if previous is None or not stamp or not math.isfinite(stamp):
+            return nominal
+        dt = stamp - previous
+        return dt if 0.5 * nominal <= dt <= 5.0 * nominal else nominal
+
+    def _on_vehicle_status(self, s, _t) -> None:
+        bumper = s["Bumper"] >= 0.5
+        rising = bumper and not self.state.bumper
+        self.state.bumper = bumper
+        self.state.estop = s["EStop"] >= 0.5
+        self.state.mode = int(s["Mode"])
+        self.state.watchdog_fault = s["WatchdogFault"] >= 0.5
+        self.shaper.bumper = bumper
+        self.shaper.vehicle_stopped = self.state.estop or self.state.mode != can_db.MODES["AUTO"]
+        if rising:
+            self.send_drive()  # the reflex: within this CAN cycle, not the next planner cycle
+            log.warning("bump switch closed: forward motion refused")
+        for hazard in self.hazards.bumper(bumper, self.pose.pose, self.now()):
+            self.out.hazard(hazard)
+
+    def _on_gps_status(self, s, _t) -> None:
+        self.state.gps_status = s
+
+    def _on_gps_position(self, s, _t) -> None:
+        lat, lon = s["Latitude"], s["Longitude"]
+        if self.state.gps_status.get("FixType", 1) == 0:
+            return
+        if self.datum is None:
+            self.datum = (lat, lon)
+            log.info("map datum from the first GPS fix: %.7f, %.7f", lat, lon)
+        gx, gy = geo.latlon_to_enu(lat, lon, *self.datum)
+        now = self.now()
+        self.pose.observe_gps(gx, gy)
+        for hazard in self.hazards.gps(gx, gy, self.pose.pose, now):
+            self.out.hazard(hazard)
+        self.out.gps(now, lat, lon, self.state.gps_status.get("Altitude", 0.0), self.state.gps_status)
+
+    # --- commands to the vehicle -----------------------------------------------------
+
+    def command(self, v: float, omega: float, stamp: float) -> bool:
+        """A planner command; sent at once (accepted) or counted (rejected)."""
+        with self.lock:
+            try:
+                self.shaper.accept(v, omega, stamp, self.now())
+            except CommandRejected as exc:
+                self.commands_rejected[exc.kind] += 1
+                return False
+            self.send_drive()
+            return True
+
+    def send_drive(self) -> None:
+        with self.lock:
+            now = self.now()
+            dt = 0.02 if self._last_send is None else min(0.1, max(0.0, now - self._last_send))
+            self._last_send = now
+            left, right, enable = self.shaper.step(now, dt)
+            frame = can_db.encode("DRIVE_CMD", {"LeftSpeed": left, "RightSpeed": right, "Enable": int(enable),
+                                                "Counter": self.counters.next("DRIVE_CMD")}, timestamp=now)
+        self.bus.send(frame)
+        self.sent += 1
+
+    def tick(self) -> None:
+        """The 50 Hz cycle: a drive frame and the pose."""
+        self.send_drive()
+        with self.lock:
+            if self.pose.initialised:
+                self.out.odom(self.now(), self.pose)
+
+    def reset_time(self) -> None:
+        """The clock went backwards: forget time-based state (a replay restarted)."""
+        with self.lock:
+            self.shaper.last_command_time = None
+            self._last_send = None
+            self._last_encoder_time = None
+            self._ticks = None
+            self.hazards = HazardDetector(self.hazards.params)
+
+    def status(self) -> dict[str, str]:
+        with self.lock:
+            values = {
+                "mode": MODE_NAMES.get(self.state.mode, str(self.state.mode)),
+                "estop": str(self.state.estop),
+                "bumper": str(self.state.bumper),
+                "vehicle_watchdog_fault": str(self.state.watchdog_fault),
+                "watchdog_trips": str(self.shaper.watchdog_trips),
+                "watchdog_active": str(self.shaper.watchdog_tripped),
+                "drive_frames_sent": str(self.sent),
+                "pose_initialised": str(self.pose.initialised),
+                "heading_known": str(self.pose.heading_known),
+                "gps_used": str(self.pose.gps_used),
+                "gps_rejected": str(self.pose.gps_rejected),
+                "hazards": ",".join(f"{k}:{v}" for k, v in self.hazards.counts.items()),
+            }
+            values.update({f"can_error_{k}": str(v) for k, v in sorted(self.errors.items())})
+            values.update({f"cmd_rejected_{k}": str(v) for k, v in sorted(self.commands_rejected.items())})
+            values.update({f"frames_{k}": str(v) for k, v in sorted(self.frames.items())})
+        return values
+

@@ -1,0 +1,226 @@
+"""The low-level logic on python-can's in-process ``virtual`` bus: the test
+plays the vehicle. The same code path runs on socketcan and on the zenoh bus."""
+
+from __future__ import annotations
+
+import math
+import uuid
+
+import can
+import pytest
+
+from lagr import can_db
+from lowlevel.commands import CommandLimits, CommandRejected, CommandShaper
+from lowlevel.core import LowLevelCore
+from lowlevel.hazards import BUMPER, WHEEL_SLIP, HazardDetector
+from lowlevel.pose import PoseFilter
+
+
+class FakeTime:
+    def __init__(self) -> None:
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+@pytest.fixture
+def buses():
+    channel = f"t-{uuid.uuid4()}"
+    host_bus = can.Bus(interface="virtual", channel=channel)
+    vehicle_bus = can.Bus(interface="virtual", channel=channel)
+    yield host_bus, vehicle_bus
+    host_bus.shutdown()
+    vehicle_bus.shutdown()
+
+
+def drive_frames(bus: can.BusABC) -> list[dict]:
+    out = []
+    while (frame := bus.recv(0.05)) is not None:
+        name, signals = can_db.decode(frame)
+        if name == "DRIVE_CMD":
+            out.append(signals)
+    return out
+
+
+def status_frame(bumper=0, estop=0, mode=0, counter=0):
+    return can_db.encode("VEHICLE_STATUS", {"Bumper": bumper, "EStop": estop, "Mode": mode, "Counter": counter})
+
+
+def test_commands_become_drive_frames_and_the_watchdog_zeroes_them(buses):
+    host_bus, vehicle_bus = buses
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock)
+    for i in range(50):  # commands at 10 Hz, drive frames at 50 Hz
+        if i % 5 == 0:
+            assert core.command(0.5, 0.0, clock.t)
+        clock.t += 0.02
+        core.tick()
+    frames = drive_frames(vehicle_bus)
+    assert frames[-1]["Enable"] == 1
+    assert frames[-1]["LeftSpeed"] == pytest.approx(0.5, abs=0.002)
+    counters = [f["Counter"] for f in frames]
+    assert all((b - a) % 16 == 1 for a, b in zip(counters, counters[1:], strict=False))
+    for _ in range(14):  # the command source dies: 280 ms of silence
+        clock.t += 0.02
+        core.tick()
+    frames = drive_frames(vehicle_bus)
+    assert frames[-1]["LeftSpeed"] == 0 and frames[-1]["Enable"] == 0
+    assert core.shaper.watchdog_trips == 1
+
+
+def test_acceleration_limit_and_clamping(buses):
+    host_bus, vehicle_bus = buses
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock)
+    speeds = []
+    for _ in range(10):
+        core.command(3.0, 0.0, clock.t)  # beyond the 1.3 m/s top speed
+        clock.t += 0.02
+        core.tick()
+    for frame in drive_frames(vehicle_bus):
+        speeds.append(frame["LeftSpeed"])
+    steps = [b - a for a, b in zip(speeds, speeds[1:], strict=False)]
+    assert max(steps) <= 1.5 * 0.02 + 0.002, "acceleration limited to 1.5 m/s²"
+    shaper = CommandShaper()
+    shaper.accept(3.0, 0.0, 0.0, 0.0)
+    assert shaper.target == pytest.approx((1.3, 1.3))
+    shaper.accept(1.3, 2.0, 0.0, 0.0)
+    left, right = shaper.target
+    assert max(abs(left), abs(right)) <= 1.3 + 1e-9 and right > left
+
+
+@pytest.mark.parametrize("v, omega, stamp, kind", [
+    (float("nan"), 0.0, 100.0, "not_finite"),
+    (0.5, float("inf"), 100.0, "not_finite"),
+    (55.0, 0.0, 100.0, "absurd"),
+    (0.5, 0.0, 90.0, "stale"),
+    (0.5, 0.0, 150.0, "stale"),
+])
+def test_bad_commands_are_rejected_and_counted(buses, v, omega, stamp, kind):
+    host_bus, _ = buses
+    core = LowLevelCore(host_bus, FakeTime())
+    assert not core.command(v, omega, stamp)
+    assert core.commands_rejected[kind] == 1
+    with pytest.raises(CommandRejected):
+        CommandShaper().accept(v, omega, stamp, 100.0)
+
+
+def test_watchdog_zeroes_after_250ms():
+    shaper = CommandShaper(CommandLimits(max_accel=100.0))
+    shaper.accept(1.0, 0.0, 10.0, 10.0)
+    assert shaper.step(10.24, 0.02)[0] == pytest.approx(1.0)
+    left, right, enable = shaper.step(10.26, 0.02)
+    assert (left, right, enable) == (0.0, 0.0, False)
+    assert shaper.watchdog_trips == 1
+
+
+def test_bumper_reflex_answers_the_status_frame_at_once(buses):
+    host_bus, vehicle_bus = buses
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock)
+    for _ in range(30):
+        core.command(0.8, 0.0, clock.t)
+        clock.t += 0.02
+        core.tick()
+    drive_frames(vehicle_bus)
+    vehicle_bus.send(status_frame(bumper=1))
+    core.on_frame(host_bus.recv(1.0))  # the reader thread's job; no tick in between
+    reflex = drive_frames(vehicle_bus)
+    assert len(reflex) == 1, "one DRIVE_CMD answers the bump at once"
+    assert reflex[0]["LeftSpeed"] <= 0 and reflex[0]["RightSpeed"] <= 0
+    core.command(0.8, 0.0, clock.t)  # the planner insists ...
+    clock.t += 0.02
+    core.tick()
+    assert all(f["LeftSpeed"] <= 0 and f["RightSpeed"] <= 0 for f in drive_frames(vehicle_bus))
+    core.command(-0.3, 0.0, clock.t)  # ... backing away is allowed
+    for _ in range(20):
+        clock.t += 0.02
+        core.command(-0.3, 0.0, clock.t)
+        core.tick()
+    assert drive_frames(vehicle_bus)[-1]["LeftSpeed"] == pytest.approx(-0.3, abs=0.01)
+
+
+def test_estop_and_radio_take_precedence(buses):
+    host_bus, vehicle_bus = buses
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock)
+    core.on_frame(status_frame(estop=1, mode=can_db.MODES["STOPPED"]))
+    core.command(0.8, 0.0, clock.t)
+    clock.t += 0.02
+    core.tick()
+    frame = drive_frames(vehicle_bus)[-1]
+    assert frame["Enable"] == 0 and frame["LeftSpeed"] == 0
+    assert core.status()["estop"] == "True" and core.status()["mode"] == "STOPPED"
+    core.on_frame(status_frame(mode=can_db.MODES["RC"], counter=1))
+    assert core.status()["mode"] == "RC"
+
+
+GARBAGE = [
+    (can.Message(arbitration_id=0x555, data=bytes(8), is_extended_id=False), "unknown_id"),
+    (can.Message(arbitration_id=0x201, data=bytes(3), is_extended_id=False), "wrong_dlc"),
+    (can.Message(arbitration_id=0x203, data=bytes([0xFF, 0xFF, 0, 0, 0]), is_extended_id=False), "out_of_range"),
+    (can.Message(arbitration_id=0x210, is_error_frame=True, dlc=0, data=b""), "wrong_dlc"),
+]
+
+
+def test_garbage_frames_are_dropped_and_counted_per_kind(buses):
+    host_bus, _ = buses
+    core = LowLevelCore(host_bus, FakeTime())
+    for frame, _kind in GARBAGE:
+        core.on_frame(frame)
+    for counter in (0, 1, 5):  # 1 -> 5 skips
+        core.on_frame(status_frame(counter=counter))
+    expected = {"unknown_id": 1, "wrong_dlc": 2, "out_of_range": 1, "counter_skip": 1}
+    assert {k: core.errors[k] for k in expected} == expected
+    assert core.frames["VEHICLE_STATUS"] == 3, "good frames still count"
+    assert core.status()["can_error_unknown_id"] == "1"
+
+
+def test_pose_filter_dead_reckons_and_estimates_gyro_bias():
+    f = PoseFilter()
+    f.set_pose(0.0, 0.0, 0.0)
+    bias, dt = 0.01, 0.02
+    for i in range(3000):  # 60 s: straight, then a gentle circle
+        rate = 0.0 if i < 1000 else 0.2
+        f.predict(0.02, rate + bias, dt)
+        f.observe_wheel_yaw_rate(rate + bias, rate)
+    assert f.x[3] == pytest.approx(bias, abs=0.002)
+
+
+def test_pose_filter_rejects_a_gps_outlier():
+    f = PoseFilter()
+    f.set_pose(0.0, 0.0, 0.0)
+    assert f.observe_gps(0.3, -0.2)
+    before = f.pose
+    assert not f.observe_gps(40.0, 40.0)
+    assert f.pose == before
+    assert f.gps_rejected == 1
+
+
+def test_pose_filter_aligns_heading_from_the_gps_track():
+    f = PoseFilter()
+    true_yaw = 1.0
+    for i in range(60):  # 6 m straight at 1 m/s, GPS at 5 Hz
+        f.predict(0.1, 0.0, 0.1)
+        if i % 2 == 0:
+            d = 0.1 * (i + 1)
+            f.observe_gps(10 + d * math.cos(true_yaw), 5 + d * math.sin(true_yaw))
+    assert f.heading_known
+    assert abs(f.pose[2] - true_yaw) < 0.1
+
+
+def test_hazard_points():
+    detector = HazardDetector()
+    hits = detector.bumper(True, (1.0, 2.0, math.pi / 2), 10.0)
+    assert len(hits) == 1 and hits[0].kind == BUMPER
+    assert (hits[0].x, hits[0].y) == pytest.approx((1.0, 2.15))
+    assert detector.bumper(True, (1.0, 2.0, 0.0), 10.1) == [], "held down is one hit"
+    slips = []
+    t = 0.0
+    for i in range(60):  # wheels at 1 m/s, robot at 0.3 m/s
+        t = i * 0.1
+        detector.wheels(0.1, 0.0, 0.0, 0.1)
+        if i % 2 == 0:
+            slips += detector.gps(0.03 * i, 0.0, (0.03 * i, 0.0, 0.0), t)
+    assert slips and slips[0].kind == WHEEL_SLIP

@@ -21,6 +21,7 @@ SUITES: dict[str, str] = {
     "codec": "bench.codec",
     "zenoh": "bench.zenoh_latency",
     "sim": "bench.sim",
+    "lowlevel": "bench.lowlevel",
 }
 
 

@@ -93,6 +93,7 @@ class ZenohBus(can.BusABC):
         self._queue: queue.Queue[can.Message] = queue.Queue(maxsize=_QUEUE_LIMIT)
         self.dropped = 0
         self.malformed = 0
+        self._listeners: list = []
         self._owns_session = session is None
         if session is None:
             endpoints = connect or os.environ.get("LAGR_ZENOH_CONNECT") or DEFAULT_ROUTER
@@ -121,10 +122,23 @@ class ZenohBus(can.BusABC):
             self.malformed += 1
             return
         frame = msg_to_frame(msg, self.channel, is_rx=not own)
+        if self._listeners:
+            if self._matches_filters(frame):
+                for listener in self._listeners:
+                    listener(frame)
+            return
         try:
             self._queue.put_nowait(frame)
         except queue.Full:
             self.dropped += 1
+
+    def add_listener(self, callback) -> None:
+        """Deliver every frame to ``callback(frame)`` as it arrives, instead of queueing it for ``recv``.
+
+        Saves a thread hand-off per frame for a host that reacts to every frame
+        (the low-level host gets 500 a second); ``recv`` then returns nothing.
+        """
+        self._listeners.append(callback)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         try:

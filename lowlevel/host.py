@@ -80,8 +80,12 @@ class LowLevel(Host):
             datum=self.args.datum, initial_pose=self.args.initial_pose,
         )
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
-        self.reader = threading.Thread(target=self._read_bus, name="can-reader", daemon=True)
-        self.reader.start()
+        if hasattr(self.bus, "add_listener"):  # the zenoh bus hands frames over as they arrive
+            self.reader = None
+            self.bus.add_listener(self._on_frame)
+        else:  # socketcan and the rest: a reader thread
+            self.reader = threading.Thread(target=self._read_bus, name="can-reader", daemon=True)
+            self.reader.start()
         self.log.info("CAN bus %s:%s", self.bus_description["interface"], self.bus_description["channel"])
 
     # --- inputs ------------------------------------------------------------------
@@ -101,7 +105,14 @@ class LowLevel(Host):
                 self.stop_event.wait(0.1)
                 continue
             if frame is not None:
-                self.core.on_frame(frame)
+                self._on_frame(frame)
+
+    def _on_frame(self, frame: can.Message) -> None:
+        try:
+            self.core.on_frame(frame)
+        except Exception:  # a bug on one frame must not stop the bus
+            self.count("handler_errors")
+            self.log.exception("frame 0x%X failed", frame.arbitration_id)
 
     def run(self) -> None:
         for _ in self.clock.every(self.args.rate, self.stop_event):

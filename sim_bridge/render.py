@@ -32,12 +32,13 @@ SKY_TOP, SKY_HORIZON = np.array([120, 160, 215], np.float32), np.array([200, 215
 SUN = np.array([0.4, 0.3, 0.87]) / np.linalg.norm([0.4, 0.3, 0.87])
 MAX_RANGE_M = 60.0
 _TEXTURE_SIZE = 1024
-_OCTAVES_M = (0.02, 0.07, 0.3)  # texel sizes of the noise octaves
+_TEXEL_M = 0.02  # finest octave; coarser octaves are 4x and 16x this
+_BAKED_SIZE = 4096  # one tile of 81.92 m holding all three octaves
 
 
-def _noise_texture(rng: np.random.Generator) -> np.ndarray:
+def _noise_texture(rng: np.random.Generator, size: int = _TEXTURE_SIZE) -> np.ndarray:
     """Tileable smooth noise in [-1, 1], one channel."""
-    noise = rng.standard_normal((_TEXTURE_SIZE, _TEXTURE_SIZE)).astype(np.float32)
+    noise = rng.standard_normal((size, size)).astype(np.float32)
     pad = 8  # blur a wrapped copy so the texture stays seamless when tiled
     noise = cv2.GaussianBlur(np.pad(noise, pad, mode="wrap"), (0, 0), 1.2)[pad:-pad, pad:-pad]
     noise /= 3.0 * noise.std()
@@ -57,6 +58,21 @@ def _rotate(a: np.ndarray, r: np.ndarray) -> np.ndarray:
     for i in range(3):
         out[:, i] = a[:, 0] * r[i, 0] + a[:, 1] * r[i, 1] + a[:, 2] * r[i, 2]
     return out
+
+
+def _baked_texture(rng: np.random.Generator) -> np.ndarray:
+    """Three octaves of tileable noise (2, 8 and 32 cm texels) baked into one uint8 tile.
+
+    Baking them lets a surface be textured with one remap instead of three;
+    the tile repeats every 81.92 m, farther than any camera resolves it.
+    """
+    fine = np.tile(_noise_texture(rng), (4, 4))
+    medium = cv2.resize(_noise_texture(rng, _BAKED_SIZE // 4), (_BAKED_SIZE, _BAKED_SIZE),
+                        interpolation=cv2.INTER_LINEAR)
+    coarse = cv2.resize(_noise_texture(rng, _BAKED_SIZE // 16), (_BAKED_SIZE, _BAKED_SIZE),
+                        interpolation=cv2.INTER_LINEAR)
+    total = 0.6 * (fine + 0.55 * medium + 0.3 * coarse)
+    return np.clip(128.0 + 128.0 * total, 0, 255).astype(np.uint8)
 
 
 def rot_z(a: float) -> np.ndarray:
@@ -98,7 +114,7 @@ class Scene:
     def __init__(self, world: World, seed: int = 0) -> None:
         self.world = world
         rng = np.random.default_rng(seed + 7919)
-        self.noise = [_noise_texture(rng) for _ in _OCTAVES_M]
+        self.baked = _baked_texture(rng)
         self.solids = split_solids(world.obstacles)
         boxes = [_solid_box(solid) for solid in self.solids]
         self.corners = np.array(
@@ -127,19 +143,15 @@ class Scene:
         n = u.size
         # remap wants 2-D maps of fewer than 32767 rows: fold the samples into rows of 512
         rows = -(-n // 512)
-        u = u.reshape(-1).astype(np.float32, copy=False)
-        v = v.reshape(-1).astype(np.float32, copy=False)
+        scale = np.float32(1 / _TEXEL_M)
+        mu = (u.reshape(-1).astype(np.float32, copy=False) + np.float32(phase)) * scale
+        mv = (v.reshape(-1).astype(np.float32, copy=False) - np.float32(phase * 0.7)) * scale
         if rows * 512 != n:
-            u = np.pad(u, (0, rows * 512 - n))
-            v = np.pad(v, (0, rows * 512 - n))
-        u, v = u.reshape(rows, 512), v.reshape(rows, 512)
-        total = np.zeros((rows, 512), np.float32)
-        for octave, (size, tex) in enumerate(zip(_OCTAVES_M, self.noise, strict=True)):
-            mu = (u + np.float32(phase * (octave + 1))) * np.float32(1 / size)
-            mv = (v - np.float32(phase * 0.7)) * np.float32(1 / size)
-            sampled = cv2.remap(tex, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
-            total += sampled * np.float32(0.6 * 0.55 ** octave)
-        return total.reshape(-1)[:n]
+            mu = np.pad(mu, (0, rows * 512 - n))
+            mv = np.pad(mv, (0, rows * 512 - n))
+        sampled = cv2.remap(self.baked, mu.reshape(rows, 512), mv.reshape(rows, 512), cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_WRAP)
+        return (sampled.reshape(-1)[:n].astype(np.float32) - np.float32(128.0)) * np.float32(1 / 128.0)
 
 
 def camera_rotation(robot_yaw: float, mount_yaw: float, pitch_down: float) -> np.ndarray:

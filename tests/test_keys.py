@@ -53,3 +53,13 @@ def test_no_key_literal_outside_keys_module():
                 if KEY_LITERAL.search(line):
                     offenders.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
     assert not offenders, "key literals outside lagr/keys.py:\n" + "\n".join(offenders)
+
+
+def test_no_host_but_the_simulator_touches_truth_keys():
+    offenders = []
+    for package in ["eye", "planner_host", "lowlevel"]:
+        for path in (ROOT / package).rglob("*.py"):
+            text = path.read_text()
+            if ".truth(" in text or ".truth_all(" in text or "SimTruth" in text:
+                offenders.append(str(path.relative_to(ROOT)))
+    assert not offenders, f"truth is for evaluation only: {offenders}"

@@ -5,6 +5,8 @@ names and drops a dead one; the same seed gives the same trajectory."""
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import time
 
 import pytest
@@ -109,10 +111,17 @@ def _trajectory(router, truth_states_factory, seed):
     return {round(messages.seconds(m.header.stamp), 2): (m.x, m.y, m.yaw) for m in recorder.states}
 
 
-def test_same_seed_reproduces_the_trajectory(router, client):
+def test_same_seed_reproduces_the_trajectory_on_a_busy_machine(router, client):
     session = client()
     first = _trajectory(router, lambda: TruthRecorder(session), 5)
-    second = _trajectory(router, lambda: TruthRecorder(session), 5)
+    # the second run competes with two processes that burn a core each
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        second = _trajectory(router, lambda: TruthRecorder(session), 5)
+    finally:
+        for burner in burners:
+            burner.kill()
+            burner.wait()
     common = sorted(set(first) & set(second))
     assert len(common) > 200
     worst = max(math.dist(first[t][:2], second[t][:2]) for t in common)

@@ -1,0 +1,64 @@
+"""Stereo depth: OpenCV semi-global matching on a rectified pair, tuned once
+for both the simulator's cameras and real images (see the Middlebury test).
+
+``Matcher.disparity`` returns float disparities in pixels (NaN where the
+matcher gives none); ``points_camera`` turns them into 3-D points in the
+left camera's optical frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class MatcherParams:
+    num_disparities: int = 64  # multiple of 16; 64 px is 0.46 m at the simulator's 246 px × 0.12 m
+    block_size: int = 5
+    uniqueness: int = 5
+    speckle_window: int = 100
+    speckle_range: int = 2
+    disp12_max_diff: int = 1
+
+
+class Matcher:
+    def __init__(self, params: MatcherParams | None = None) -> None:
+        self.params = p = params or MatcherParams()
+        self._sgbm = cv2.StereoSGBM_create(
+            minDisparity=0, numDisparities=p.num_disparities, blockSize=p.block_size,
+            P1=8 * p.block_size ** 2, P2=32 * p.block_size ** 2, uniquenessRatio=p.uniqueness,
+            speckleWindowSize=p.speckle_window, speckleRange=p.speckle_range, disp12MaxDiff=p.disp12_max_diff,
+            mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY,
+        )
+
+    def disparity(self, left_rgb: np.ndarray, right_rgb: np.ndarray) -> np.ndarray:
+        gl = cv2.cvtColor(left_rgb, cv2.COLOR_RGB2GRAY) if left_rgb.ndim == 3 else left_rgb
+        gr = cv2.cvtColor(right_rgb, cv2.COLOR_RGB2GRAY) if right_rgb.ndim == 3 else right_rgb
+        # SGBM leaves the leftmost num_disparities columns empty (20 % of a 320 px image);
+        # padding both images on the left lets those pixels match at the disparities they can have.
+        pad = self.params.num_disparities
+        gl = cv2.copyMakeBorder(gl, 0, 0, pad, 0, cv2.BORDER_REPLICATE)
+        gr = cv2.copyMakeBorder(gr, 0, 0, pad, 0, cv2.BORDER_REPLICATE)
+        raw = self._sgbm.compute(gl, gr)[:, pad:].astype(np.float32) / 16.0
+        raw[raw <= 0.0] = np.nan
+        return raw
+
+
+def depth_from_disparity(disparity: np.ndarray, fx: float, baseline: float) -> np.ndarray:
+    return fx * baseline / disparity
+
+
+def points_camera(disparity: np.ndarray, fx: float, cx: float, cy: float, baseline: float,
+                  step: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """3-D points (N×3, optical frame) of every ``step``-th valid pixel, and their (row, col)."""
+    d = disparity[::step, ::step]
+    rows, cols = np.nonzero(np.isfinite(d))
+    disp = d[rows, cols]
+    rows, cols = rows * step, cols * step
+    z = fx * baseline / disp
+    x = (cols - cx) * z / fx
+    y = (rows - cy) * z / fx
+    return np.stack([x, y, z], -1).astype(np.float32), np.stack([rows, cols], -1)

@@ -1,0 +1,103 @@
+"""Stereo terrain: points above a fitted ground plane, binned into 0.1 m cells.
+
+The ground plane is fitted by RANSAC to the near-field points in base_link
+(the ground is what most of the near field is), so each point gets its
+height above the local ground rather than above an assumed flat world.
+A cell is an obstacle when enough of its points stand higher than
+``obstacle_height``; its confidence grows with the points it holds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+GROUND, OBSTACLE = 0, 1
+
+
+@dataclass
+class TerrainParams:
+    resolution: float = 0.1
+    min_range: float = 0.5
+    max_range: float = 8.0
+    obstacle_height: float = 0.15
+    max_height: float = 1.2  # points above the robot's reach (branches, matcher smear at trunk tops) are ignored
+    ground_height: float = 0.08
+    min_obstacle_points: int = 3
+    near_field: float = 4.0
+    ransac_iterations: int = 40
+    ransac_tolerance: float = 0.04
+    seed: int = 0
+
+
+@dataclass
+class Cells:
+    x: np.ndarray
+    y: np.ndarray
+    height: np.ndarray
+    confidence: np.ndarray
+    kind: np.ndarray
+
+
+def fit_ground(points: np.ndarray, params: TerrainParams, rng: np.random.Generator) -> np.ndarray:
+    """Plane (a, b, c, d) with a·x + b·y + c·z + d = 0, c > 0, fitted to near ground points."""
+    flat = np.hypot(points[:, 0], points[:, 1])
+    candidates = points[(flat < params.near_field) & (np.abs(points[:, 2]) < 0.3)]
+    if len(candidates) < 50:
+        return np.array([0.0, 0.0, 1.0, 0.0])
+    best, best_count = np.array([0.0, 0.0, 1.0, 0.0]), -1
+    for _ in range(params.ransac_iterations):
+        sample = candidates[rng.choice(len(candidates), 3, replace=False)]
+        normal = np.cross(sample[1] - sample[0], sample[2] - sample[0])
+        norm = np.linalg.norm(normal)
+        if norm < 1e-9:
+            continue
+        normal /= norm
+        if normal[2] < 0:
+            normal = -normal
+        if normal[2] < 0.9:  # the ground is not a wall
+            continue
+        d = -normal @ sample[0]
+        count = int(np.count_nonzero(np.abs(candidates @ normal + d) < params.ransac_tolerance))
+        if count > best_count:
+            best, best_count = np.append(normal, d), count
+    inliers = candidates[np.abs(candidates @ best[:3] + best[3]) < params.ransac_tolerance]
+    if len(inliers) >= 3:  # least-squares refinement z = a x + b y + c
+        a = np.c_[inliers[:, 0], inliers[:, 1], np.ones(len(inliers))]
+        coef, *_ = np.linalg.lstsq(a, inliers[:, 2], rcond=None)
+        normal = np.array([-coef[0], -coef[1], 1.0])
+        scale = np.linalg.norm(normal)
+        best = np.append(normal / scale, -coef[2] / scale)
+    return best
+
+
+def heights(points: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    return points @ plane[:3].astype(points.dtype) + np.float32(plane[3])
+
+
+def bin_cells(points_map: np.ndarray, h: np.ndarray, params: TerrainParams) -> Cells:
+    """Cells of ``resolution`` from map points and their heights above ground."""
+    if len(points_map) == 0:
+        empty = np.zeros(0, np.float32)
+        return Cells(empty, empty, empty, empty, np.zeros(0, np.uint8))
+    res = params.resolution
+    ix = np.floor(points_map[:, 0] / res).astype(np.int64)
+    iy = np.floor(points_map[:, 1] / res).astype(np.int64)
+    keys = (ix << 32) + (iy & 0xFFFFFFFF)
+    unique, inverse = np.unique(keys, return_inverse=True)
+    count = np.bincount(inverse)
+    high = np.bincount(inverse, weights=((h > params.obstacle_height) & (h < params.max_height)).astype(np.float64))
+    top = np.full(len(unique), -np.inf)
+    np.maximum.at(top, inverse, np.minimum(h, params.max_height))
+    cx = ((unique >> 32) + 0.5) * res
+    cy = (((unique & 0xFFFFFFFF).astype(np.int64) - ((unique & 0x80000000) << 1)) + 0.5) * res
+    obstacle = high >= params.min_obstacle_points
+    ground = ~obstacle & (top < params.obstacle_height)  # cells seen only high up are neither
+    keep = obstacle | ground
+    return Cells(
+        cx[keep].astype(np.float32), cy[keep].astype(np.float32),
+        np.where(obstacle, top, np.maximum(top, 0.0))[keep].astype(np.float32),
+        np.minimum(1.0, count / 10.0)[keep].astype(np.float32),
+        np.where(obstacle, OBSTACLE, GROUND)[keep].astype(np.uint8),
+    )

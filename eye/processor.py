@@ -5,6 +5,7 @@ rendered pairs and benchmarked on its own.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,6 +47,8 @@ class EyeParams:
     hazard_radius: float = 1.0  # pixels on the ground this close to a hazard are "not traversable"
     colour_range: float = 25.0
     colour_resolution: float = 0.1
+    memory_frames: int = 48  # about 6 s of both pairs at 4 Hz
+    memory_pixels: int = 4000  # ground pixels remembered per frame
 
 
 @dataclass
@@ -63,6 +66,11 @@ class EyeProcessor:
         self.model = ColourModel(self.params.colour)
         self.rng = np.random.default_rng(self.params.terrain.seed)
         self._rays: dict = {}
+        # What the ground looked like lately (colour bins and map positions of ground pixels):
+        # a hazard is reported after the robot has driven over the place, when the cameras
+        # no longer see it, so the place is looked up in memory.
+        self._memory: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=self.params.memory_frames)
+        self._hazards_seen: set[tuple[float, float]] = set()
 
     def _grid_rays(self, cal: Calibration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         key = (cal.width, cal.height, cal.fx, cal.cx, cal.cy, self.params.step)
@@ -114,22 +122,33 @@ class EyeProcessor:
         ground_label[index[near & (h < p.terrain.ground_height)]] = True
         obstacle_label[index[near & (h > p.terrain.obstacle_height)]] = True
         hazard_label = np.zeros(len(bins), bool)
+        remembered = np.zeros(0, np.int64)
+        ground_now = np.nonzero(seen & on_ground)[0]
         if hazards is not None and len(hazards):
-            hx, hy = hazards[:, 0], hazards[:, 1]
-            candidates = np.nonzero(seen & on_ground)[0]
-            px, py = where_map[candidates, 0], where_map[candidates, 1]
-            close = np.zeros(len(candidates), bool)
-            for x0, y0 in zip(hx, hy, strict=True):
-                close |= (px - x0) ** 2 + (py - y0) ** 2 < p.hazard_radius ** 2
-            hazard_label[candidates[close]] = True
+            hazard_label[ground_now[_near_any(where_map[ground_now], hazards, p.hazard_radius)]] = True
             ground_label &= ~hazard_label
-        self.model.update(bins[ground_label], bins[obstacle_label], bins[hazard_label])
+            remembered = self._recall(hazards)
+        self.model.update(bins[ground_label], bins[obstacle_label], np.concatenate([bins[hazard_label], remembered]))
+        if len(ground_now):
+            keep = ground_now if len(ground_now) <= p.memory_pixels else self.rng.choice(
+                ground_now, p.memory_pixels, replace=False)
+            self._memory.append((bins[keep], where_map[keep]))
         cost = self.model.classify(bins)
         cost_image = np.where(seen, cost, np.nan).astype(np.float32)
 
         # --- cells ---
         traversability = self._cells(where_map[seen], cost[seen], np.hypot(*where_base[seen].T))
         return EyeResult(terrain, traversability, disparity, cost_image)
+
+    def _recall(self, hazards: np.ndarray) -> np.ndarray:
+        """Colour bins of remembered ground pixels near hazards not seen before."""
+        fresh = [tuple(h) for h in np.asarray(hazards)[:, :2] if tuple(h) not in self._hazards_seen]
+        if not fresh:
+            return np.zeros(0, np.int64)
+        self._hazards_seen.update(fresh)
+        points = np.array(fresh)
+        found = [b[_near_any(xy, points, self.params.hazard_radius)] for b, xy in self._memory]
+        return np.concatenate(found) if found else np.zeros(0, np.int64)
 
     def _cells(self, xy: np.ndarray, cost: np.ndarray, distance: np.ndarray) -> TraversabilityCells:
         if len(xy) == 0:
@@ -150,3 +169,11 @@ class EyeProcessor:
         return TraversabilityCells(cx.astype(np.float32), cy.astype(np.float32), mean.astype(np.float32),
                                    confidence.astype(np.float32))
 
+
+
+def _near_any(xy: np.ndarray, points: np.ndarray, radius: float) -> np.ndarray:
+    """Mask of the rows of ``xy`` within ``radius`` of any of ``points``."""
+    close = np.zeros(len(xy), bool)
+    for x0, y0 in np.asarray(points)[:, :2]:
+        close |= (xy[:, 0] - x0) ** 2 + (xy[:, 1] - y0) ** 2 < radius * radius
+    return close

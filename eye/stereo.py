@@ -22,6 +22,7 @@ class MatcherParams:
     speckle_window: int = 100
     speckle_range: int = 2
     disp12_max_diff: int = 1
+    edge_jump: float = 2.0  # px; 0 keeps depth-edge pixels
 
 
 class Matcher:
@@ -44,6 +45,15 @@ class Matcher:
         gr = cv2.copyMakeBorder(gr, 0, 0, pad, 0, cv2.BORDER_REPLICATE)
         raw = self._sgbm.compute(gl, gr)[:, pad:].astype(np.float32) / 16.0
         raw[raw <= 0.0] = np.nan
+        if self.params.edge_jump > 0:
+            # At a depth edge the block matcher blends the two surfaces and places points in
+            # the gap between them (behind a trunk, in open ground): drop pixels whose 3x3
+            # neighbourhood spans more than ``edge_jump`` px of disparity.
+            filled = np.nan_to_num(raw, nan=0.0)
+            kernel = np.ones((3, 3), np.uint8)
+            spread = cv2.dilate(filled, kernel) - cv2.erode(np.where(np.isnan(raw), 1e6, raw).astype(np.float32),
+                                                             kernel)
+            raw[spread > self.params.edge_jump] = np.nan
         return raw
 
 

@@ -22,6 +22,7 @@ SUITES: dict[str, str] = {
     "zenoh": "bench.zenoh_latency",
     "sim": "bench.sim",
     "lowlevel": "bench.lowlevel",
+    "eye": "bench.eye",
 }
 
 

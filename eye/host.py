@@ -1,16 +1,40 @@
-"""The eye host process (``python -m eye --pair left|right``).
+"""The eye host process (``python -m eye --pair left|right``): one LAGR eye
+computer, serving one stereo pair.
 
-Foundation stage: the shared host lifecycle only. Stereo terrain, colour
-traversability and projection come with the eye issue.
+Stereo pairs arrive on ``<ns>/sim/camera/<pair>/stereo`` (from the
+simulator or a camera driver); the robot pose comes from
+``<ns>/lowlevel/odom`` and is interpolated at each image's stamp; hazards
+from ``<ns>/lowlevel/hazard`` teach the colour model. Each processed pair
+gives a ``lagr_msgs/TerrainPatch`` on ``<ns>/eye/<pair>/terrain`` and a
+``lagr_msgs/TraversabilityPatch`` on ``<ns>/eye/<pair>/traversability``,
+stamped with the image time. Only the newest pair is kept: when the host
+falls behind it drops pairs (counted) rather than queueing stale ones.
 """
 
 from __future__ import annotations
 
 import argparse
+import threading
+import time
 from collections.abc import Sequence
 
+import numpy as np
+
+from eye.geometry import PoseHistory, pose_transform, yaw_of
+from eye.processor import Calibration, EyeProcessor, EyeResult
+from lagr import images, messages
 from lagr.host import Host
 from lagr.keys import PAIRS
+
+
+def image_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"image size must be WxH, e.g. 320x240, got {text!r}") from None
+    if not (32 <= w <= 4096 and 24 <= h <= 4096):
+        raise argparse.ArgumentTypeError(f"image size {w}x{h} is out of range")
+    return w, h
 
 
 class Eye(Host):
@@ -21,10 +45,117 @@ class Eye(Host):
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--pair", choices=PAIRS, required=True, help="which stereo pair this eye serves")
+        parser.add_argument("--image-size", type=image_size, default=(320, 240), metavar="WxH",
+                            help="expected image size; other sizes are dropped and counted (default 320x240)")
+        parser.add_argument("--poll-hz", type=float, default=20.0,
+                            help="how often to look for a new pair, in the system clock (default 20)")
 
     @classmethod
     def host_name(cls, args: argparse.Namespace) -> str:
         return f"eye/{args.pair}"
+
+    def setup(self) -> None:
+        self.processor = EyeProcessor()
+        self.poses = PoseHistory()
+        self.hazards: list[tuple[float, float]] = []
+        self._lock = threading.Lock()
+        self._pending = None
+        self.processed = 0
+        self.cycle_ms: list[float] = []
+        pair = self.args.pair
+        self.pub_terrain = self.publisher(self.keys.terrain(pair), "lagr_msgs/msg/TerrainPatch")
+        self.pub_trav = self.publisher(self.keys.traversability(pair), "lagr_msgs/msg/TraversabilityPatch")
+        self.subscribe(self.keys.odom(), "nav_msgs/msg/Odometry", self._on_odom)
+        self.subscribe(self.keys.hazard(), "lagr_msgs/msg/Hazard", self._on_hazard)
+        self.subscribe(self.keys.stereo(pair), "lagr_msgs/msg/StereoPair", self._on_pair)
+
+    # --- inputs ------------------------------------------------------------------
+
+    def _on_odom(self, msg) -> None:
+        pose = msg.pose.pose
+        if not all(np.isfinite([pose.position.x, pose.position.y, pose.orientation.z, pose.orientation.w])):
+            self.count("dropped")
+            return
+        self.poses.add(messages.seconds(msg.header.stamp), pose.position.x, pose.position.y, yaw_of(pose.orientation))
+
+    def _on_hazard(self, msg) -> None:
+        if not (np.isfinite(msg.position.x) and np.isfinite(msg.position.y)):
+            self.count("dropped")
+            return
+        with self._lock:
+            self.hazards.append((float(msg.position.x), float(msg.position.y)))
+            del self.hazards[:-500]
+
+    def _on_pair(self, msg) -> None:
+        try:
+            left = images.image_array(msg.left, "rgb8", self.args.image_size)
+            right = images.image_array(msg.right, "rgb8", self.args.image_size)
+        except images.ImageError as exc:
+            self.count("bad_images")
+            self._log_rarely("bad_images", "dropped stereo pair: %s", exc)
+            return
+        info = msg.left_info
+        fx, cx, cy = float(info.p[0]), float(info.p[2]), float(info.p[6])
+        baseline = float(msg.baseline_m) or (-float(msg.right_info.p[3]) / fx if fx else 0.0)
+        if not (fx > 0 and baseline > 0 and np.isfinite([fx, cx, cy, baseline]).all()):
+            self.count("bad_images")
+            return
+        cal = Calibration(left.shape[1], left.shape[0], fx, cx, cy, baseline, pose_transform(msg.left_in_base))
+        with self._lock:
+            if self._pending is not None:
+                self.count("frames_dropped")  # never processed: we fell behind
+            self._pending = (messages.seconds(msg.header.stamp), left, right, cal)
+
+    # --- the cycle -----------------------------------------------------------------
+
+    def run(self) -> None:
+        for _ in self.clock.every(self.args.poll_hz, self.stop_event):
+            with self._lock:
+                pending, self._pending = self._pending, None
+                hazards = np.array(self.hazards) if self.hazards else None
+            if pending is not None:
+                self._process(*pending, hazards)
+
+    def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> None:
+        pose = self.poses.at(stamp)
+        if pose is None:
+            self.count("no_pose")
+            self._log_rarely("no_pose", "skipped a pair at %.3f s: no pose near its stamp", stamp)
+            return
+        start = time.perf_counter()
+        result = self.processor.process(left, right, cal, pose, hazards)
+        self._publish(stamp, pose, result)
+        self.processed += 1
+        self.cycle_ms = (self.cycle_ms + [(time.perf_counter() - start) * 1e3])[-20:]
+
+    def _publish(self, stamp: float, pose, result: EyeResult) -> None:
+        robot = messages.default("geometry_msgs/msg/Pose")
+        robot.position.x, robot.position.y = pose[0], pose[1]
+        robot.orientation.z, robot.orientation.w = np.sin(pose[2] / 2), np.cos(pose[2] / 2)
+        t, c = result.terrain, result.traversability
+        self.pub_terrain.put(messages.default(
+            "lagr_msgs/msg/TerrainPatch", header=messages.header(stamp, "map"), pair=self.args.pair,
+            resolution=self.processor.params.terrain.resolution, robot_pose=robot, x=t.x, y=t.y, height=t.height,
+            confidence=t.confidence, kind=t.kind))
+        self.pub_trav.put(messages.default(
+            "lagr_msgs/msg/TraversabilityPatch", header=messages.header(stamp, "map"), pair=self.args.pair,
+            resolution=self.processor.params.colour_resolution, robot_pose=robot, x=c.x, y=c.y, cost=c.cost,
+            confidence=c.confidence))
+
+    def on_clock_jump(self, old: float, new: float) -> None:
+        super().on_clock_jump(old, new)
+        self.poses.clear()
+        with self._lock:
+            self._pending = None
+
+    def status_values(self) -> dict[str, str]:
+        values = {"pairs_processed": str(getattr(self, "processed", 0))}
+        if getattr(self, "cycle_ms", None):
+            values["cycle_ms_median"] = f"{float(np.median(self.cycle_ms)):.1f}"
+        if getattr(self, "processor", None) is not None:
+            values["colour_updates"] = str(self.processor.model.updates)
+            values["hazards_known"] = str(len(self.hazards))
+        return values
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -26,7 +26,8 @@ RIG = CameraRig()
 
 def calibration(pair: str) -> Calibration:
     k = RIG.intrinsics
-    return Calibration(k.width, k.height, k.fx, k.cx, k.cy, RIG.params.baseline_m, pose_transform(RIG.left_in_base(pair)))
+    return Calibration(k.width, k.height, k.fx, k.cx, k.cy, RIG.params.baseline_m,
+                       pose_transform(RIG.left_in_base(pair)))
 
 
 def truth_points(frame, cal: Calibration, pose):

@@ -1,0 +1,100 @@
+"""Eye figures: one stereo pair through stereo, traversability and projection
+(320×240 and 640×480) on one core, and the eye's peak memory.
+
+Measured in a child process that pins OpenCV and BLAS to one thread, as an
+eye computer with a core to itself would run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+
+from bench.figures import Figure
+from deploy.processes import Child, python_module
+
+
+def _render(width: int, height: int, path: str) -> None:
+    import numpy as np
+
+    from sim_bridge.cameras import CameraRig, RigParams
+    from sim_bridge.render import Scene
+    from sim_bridge.world import load_world
+
+    scene, rig = Scene(load_world("cul_de_sac"), 0), CameraRig(RigParams(width=width, height=height))
+    pairs = [rig.render_pair(scene, (0.2 * i, 0.05 * i, 0.1 * i), "left") for i in range(8)]
+    k = rig.intrinsics
+    pose = rig.left_in_base("left")
+    np.savez(path, left=np.stack([p[0].rgb for p in pairs]), right=np.stack([p[1].rgb for p in pairs]),
+             intrinsics=np.array([k.width, k.height, k.fx, k.cx, k.cy, rig.params.baseline_m]),
+             mount=np.array([pose.position.x, pose.position.y, pose.position.z, pose.orientation.x,
+                             pose.orientation.y, pose.orientation.z, pose.orientation.w]))
+
+
+def _process(path: str, repeat: int) -> dict:
+    """What an eye computer runs, and nothing else: its peak memory is the eye's."""
+    import cv2
+    import numpy as np
+
+    from eye.geometry import quaternion_matrix
+    from eye.processor import Calibration, EyeProcessor
+
+    cv2.setNumThreads(1)
+    data = np.load(path)
+    w, h, fx, cx, cy, baseline = data["intrinsics"]
+    mount = np.eye(4)
+    mount[:3, :3] = quaternion_matrix(*data["mount"][3:])
+    mount[:3, 3] = data["mount"][:3]
+    cal = Calibration(int(w), int(h), fx, cx, cy, baseline, mount)
+    processor = EyeProcessor()
+    hazards = np.array([[3.0, 0.5], [4.0, -0.5]])
+    samples = []
+    for i in range(repeat):
+        j = i % len(data["left"])
+        start = time.perf_counter()
+        processor.process(data["left"][j], data["right"][j], cal, (0.2 * j, 0.05 * j, 0.1 * j), hazards)
+        samples.append((time.perf_counter() - start) * 1e3)
+    with open("/proc/self/status") as fh:
+        peak_kb = next(int(line.split()[1]) for line in fh if line.startswith("VmHWM"))
+    return {"ms": statistics.median(samples[2:]), "rss_mb": peak_kb / 1024}
+
+
+def _measure(width: int, height: int, repeat: int) -> dict:
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "pairs.npz")
+        render = Child(python_module("bench.eye", "--render", str(width), str(height), path), name="bench-render")
+        if render.proc.wait(timeout=300) != 0:
+            raise RuntimeError(render.text())
+        render.stop()
+        child = Child(python_module("bench.eye", "--process", path, str(repeat)),
+                      env={"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}, name="bench-eye")
+        try:
+            line = child.wait_for_line("{", 300)
+        finally:
+            child.stop()
+    return json.loads(line)
+
+
+def run(quick: bool = False) -> list[Figure]:
+    small = _measure(320, 240, 15 if quick else 60)
+    large = _measure(640, 480, 6 if quick else 20)
+    return [
+        Figure("eye.pair_ms", small["ms"], "ms", "<= 30", note="320x240, stereo + traversability + projection, "
+               "one thread"),
+        Figure("eye.pair_ms_640", large["ms"], "ms", "<= 100"),
+        Figure("eye.rss_mb", max(small["rss_mb"], large["rss_mb"]), "MB", "<= 300",
+               note="peak resident memory of a process running only the eye's processing"),
+    ]
+
+
+if __name__ == "__main__":
+    if len(sys.argv) == 5 and sys.argv[1] == "--render":
+        _render(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4])
+    elif len(sys.argv) == 4 and sys.argv[1] == "--process":
+        print(json.dumps(_process(sys.argv[2], int(sys.argv[3]))), flush=True)
+    else:
+        sys.exit("usage: python -m bench.eye --render W H FILE | --process FILE REPEAT (run by lagr bench)")

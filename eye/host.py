@@ -22,8 +22,9 @@ import numpy as np
 
 from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
+from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
 from lagr import images, messages
-from lagr.host import Host
+from lagr.host import Host, HostError
 from lagr.keys import PAIRS
 
 
@@ -49,6 +50,15 @@ class Eye(Host):
                             help="expected image size; other sizes are dropped and counted (default 320x240)")
         parser.add_argument("--poll-hz", type=float, default=20.0,
                             help="how often to look for a new pair, in the system clock (default 20)")
+        video = parser.add_argument_group("real cameras (--source video)")
+        video.add_argument("--source", choices=("zenoh", "video"), default="zenoh",
+                           help="stereo pairs from Zenoh (simulator, camera driver) or from VideoCapture")
+        video.add_argument("--video-left", metavar="CAM", help="left camera: device index, path, file or URL")
+        video.add_argument("--video-right", metavar="CAM", help="right camera")
+        video.add_argument("--calibration", metavar="FILE", help="stereo calibration YAML "
+                           "(see eye/calibration_example.yaml)")
+        video.add_argument("--video-fps", type=float, default=0.0,
+                           help="pace reading at this rate (for files; 0 = as fast as the cameras give)")
 
     @classmethod
     def host_name(cls, args: argparse.Namespace) -> str:
@@ -67,7 +77,24 @@ class Eye(Host):
         self.pub_trav = self.publisher(self.keys.traversability(pair), "lagr_msgs/msg/TraversabilityPatch")
         self.subscribe(self.keys.odom(), "nav_msgs/msg/Odometry", self._on_odom)
         self.subscribe(self.keys.hazard(), "lagr_msgs/msg/Hazard", self._on_hazard)
-        self.subscribe(self.keys.stereo(pair), "lagr_msgs/msg/StereoPair", self._on_pair)
+        self.video = None
+        if self.args.source == "video":
+            self._open_video()
+        else:
+            self.subscribe(self.keys.stereo(pair), "lagr_msgs/msg/StereoPair", self._on_pair)
+
+    def _open_video(self) -> None:
+        args = self.args
+        if not (args.video_left and args.video_right and args.calibration):
+            raise HostError("--source video needs --video-left, --video-right and --calibration")
+        try:
+            calibration = load_calibration(args.calibration)
+            self.video = VideoStereoSource(args.video_left, args.video_right, calibration, self.clock.now,
+                                           self._on_frames, fps=args.video_fps)
+        except CalibrationError as exc:
+            raise HostError(str(exc)) from None
+        self.video.start()
+        self.log.info("cameras %s and %s, calibration %s", args.video_left, args.video_right, args.calibration)
 
     # --- inputs ------------------------------------------------------------------
 
@@ -101,10 +128,13 @@ class Eye(Host):
             self.count("bad_images")
             return
         cal = Calibration(left.shape[1], left.shape[0], fx, cx, cy, baseline, pose_transform(msg.left_in_base))
+        self._on_frames(messages.seconds(msg.header.stamp), left, right, cal)
+
+    def _on_frames(self, stamp: float, left, right, cal: Calibration) -> None:
         with self._lock:
             if self._pending is not None:
                 self.count("frames_dropped")  # never processed: we fell behind
-            self._pending = (messages.seconds(msg.header.stamp), left, right, cal)
+            self._pending = (stamp, left, right, cal)
 
     # --- the cycle -----------------------------------------------------------------
 
@@ -142,6 +172,10 @@ class Eye(Host):
             resolution=self.processor.params.colour_resolution, robot_pose=robot, x=c.x, y=c.y, cost=c.cost,
             confidence=c.confidence))
 
+    def teardown(self) -> None:
+        if getattr(self, "video", None) is not None:
+            self.video.close()
+
     def on_clock_jump(self, old: float, new: float) -> None:
         super().on_clock_jump(old, new)
         self.poses.clear()
@@ -149,7 +183,10 @@ class Eye(Host):
             self._pending = None
 
     def status_values(self) -> dict[str, str]:
-        values = {"pairs_processed": str(getattr(self, "processed", 0))}
+        values = {"pairs_processed": str(getattr(self, "processed", 0)), "source": self.args.source}
+        if getattr(self, "video", None) is not None:
+            values["video_pairs_read"] = str(self.video.read)
+            values["video_pairs_dropped"] = str(self.video.dropped)
         if getattr(self, "cycle_ms", None):
             values["cycle_ms_median"] = f"{float(np.median(self.cycle_ms)):.1f}"
         if getattr(self, "processor", None) is not None:

@@ -12,7 +12,7 @@ import numpy as np
 
 from eye.geometry import planar_transform, transform_points
 from eye.stereo import Matcher, MatcherParams, points_camera
-from eye.terrain import Cells, TerrainParams, bin_cells, fit_ground, heights
+from eye.terrain import Cells, TerrainParams, bin_cells, fit_ground, group_cells, heights
 from eye.traversability import ColourModel, ColourParams, colour_bins
 
 
@@ -154,16 +154,10 @@ class EyeProcessor:
         if len(xy) == 0:
             empty = np.zeros(0, np.float32)
             return TraversabilityCells(empty, empty, empty, empty)
-        res = self.params.colour_resolution
-        ix = np.floor(xy[:, 0] / res).astype(np.int64)
-        iy = np.floor(xy[:, 1] / res).astype(np.int64)
-        keys = (ix << 32) + (iy & 0xFFFFFFFF)
-        unique, inverse = np.unique(keys, return_inverse=True)
+        inverse, cx, cy = group_cells(xy, self.params.colour_resolution)
         count = np.bincount(inverse)
         mean = np.bincount(inverse, weights=cost) / count
         near = np.bincount(inverse, weights=distance) / count
-        cx = ((unique >> 32) + 0.5) * res
-        cy = (((unique & 0xFFFFFFFF).astype(np.int64) - ((unique & 0x80000000) << 1)) + 0.5) * res
         # more pixels and a nearer view make a cell surer; far cells are seen by few, grazing pixels
         confidence = np.minimum(1.0, count / 4.0) * np.clip(1.0 - near / (1.2 * self.params.colour_range), 0.1, 1)
         return TraversabilityCells(cx.astype(np.float32), cy.astype(np.float32), mean.astype(np.float32),

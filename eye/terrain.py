@@ -76,22 +76,26 @@ def heights(points: np.ndarray, plane: np.ndarray) -> np.ndarray:
     return points @ plane[:3].astype(points.dtype) + np.float32(plane[3])
 
 
+def group_cells(xy: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Group points into square cells: (index of each point's cell, cell centre x, cell centre y)."""
+    ix = np.floor(xy[:, 0] / resolution).astype(np.int64)
+    iy = np.floor(xy[:, 1] / resolution).astype(np.int64)
+    unique, inverse = np.unique((ix << 32) + (iy & 0xFFFFFFFF), return_inverse=True)
+    cx = ((unique >> 32) + 0.5) * resolution
+    cy = (((unique & 0xFFFFFFFF).astype(np.int64) - ((unique & 0x80000000) << 1)) + 0.5) * resolution
+    return inverse, cx, cy
+
+
 def bin_cells(points_map: np.ndarray, h: np.ndarray, params: TerrainParams) -> Cells:
     """Cells of ``resolution`` from map points and their heights above ground."""
     if len(points_map) == 0:
         empty = np.zeros(0, np.float32)
         return Cells(empty, empty, empty, empty, np.zeros(0, np.uint8))
-    res = params.resolution
-    ix = np.floor(points_map[:, 0] / res).astype(np.int64)
-    iy = np.floor(points_map[:, 1] / res).astype(np.int64)
-    keys = (ix << 32) + (iy & 0xFFFFFFFF)
-    unique, inverse = np.unique(keys, return_inverse=True)
+    inverse, cx, cy = group_cells(points_map, params.resolution)
     count = np.bincount(inverse)
     high = np.bincount(inverse, weights=((h > params.obstacle_height) & (h < params.max_height)).astype(np.float64))
-    top = np.full(len(unique), -np.inf)
+    top = np.full(len(cx), -np.inf)
     np.maximum.at(top, inverse, np.minimum(h, params.max_height))
-    cx = ((unique >> 32) + 0.5) * res
-    cy = (((unique & 0xFFFFFFFF).astype(np.int64) - ((unique & 0x80000000) << 1)) + 0.5) * res
     obstacle = high >= params.min_obstacle_points
     ground = ~obstacle & (top < params.obstacle_height)  # cells seen only high up are neither
     keep = obstacle | ground

@@ -12,19 +12,84 @@ admissible because every cost is at least 1.
 
 from __future__ import annotations
 
-import heapq
 import math
 
-import numba
 import numpy as np
-from numba import njit
-from numba.typed import List
+from numba import float64, int64, njit
+from numba.experimental import jitclass
 
 INF = np.inf
 SQRT2 = math.sqrt(2.0)
 _DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
 _DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
 _STEP = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2])
+
+
+@jitclass([("k1", float64[:]), ("k2", float64[:]), ("idx", int64[:]), ("size", int64)])
+class _Heap:
+    """Binary min-heap of (k1, k2, cell) on growable arrays (entries go stale, never removed)."""
+
+    def __init__(self, capacity):
+        self.k1 = np.empty(capacity, np.float64)
+        self.k2 = np.empty(capacity, np.float64)
+        self.idx = np.empty(capacity, np.int64)
+        self.size = 0
+
+    def _less(self, a, b):
+        return self.k1[a] < self.k1[b] or (self.k1[a] == self.k1[b] and self.k2[a] < self.k2[b])
+
+    def _swap(self, a, b):
+        self.k1[a], self.k1[b] = self.k1[b], self.k1[a]
+        self.k2[a], self.k2[b] = self.k2[b], self.k2[a]
+        self.idx[a], self.idx[b] = self.idx[b], self.idx[a]
+
+    def push(self, k1, k2, idx):
+        if self.size == len(self.k1):
+            grown = 2 * len(self.k1)
+            for name in range(3):
+                if name == 0:
+                    new = np.empty(grown, np.float64)
+                    new[: self.size] = self.k1[: self.size]
+                    self.k1 = new
+                elif name == 1:
+                    new = np.empty(grown, np.float64)
+                    new[: self.size] = self.k2[: self.size]
+                    self.k2 = new
+                else:
+                    newi = np.empty(grown, np.int64)
+                    newi[: self.size] = self.idx[: self.size]
+                    self.idx = newi
+        i = self.size
+        self.k1[i], self.k2[i], self.idx[i] = k1, k2, idx
+        self.size += 1
+        while i > 0:
+            parent = (i - 1) // 2
+            if self._less(i, parent):
+                self._swap(i, parent)
+                i = parent
+            else:
+                break
+
+    def pop(self):
+        k1, k2, idx = self.k1[0], self.k2[0], self.idx[0]
+        self.size -= 1
+        last = self.size
+        if last > 0:
+            self.k1[0], self.k2[0], self.idx[0] = self.k1[last], self.k2[last], self.idx[last]
+            i = 0
+            while True:
+                left = 2 * i + 1
+                if left >= last:
+                    break
+                child = left
+                if left + 1 < last and self._less(left + 1, left):
+                    child = left + 1
+                if self._less(child, i):
+                    self._swap(child, i)
+                    i = child
+                else:
+                    break
+        return k1, k2, idx
 
 
 @njit(cache=True)
@@ -73,7 +138,7 @@ def _update_vertex(cost, g, rhs, heap, idx, goal, sx, sy, km, h, w):
         rhs[idx] = best
     if g[idx] != rhs[idx]:
         k1, k2 = _key(g, rhs, idx, sx, sy, km, w)
-        heapq.heappush(heap, (k1, k2, idx))
+        heap.push(k1, k2, idx)
 
 
 @njit(cache=True)
@@ -89,21 +154,33 @@ def _update_around(cost, g, rhs, heap, idx, goal, sx, sy, km, h, w):
 
 
 @njit(cache=True)
+def _set_costs(cost, g, rhs, heap, xs, ys, values, goal, sx, sy, km, h, w):
+    changed = 0
+    for i in range(len(xs)):
+        x, y = xs[i], ys[i]
+        if cost[y, x] == values[i]:
+            continue
+        cost[y, x] = values[i]
+        changed += 1
+        _update_around(cost, g, rhs, heap, y * w + x, goal, sx, sy, km, h, w)
+    return changed
+
+
+@njit(cache=True)
 def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
     sx = start % w
     sy = start // w
     expanded = 0
-    while len(heap) > 0:
-        top = heap[0]
+    while heap.size > 0:
         ks = _key(g, rhs, start, sx, sy, km, w)
-        if not ((top[0], top[1]) < ks or rhs[start] > g[start]):
+        if not ((heap.k1[0], heap.k2[0]) < ks or rhs[start] > g[start]):
             break
-        k1, k2, u = heapq.heappop(heap)
+        k1, k2, u = heap.pop()
         if g[u] == rhs[u]:
             continue  # consistent: a stale entry
         knew = _key(g, rhs, u, sx, sy, km, w)
         if (k1, k2) < knew:
-            heapq.heappush(heap, (knew[0], knew[1], u))
+            heap.push(knew[0], knew[1], u)
             continue
         if (k1, k2) > knew:
             continue  # a fresher entry for u is in the heap
@@ -123,7 +200,7 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
                         rhs[v] = c + g[u]
                         if g[v] != rhs[v]:
                             kk = _key(g, rhs, v, sx, sy, km, w)
-                            heapq.heappush(heap, (kk[0], kk[1], v))
+                            heap.push(kk[0], kk[1], v)
         else:
             g_old = g[u]
             g[u] = INF
@@ -169,14 +246,7 @@ def _extract(cost, g, start, goal, h, w, max_len):
 
 @njit(cache=True)
 def _push(heap, k1, k2, idx):
-    heapq.heappush(heap, (k1, k2, idx))
-
-
-def _new_heap():
-    heap = List()
-    heap.append((0.0, 0.0, numba.int64(0)))
-    heap.pop()
-    return heap
+    heap.push(k1, k2, idx)
 
 
 class DStarLite:
@@ -193,11 +263,11 @@ class DStarLite:
         self.g = np.full(n, INF)
         self.rhs = np.full(n, INF)
         self.rhs[self.goal] = 0.0
-        self.heap = _new_heap()
+        self.heap = _Heap(max(1024, n // 8))
         gx, gy = goal
         sx, sy = start
         k = _octile(gx, gy, sx, sy)
-        _push(self.heap, float(k), 0.0, numba.int64(self.goal))
+        self.heap.push(float(k), 0.0, self.goal)
         self.expanded = 0
 
     def _index(self, cell: tuple[int, int]) -> int:
@@ -231,10 +301,11 @@ class DStarLite:
     def set_costs(self, cells: np.ndarray, values: np.ndarray) -> None:
         """Change the cost of cells (N×2 of x, y) to ``values``; the next ``plan`` repairs."""
         sx, sy = self.start % self.w, self.start // self.w
-        for (x, y), value in zip(np.asarray(cells, dtype=np.int64), np.asarray(values, dtype=np.float64),
-                                 strict=True):
-            if self.cost[y, x] == value:
-                continue
-            self.cost[y, x] = value
-            _update_around(self.cost, self.g, self.rhs, self.heap, int(y * self.w + x), self.goal, sx, sy, self.km,
-                           self.h, self.w)
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        values = np.asarray(values, dtype=np.float64).reshape(-1)
+        if len(cells) != len(values):
+            raise ValueError("one value per cell")
+        if len(cells) and (cells.min() < 0 or cells[:, 0].max() >= self.w or cells[:, 1].max() >= self.h):
+            raise ValueError("cells outside the grid")
+        _set_costs(self.cost, self.g, self.rhs, self.heap, np.ascontiguousarray(cells[:, 0]),
+                   np.ascontiguousarray(cells[:, 1]), values, self.goal, sx, sy, self.km, self.h, self.w)

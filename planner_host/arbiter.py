@@ -1,0 +1,134 @@
+"""The arbiter (DAMN): sum the votes, drop every vetoed action, take the best;
+turn it into a twist by "turn, then drive"; and the paper's feedback (§IV):
+when the direction the plan asks for is vetoed, a small intraversable point
+goes into the map where the plan runs into the kinematic obstruction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lagr import robot
+from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, wrap
+
+MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic")
+
+
+def controllers_for(mode: str) -> list:
+    if mode not in MODES:
+        raise ValueError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
+    if mode == "planner-only":
+        return [FollowPlan()]
+    reactive = [Avoid("stereo"), Avoid("colour"), Veto("stereo"), Veto("colour")]
+    if mode == "reactive-only":
+        return [GoalHeading(), *reactive]
+    return [FollowPlan(), *reactive]
+
+
+@dataclass
+class Decision:
+    index: int  # chosen action, -1 when stopped
+    votes: np.ndarray  # controllers × actions
+    vetoes: np.ndarray
+    total: np.ndarray
+    vetoed: np.ndarray
+    v: float
+    omega: float
+    plan_index: int  # action nearest the plan direction, -1 without a plan
+    plan_vetoed: bool
+
+
+@dataclass
+class DriveParams:
+    max_speed: float = 0.8
+    turn_gain: float = 2.5  # aggressive: the robot turns to the direction, then drives
+    max_yaw_rate: float = 1.5
+    drive_within_rad: float = math.radians(40.0)
+
+
+class Arbiter:
+    def __init__(self, mode: str = "feedback", drive: DriveParams | None = None) -> None:
+        self.mode = mode
+        self.controllers = controllers_for(mode)
+        self.drive = drive or DriveParams()
+        self._rotation_veto = [c for c in self.controllers if isinstance(c, Veto)]
+
+    @property
+    def names(self) -> list[str]:
+        return [c.name for c in self.controllers]
+
+    def decide(self, ctx: Context) -> Decision:
+        results = [c.evaluate(ctx) for c in self.controllers]
+        votes = np.array([r[0] for r in results])
+        vetoes = np.array([r[1] for r in results])
+        total = votes.sum(axis=0)
+        vetoed = vetoes.any(axis=0)
+        plan_index = -1 if ctx.plan_direction is None else int(np.argmin(np.abs(wrap(ACTIONS - ctx.plan_direction))))
+        plan_vetoed = plan_index >= 0 and bool(vetoed[plan_index])
+        if not vetoed.all():
+            index = int(np.argmax(np.where(vetoed, -np.inf, total)))
+            heading_error = float(ACTIONS[index])
+            v, omega = self._turn_then_drive(heading_error)
+            return Decision(index, votes, vetoes, total, vetoed, v, omega, plan_index, plan_vetoed)
+        # everything is vetoed: turn in place only where the rotation itself is safe, never drive
+        safe = np.ones(len(ACTIONS), bool)
+        for veto in self._rotation_veto:
+            points = ctx.stereo if veto.source == "stereo" else ctx.colour
+            safe &= ~veto.rotation_blocked(points)
+        if safe.any() and np.isfinite(total[safe]).any():
+            index = int(np.argmax(np.where(safe, total, -np.inf)))
+            _, omega = self._turn_then_drive(float(ACTIONS[index]))
+            return Decision(index, votes, vetoes, total, vetoed, 0.0, omega, plan_index, plan_vetoed)
+        return Decision(-1, votes, vetoes, total, vetoed, 0.0, 0.0, plan_index, plan_vetoed)
+
+    def _turn_then_drive(self, heading_error: float) -> tuple[float, float]:
+        d = self.drive
+        omega = float(np.clip(d.turn_gain * heading_error, -d.max_yaw_rate, d.max_yaw_rate))
+        if abs(heading_error) >= d.drive_within_rad:
+            return 0.0, omega
+        v = d.max_speed * math.cos(heading_error * (math.pi / 2) / d.drive_within_rad)
+        return max(0.0, v), omega
+
+
+@dataclass
+class FeedbackParams:
+    radius_m: float = 0.1  # small, as the paper says: many cycles cover an obstruction
+    max_rate_hz: float = 2.0
+    lookahead_m: float = 2.0
+
+
+class Feedback:
+    """Turns a vetoed plan direction into a point in the map (see module docstring)."""
+
+    def __init__(self, params: FeedbackParams | None = None) -> None:
+        self.params = params or FeedbackParams()
+        self._last = -math.inf
+        self.points = 0
+
+    def point(self, now: float, decision: Decision, pose: tuple[float, float, float],
+              path: np.ndarray | None, stereo_map: np.ndarray) -> tuple[float, float] | None:
+        """Where to mark the map, or None (no conflict, rate limit, nothing to mark)."""
+        if not decision.plan_vetoed or path is None or len(path) < 2:
+            return None
+        if now - self._last < 1.0 / self.params.max_rate_hz:
+            return None
+        x, y, _ = pose
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+        ahead = path[along <= self.params.lookahead_m]
+        if len(ahead) < 2 or len(stereo_map) == 0:
+            return None
+        # the obstruction: the plan point ahead that passes closest to a sensed obstacle,
+        # i.e. where the optimistic plan squeezes through what the real body cannot
+        d = np.hypot(ahead[:, None, 0] - stereo_map[None, :, 0], ahead[:, None, 1] - stereo_map[None, :, 1])
+        clearance = d.min(axis=1)
+        reach = robot.WIDTH_M / 2 + robot.DEFAULT_SAFETY_MARGIN_M + 0.3
+        squeezed = np.nonzero(clearance < reach)[0]
+        if len(squeezed) == 0:
+            return None
+        i = squeezed[np.argmin(clearance[squeezed])]
+        self._last = now
+        self.points += 1
+        return float(ahead[i, 0]), float(ahead[i, 1])

@@ -1,0 +1,135 @@
+"""DAMN-style voting and veto controllers (paper §III-D).
+
+The actions are 72 straight lines at 5° over (−π, π], robot-centred (0 =
+ahead, positive = left). Each controller returns a vote per action and a
+veto mask. The veto controllers know the real robot: an action is "turn in
+place about the turning axis to that direction, then drive 1 m", and it is
+vetoed when the pessimistic footprint (the body plus a safety margin) would
+touch an obstacle during the rotation or the translation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lagr import robot
+
+ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
+SWEEP_STEP = np.deg2rad(2.5)
+
+
+def wrap(angle):
+    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
+
+
+@dataclass
+class Context:
+    """What the controllers see in one cycle (robot frame: x ahead, y left)."""
+
+    pose: tuple[float, float, float]
+    stereo: np.ndarray  # N×2 obstacle points (stereo), robot frame
+    colour: np.ndarray  # M×2 obstacle points (colour), robot frame
+    plan_direction: float | None  # direction of the next waypoint, robot frame
+    goal_direction: float | None
+
+
+def gaussian(centre: float, sigma: float) -> np.ndarray:
+    d = wrap(ACTIONS - centre)
+    return np.exp(-0.5 * (d / sigma) ** 2)
+
+
+class FollowPlan:
+    name = "follow-plan"
+
+    def __init__(self, weight: float = 1.0, sigma_deg: float = 30.0) -> None:
+        self.weight, self.sigma = weight, math.radians(sigma_deg)
+
+    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        votes = np.zeros(len(ACTIONS)) if ctx.plan_direction is None else \
+            self.weight * gaussian(ctx.plan_direction, self.sigma)
+        return votes, np.zeros(len(ACTIONS), bool)
+
+
+class GoalHeading(FollowPlan):
+    name = "goal-heading"
+
+    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        votes = np.zeros(len(ACTIONS)) if ctx.goal_direction is None else \
+            self.weight * gaussian(ctx.goal_direction, self.sigma)
+        return votes, np.zeros(len(ACTIONS), bool)
+
+
+class Avoid:
+    """Negative votes: a sum of Gaussians, one per sensed obstacle, nearer ones stronger."""
+
+    def __init__(self, source: str, weight: float = 0.6, sigma_deg: float = 12.0, reach_m: float = 4.0) -> None:
+        self.source = source
+        self.name = f"avoid-{source}"
+        self.weight, self.sigma, self.reach = weight, math.radians(sigma_deg), reach_m
+
+    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        points = ctx.stereo if self.source == "stereo" else ctx.colour
+        votes = np.zeros(len(ACTIONS))
+        if len(points):
+            dist = np.hypot(points[:, 0], points[:, 1])
+            near = (dist < self.reach) & (dist > 0.05)
+            if near.any():
+                bearing = np.arctan2(points[near, 1], points[near, 0])
+                strength = (1.0 - dist[near] / self.reach) ** 2
+                d = wrap(ACTIONS[:, None] - bearing[None, :])
+                votes = -self.weight * np.minimum(1.0, (np.exp(-0.5 * (d / self.sigma) ** 2) * strength).sum(1)
+                                                  / 3.0)
+        return votes, np.zeros(len(ACTIONS), bool)
+
+
+class Veto:
+    """Vetoes every action whose rotation then 1 m of travel sweeps the pessimistic footprint into an obstacle."""
+
+    def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0) -> None:
+        self.source = source
+        self.name = f"veto-{source}"
+        self.margin, self.travel = margin_m, travel_m
+        self.front = robot.FRONT_M + margin_m
+        self.rear = robot.REAR_M + margin_m
+        self.half = robot.WIDTH_M / 2 + margin_m
+
+    def _inside(self, x: np.ndarray, y: np.ndarray, front: float) -> np.ndarray:
+        return (x <= front) & (x >= -self.rear) & (np.abs(y) <= self.half)
+
+    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
+        """For each action: does turning in place to it hit an obstacle?"""
+        blocked = np.zeros(len(ACTIONS), bool)
+        if len(points) == 0:
+            return blocked
+        radius = math.hypot(max(self.front, self.rear), self.half)
+        points = points[np.hypot(points[:, 0], points[:, 1]) <= radius]
+        if len(points) == 0:
+            return blocked
+        # hit[j]: the body, turned by sweep angle j, contains a point
+        sweep = np.arange(-math.pi, math.pi + 1e-9, SWEEP_STEP)
+        c, s = np.cos(sweep)[:, None], np.sin(sweep)[:, None]
+        x = c * points[None, :, 0] + s * points[None, :, 1]  # points seen from the turned body
+        y = -s * points[None, :, 0] + c * points[None, :, 1]
+        hit = self._inside(x, y, self.front).any(axis=1)
+        zero = int(np.argmin(np.abs(sweep)))
+        for i, angle in enumerate(ACTIONS):
+            j = int(np.argmin(np.abs(sweep - angle)))
+            lo, hi = sorted((zero, j))
+            blocked[i] = hit[lo:hi + 1].any()
+        return blocked
+
+    def translation_blocked(self, points: np.ndarray) -> np.ndarray:
+        if len(points) == 0:
+            return np.zeros(len(ACTIONS), bool)
+        c, s = np.cos(ACTIONS)[:, None], np.sin(ACTIONS)[:, None]
+        x = c * points[None, :, 0] + s * points[None, :, 1]
+        y = -s * points[None, :, 0] + c * points[None, :, 1]
+        return self._inside(x, y, self.front + self.travel).any(axis=1)
+
+    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        points = ctx.stereo if self.source == "stereo" else ctx.colour
+        veto = self.rotation_blocked(points) | self.translation_blocked(points)
+        return np.zeros(len(ACTIONS)), veto

@@ -1,0 +1,148 @@
+"""The mapper: global 0.1 m grids built only from what the robot senses.
+
+Layers (paper §III-B): stereo terrain and colour traversability, where the
+newest information overwrites the old; a hazard layer of bumper hits,
+motor-current spikes and wheel slip, kept; and the feedback layer of points
+the controllers put in (§IV), kept. They combine into one planning cost per
+cell (0 free … 253, 254 lethal, 255 unknown), and the cells whose cost
+changed are handed on to the planner — "the mapper passes on points which
+have been modified".
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planner_host.gridmap import GridSpec
+
+UNKNOWN, LETHAL = 255, 254
+T_UNKNOWN, T_GROUND, T_OBSTACLE = 0, 1, 2
+
+
+@dataclass
+class MapperParams:
+    colour_lethal: float = 0.8  # colour cost from which a confident cell is not driven on
+    colour_min_confidence: float = 0.3
+    hazard_radius: float = 0.2
+    terrain_min_confidence: float = 0.2
+
+
+class Mapper:
+    def __init__(self, grid: GridSpec, params: MapperParams | None = None) -> None:
+        self.grid = grid
+        self.params = params or MapperParams()
+        n = grid.cells
+        self.terrain = np.zeros((n, n), np.uint8)  # T_* kinds
+        self.height = np.zeros((n, n), np.float32)
+        self.colour = np.full((n, n), 255, np.uint8)  # 0..254 = cost 0..1, 255 unknown
+        self.hazard = np.zeros((n, n), bool)
+        self.feedback = np.zeros((n, n), bool)
+        self.cost = np.full((n, n), UNKNOWN, np.uint8)
+        self.lock = threading.RLock()
+        self.integrated = 0
+
+    # --- inputs --------------------------------------------------------------
+
+    def _cells(self, x, y):
+        ix, iy = self.grid.index(np.asarray(x, np.float64), np.asarray(y, np.float64))
+        keep = self.grid.inside(ix, iy) & np.isfinite(x) & np.isfinite(y)
+        return ix, iy, keep
+
+    def add_terrain(self, x, y, kind, height, confidence) -> tuple[np.ndarray, np.ndarray]:
+        ix, iy, keep = self._cells(x, y)
+        keep &= np.asarray(confidence) >= self.params.terrain_min_confidence
+        with self.lock:
+            ix, iy = ix[keep], iy[keep]
+            self.terrain[iy, ix] = np.where(np.asarray(kind)[keep] == 1, T_OBSTACLE, T_GROUND)
+            self.height[iy, ix] = np.asarray(height, np.float32)[keep]
+            return self._recompute(ix, iy)
+
+    def add_colour(self, x, y, cost, confidence) -> tuple[np.ndarray, np.ndarray]:
+        ix, iy, keep = self._cells(x, y)
+        keep &= (np.asarray(confidence) >= self.params.colour_min_confidence) & np.isfinite(cost)
+        with self.lock:
+            ix, iy = ix[keep], iy[keep]
+            self.colour[iy, ix] = np.clip(np.asarray(cost)[keep] * 254, 0, 254).astype(np.uint8)
+            return self._recompute(ix, iy)
+
+    def add_hazard(self, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+        with self.lock:
+            ix, iy = self.grid.disk(x, y, self.params.hazard_radius)
+            self.hazard[iy, ix] = True
+            return self._recompute(ix, iy)
+
+    def add_feedback(self, x: float, y: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        with self.lock:
+            ix, iy = self.grid.disk(x, y, radius)
+            self.feedback[iy, ix] = True
+            return self._recompute(ix, iy)
+
+    # --- the combined cost ----------------------------------------------------------
+
+    def _recompute(self, ix: np.ndarray, iy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Recompute the combined cost of cells; return those that changed."""
+        self.integrated += 1
+        if len(ix) == 0:
+            return ix, iy
+        terrain = self.terrain[iy, ix]
+        colour = self.colour[iy, ix]
+        lethal_colour = (colour != 255) & (colour >= int(self.params.colour_lethal * 254))
+        lethal = (terrain == T_OBSTACLE) | self.hazard[iy, ix] | self.feedback[iy, ix] | lethal_colour
+        known = (terrain != T_UNKNOWN) | (colour != 255)
+        soft = np.where(colour == 255, 0, colour).astype(np.int32) * 200 // 254
+        soft = np.where(terrain == T_GROUND, soft // 2, soft)  # stereo saw flat ground: trust colour less
+        new = np.where(lethal, LETHAL, np.where(known, soft, UNKNOWN)).astype(np.uint8)
+        old = self.cost[iy, ix]
+        changed = new != old
+        self.cost[iy[changed], ix[changed]] = new[changed]
+        return ix[changed], iy[changed]
+
+    # --- outputs ---------------------------------------------------------------------
+
+    def known_box(self, margin: int = 20) -> tuple[int, int, int, int] | None:
+        with self.lock:
+            rows = np.nonzero((self.cost != UNKNOWN).any(axis=1))[0]
+            if len(rows) == 0:
+                return None
+            cols = np.nonzero((self.cost != UNKNOWN).any(axis=0))[0]
+        n = self.grid.cells
+        return (max(0, cols[0] - margin), max(0, rows[0] - margin), min(n, cols[-1] + margin + 1),
+                min(n, rows[-1] + margin + 1))
+
+    def occupancy(self) -> tuple[np.ndarray, tuple[int, int]] | None:
+        """The combined map as occupancy (-1 unknown, 0..100), cropped to what is known."""
+        box = self.known_box()
+        if box is None:
+            return None
+        x0, y0, x1, y1 = box
+        with self.lock:
+            cost = self.cost[y0:y1, x0:x1].astype(np.int32)
+        occ = np.where(cost == UNKNOWN, -1, np.where(cost == LETHAL, 100, cost * 99 // 253)).astype(np.int8)
+        return occ, (x0, y0)
+
+    def save(self, path: Path) -> None:
+        with self.lock:
+            layers = {name: getattr(self, name).copy() for name in ("terrain", "height", "colour", "hazard",
+                                                                    "feedback", "cost")}
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez_compressed(tmp, grid=np.array([self.grid.resolution, self.grid.size_m, self.grid.origin_x,
+                                                self.grid.origin_y]), **layers)
+        tmp.replace(path)  # atomic: a crash mid-save leaves the previous map
+
+    def load(self, path: Path) -> bool:
+        """Restore layers saved by ``save`` for the same grid; False if there is nothing usable."""
+        try:
+            data = np.load(path)
+            spec = tuple(float(v) for v in data["grid"])
+        except (OSError, ValueError, KeyError):
+            return False
+        if spec != (self.grid.resolution, self.grid.size_m, self.grid.origin_x, self.grid.origin_y):
+            return False
+        with self.lock:
+            for name in ("terrain", "height", "colour", "hazard", "feedback", "cost"):
+                getattr(self, name)[...] = data[name]
+        return True

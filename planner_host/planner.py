@@ -1,0 +1,106 @@
+"""The planner: D* Lite over the mapper's combined cost, with a circular footprint.
+
+The paper's planner is *optimistic*: it sees the robot as a circle with the
+drive-wheel width as diameter, so lethal cells are grown by 0.30 m. The
+*pessimistic* baseline grows them by the circle that circumscribes the
+body about the turning axis (0.81 m) — the choice the paper argues against.
+Unknown cells are free; colour costs make a cell dearer, not impassable.
+Changed cells from the mapper are re-inflated in a window around them and
+only the planner costs that really changed are handed to D* Lite, which
+repairs its search; the robot's motion moves the search's start.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from lagr import robot
+from planner_host.dstar import DStarLite
+from planner_host.gridmap import GridSpec
+from planner_host.mapper import LETHAL, UNKNOWN
+
+OPTIMISTIC = robot.OPTIMISTIC_RADIUS_M
+PESSIMISTIC = robot.CIRCUMSCRIBED_RADIUS_M
+
+
+class GridPlanner:
+    def __init__(self, grid: GridSpec, map_cost: np.ndarray, inflation_m: float = OPTIMISTIC,
+                 soft_weight: float = 3.0) -> None:
+        self.grid = grid
+        self.map_cost = map_cost  # the mapper's combined cost, shared (read only here)
+        self.inflation_m = inflation_m
+        self.soft_weight = soft_weight
+        r = int(math.floor(inflation_m / grid.resolution + 1e-9))
+        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        self._r = r
+        self.cost = self._planner_cost(map_cost)
+        self.dstar: DStarLite | None = None
+        self.goal: tuple[int, int] | None = None
+        self.last_path: np.ndarray | None = None
+
+    def _planner_cost(self, window: np.ndarray) -> np.ndarray:
+        lethal = (window == LETHAL).astype(np.uint8)
+        blocked = cv2.dilate(lethal, self._kernel) > 0 if self._r > 0 else lethal > 0
+        soft = np.where(window == UNKNOWN, 0, np.minimum(window, 253)).astype(np.float64)
+        cost = 1.0 + self.soft_weight * soft / 253.0
+        cost[blocked] = np.inf
+        return cost
+
+    def set_goal(self, x: float, y: float, robot_xy: tuple[float, float]) -> None:
+        gx, gy = self.grid.index(x, y)
+        sx, sy = self.grid.index(*robot_xy)
+        if not (self.grid.inside(gx, gy) and self.grid.inside(sx, sy)):
+            raise ValueError(f"goal ({x:.1f}, {y:.1f}) or robot ({robot_xy[0]:.1f}, {robot_xy[1]:.1f}) is outside "
+                             f"the {self.grid.size_m:g} m map")
+        self.goal = (int(gx), int(gy))
+        cost = self.cost.copy()
+        cost[self.goal[1], self.goal[0]] = max(1.0, cost[self.goal[1], self.goal[0]]) if math.isfinite(
+            cost[self.goal[1], self.goal[0]]) else 1.0
+        self.dstar = DStarLite(cost, self.goal, (int(sx), int(sy)))
+
+    def update(self, ix: np.ndarray, iy: np.ndarray) -> int:
+        """The mapper changed these cells; repair the planner costs around them. Returns cells changed."""
+        if len(ix) == 0:
+            return 0
+        n, r = self.grid.cells, self._r + 1
+        x0, x1 = max(0, int(ix.min()) - r), min(n, int(ix.max()) + r + 1)
+        y0, y1 = max(0, int(iy.min()) - r), min(n, int(iy.max()) + r + 1)
+        # inflate with a margin so cells at the window's edge see lethal cells just outside it
+        ex0, ex1, ey0, ey1 = max(0, x0 - r), min(n, x1 + r), max(0, y0 - r), min(n, y1 + r)
+        fresh = self._planner_cost(self.map_cost[ey0:ey1, ex0:ex1])[y0 - ey0:y1 - ey0, x0 - ex0:x1 - ex0]
+        old = self.cost[y0:y1, x0:x1]
+        diff = ~((fresh == old) | (np.isinf(fresh) & np.isinf(old)))
+        dy, dx = np.nonzero(diff)
+        if len(dx) == 0:
+            return 0
+        self.cost[y0:y1, x0:x1] = fresh
+        if self.dstar is not None:
+            cells = np.stack([dx + x0, dy + y0], -1)
+            values = fresh[dy, dx].copy()
+            at_goal = (cells[:, 0] == self.goal[0]) & (cells[:, 1] == self.goal[1])
+            values[at_goal & np.isinf(values)] = 1.0  # the goal itself stays reachable
+            self.dstar.set_costs(cells, values)
+        return len(dx)
+
+    def plan(self, robot_xy: tuple[float, float]) -> np.ndarray | None:
+        """The path from the robot to the goal in map coordinates (N×2), or None if there is none."""
+        if self.dstar is None:
+            return None
+        sx, sy = self.grid.index(*robot_xy)
+        if not self.grid.inside(sx, sy):
+            return None
+        start = (int(sx), int(sy))
+        if math.isinf(self.dstar.cost[start[1], start[0]]):
+            # the robot's own cell looks blocked (it stands next to an obstacle): plan from it anyway
+            self.dstar.set_costs(np.array([start]), np.array([1.0]))
+        self.dstar.move_start(start)
+        cells = self.dstar.plan()
+        if len(cells) == 0:
+            self.last_path = None
+            return None
+        x, y = self.grid.centre(cells[:, 0], cells[:, 1])
+        self.last_path = np.stack([x, y], -1)
+        return self.last_path

@@ -1,0 +1,127 @@
+"""Controllers, vetoes and the arbiter; the feedback closes a too-narrow gap."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from lagr import robot
+from planner_host.arbiter import Arbiter, Feedback, controllers_for
+from planner_host.controllers import ACTIONS, Context, Veto
+from planner_host.gridmap import GridSpec
+from planner_host.mapper import Mapper
+from planner_host.planner import GridPlanner
+
+
+def ctx(stereo=(), colour=(), plan=None, goal=None):
+    return Context((0.0, 0.0, 0.0), np.array(stereo, float).reshape(-1, 2), np.array(colour, float).reshape(-1, 2),
+                   plan, goal)
+
+
+def index_of(deg: float) -> int:
+    return int(np.argmin(np.abs(ACTIONS - math.radians(deg))))
+
+
+def test_72_actions_at_5_degrees_over_minus_pi_pi():
+    assert len(ACTIONS) == 72
+    assert ACTIONS[0] > -math.pi and ACTIONS[-1] == pytest.approx(math.pi)
+    assert np.allclose(np.diff(ACTIONS), math.radians(5))
+
+
+def test_turning_in_place_swings_the_tail_into_an_obstacle_the_circle_misses():
+    # a rock 0.6 m to the robot's right-rear: outside the 0.30 m optimistic circle, inside the tail's sweep
+    rock = [(-0.45, -0.45)]
+    assert math.hypot(*rock[0]) > robot.OPTIMISTIC_RADIUS_M
+    veto = Veto("stereo")
+    mask = veto.rotation_blocked(np.array(rock)) | veto.translation_blocked(np.array(rock))
+    assert mask[index_of(90)], "turning left swings the tail right, into the rock"
+    assert not mask[index_of(0)], "driving straight on is free"
+
+
+def test_a_free_direction_is_not_vetoed_and_a_blocked_one_is():
+    veto = Veto("stereo")
+    ahead = np.array([(0.8, 0.0)])  # 0.8 m straight ahead
+    mask = veto.rotation_blocked(ahead) | veto.translation_blocked(ahead)
+    assert mask[index_of(0)]
+    assert not mask[index_of(-90)] and not mask[index_of(90)], "turning aside keeps the tail clear of it"
+    assert mask[index_of(180)], "turning round swings the 0.9 m tail through it"
+
+
+@settings(max_examples=60, deadline=None)
+@given(points=st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), max_size=30),
+       plan=st.floats(-math.pi, math.pi))
+def test_the_arbiter_never_picks_a_vetoed_action(points, plan):
+    decision = Arbiter("feedback").decide(ctx(stereo=points, plan=plan))
+    if decision.index >= 0 and decision.v > 0:
+        assert not decision.vetoed[decision.index]
+    if decision.vetoed.all():
+        assert decision.v == 0.0
+
+
+def test_votes_follow_the_plan_and_avoid_obstacles():
+    tree = [(1.6 + 0.05 * i, 0.05 * j) for i in range(-1, 2) for j in range(-2, 2)]  # a trunk as stereo cells
+    decision = Arbiter("planner-reactive").decide(ctx(stereo=tree, plan=0.0))
+    assert abs(ACTIONS[decision.index]) > 0, "an obstacle ahead pushes the choice aside"
+    free = Arbiter("planner-reactive").decide(ctx(plan=math.radians(30)))
+    assert ACTIONS[free.index] == pytest.approx(math.radians(30))
+    assert free.omega > 0
+
+
+def test_modes_use_the_paper_s_controllers():
+    assert [c.name for c in controllers_for("planner-only")] == ["follow-plan"]
+    assert "goal-heading" in [c.name for c in controllers_for("reactive-only")]
+    assert "follow-plan" not in [c.name for c in controllers_for("reactive-only")]
+    assert "veto-stereo" in [c.name for c in controllers_for("feedback")]
+    with pytest.raises(ValueError):
+        controllers_for("yolo")
+
+
+def gap_world(grid: GridSpec, mapper: Mapper, gap: float):
+    """Two walls along x = 3 with a gap of ``gap`` metres at y = 0, as stereo would map them."""
+    ys = np.concatenate([np.arange(gap / 2, 4.0, 0.05), -np.arange(gap / 2, 4.0, 0.05)])
+    xs = np.full(len(ys), 3.0)
+    mapper.add_terrain(xs, ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
+    return np.stack([xs, ys], -1)
+
+
+def test_feedback_closes_a_too_narrow_gap_and_the_plan_goes_around():
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    walls = gap_world(grid, mapper, gap=0.8)  # the circle (0.6) passes, the body + margin (0.9) does not
+    planner = GridPlanner(grid, mapper.cost)
+    planner.update(*np.nonzero(mapper.cost.T != 255))
+    planner.set_goal(8.0, 0.0, (0.0, 0.0))
+    pose = (1.8, 0.0, 0.0)
+    path = planner.plan(pose[:2])
+    assert path is not None and np.abs(path[np.argmin(np.abs(path[:, 0] - 3.0)), 1]) < 0.2, "through the gap"
+    arbiter, feedback = Arbiter("feedback"), Feedback()
+    for cycle in range(60):
+        now = cycle * 0.5
+        rel = walls - np.array(pose[:2])
+        direction = math.atan2(path[min(10, len(path) - 1), 1] - pose[1], path[min(10, len(path) - 1), 0] - pose[0])
+        decision = arbiter.decide(Context(pose, rel, np.zeros((0, 2)), direction, None))
+        point = feedback.point(now, decision, pose, path, walls)
+        if point is None:
+            continue
+        planner.update(*mapper.add_feedback(*point, feedback.params.radius_m))
+        path = planner.plan(pose[:2])
+        if path is None or np.abs(path[np.argmin(np.abs(path[:, 0] - 3.0)), 1]) > 1.0:
+            break
+    assert path is not None, "a way around exists"
+    assert np.abs(path[np.argmin(np.abs(path[:, 0] - 3.0)), 1]) > 3.5, "the repaired plan goes around the wall"
+    assert feedback.points <= 15, f"closed within a bounded number of cycles ({feedback.points} points)"
+
+
+def test_pessimistic_planner_finds_no_path_through_a_body_sized_gap():
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    ys = np.concatenate([np.arange(0.55, 9.9, 0.05), -np.arange(0.55, 9.9, 0.05)])  # 1.1 m gap, wall spans the map
+    mapper.add_terrain(np.full(len(ys), 3.0), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
+    for inflation, expect in ((robot.OPTIMISTIC_RADIUS_M, True), (robot.CIRCUMSCRIBED_RADIUS_M, False)):
+        planner = GridPlanner(grid, mapper.cost, inflation)
+        planner.set_goal(8.0, 0.0, (0.0, 0.0))
+        assert (planner.plan((0.0, 0.0)) is not None) == expect

@@ -27,6 +27,8 @@ from lagr import images, messages
 from lagr.host import Host, HostError
 from lagr.keys import PAIRS
 
+WHEEL_SLIP = 2  # lagr_msgs/Hazard.WHEEL_SLIP
+
 
 def image_size(text: str) -> tuple[int, int]:
     try:
@@ -109,6 +111,8 @@ class Eye(Host):
         if not (np.isfinite(msg.position.x) and np.isfinite(msg.position.y)):
             self.count("dropped")
             return
+        if msg.kind != WHEEL_SLIP:
+            return  # bumper and current say something stands ahead (stereo sees it); slip says the ground is bad
         with self._lock:
             self.hazards.append((float(msg.position.x), float(msg.position.y)))
             del self.hazards[:-500]

@@ -109,8 +109,14 @@ class EyeProcessor:
         on_ground = (denom < -1e-6) & (t > 0) & (np.hypot(ground_xy[:, 0], ground_xy[:, 1]) < p.colour_range)
         grid_w = len(range(0, cal.width, p.step))
         index = (pix[:, 0] // p.step) * grid_w + pix[:, 1] // p.step
-        where_base = np.where(on_ground[:, None], ground_xy, np.nan).astype(np.float32)
-        where_base[index] = pts_base[:, :2]  # pixels with stereo sit at their measured point
+        # Pixels with stereo sit at their measured point; the ground plane places only those
+        # beyond stereo's reach (nearer ones without stereo are usually the parts of obstacles
+        # it could not match, and the plane would throw them far behind the obstacle).
+        ground_dist = np.hypot(ground_xy[:, 0], ground_xy[:, 1])
+        beyond = on_ground & (ground_dist > p.terrain.max_range)
+        where_base = np.where(beyond[:, None], ground_xy, np.nan).astype(np.float32)
+        solid = h < p.terrain.max_height  # sky pixels matched on noise land above the cameras: no place
+        where_base[index[solid]] = pts_base[solid, :2]
         seen = np.isfinite(where_base[:, 0])
         where_map = where_base @ base_to_map[:2, :2].T.astype(np.float32) + base_to_map[:2, 3].astype(np.float32)
 
@@ -120,7 +126,7 @@ class EyeProcessor:
         ground_label = np.zeros(len(bins), bool)
         obstacle_label = np.zeros(len(bins), bool)
         ground_label[index[near & (h < p.terrain.ground_height)]] = True
-        obstacle_label[index[near & (h > p.terrain.obstacle_height)]] = True
+        obstacle_label[index[near & (h > p.terrain.obstacle_height) & solid]] = True
         hazard_label = np.zeros(len(bins), bool)
         remembered = np.zeros(0, np.int64)
         ground_now = np.nonzero(seen & on_ground)[0]

@@ -45,6 +45,9 @@ class Matcher:
         gr = cv2.copyMakeBorder(gr, 0, 0, pad, 0, cv2.BORDER_REPLICATE)
         raw = self._sgbm.compute(gl, gr)[:, pad:].astype(np.float32) / 16.0
         raw[raw <= 0.0] = np.nan
+        # a pixel in column u can only match within the right image: disparity <= u
+        # (larger ones matched the padding)
+        raw[raw > np.arange(raw.shape[1], dtype=np.float32)[None, :]] = np.nan
         if self.params.edge_jump > 0:
             # At a depth edge the block matcher blends the two surfaces and places points in
             # the gap between them (behind a trunk, in open ground): drop pixels whose 3x3

@@ -22,7 +22,7 @@ class TerrainParams:
     min_range: float = 0.5
     max_range: float = 8.0
     obstacle_height: float = 0.15
-    max_height: float = 1.2  # points above the robot's reach (branches, matcher smear at trunk tops) are ignored
+    max_height: float = 0.9  # above the 0.6 m robot, below the 1 m cameras, where sky pixels matched on noise land
     ground_height: float = 0.08
     min_obstacle_points: int = 3
     near_field: float = 4.0

@@ -3,7 +3,7 @@ wheel slip — each placed where it happened, for the mapper's hazard map.
 
 - A bumper hit is placed at the middle of the front face (the bump switch).
 - A current spike (either motor above ``current_high_a`` for
-  ``current_hold_s``) means the robot pushes against something ahead: placed
+  ``current_hold_s``, longer than accelerating takes) means the robot pushes against something ahead: placed
   at the front face too.
 - Slip: the wheels travelled much farther than the robot moved. Robot motion
   comes from GPS, averaged over one second at each end of a three-second
@@ -29,7 +29,7 @@ BUMPER, MOTOR_CURRENT, WHEEL_SLIP = 0, 1, 2
 class HazardParams:
     current_high_a: float = 12.0
     current_low_a: float = 8.0
-    current_hold_s: float = 0.3
+    current_hold_s: float = 0.6  # longer than the current of a hard start or a quick turn
     slip_window_s: float = 3.0
     slip_average_s: float = 1.0
     slip_min_travel_m: float = 1.0

@@ -131,5 +131,11 @@ class Veto:
 
     def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         points = ctx.stereo if self.source == "stereo" else ctx.colour
+        if len(points):
+            # A point inside the body itself cannot be there (a mapping error, or the marker of a
+            # hazard the robot is standing on): it would veto every action, including moving away.
+            inside = (points[:, 0] <= robot.FRONT_M) & (points[:, 0] >= -robot.REAR_M) & \
+                (np.abs(points[:, 1]) <= robot.WIDTH_M / 2)
+            points = points[~inside]
         veto = self.rotation_blocked(points) | self.translation_blocked(points)
         return np.zeros(len(ACTIONS)), veto

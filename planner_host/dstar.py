@@ -124,6 +124,22 @@ def _key(g, rhs, idx, sx, sy, km, w):
 
 
 @njit(cache=True)
+def _not_after(a1, a2, b1, b2):
+    """(a1, a2) <= (b1, b2), with ties in k1 judged to a rounding tolerance.
+
+    Keys that are equal on paper (g + h along one optimal path) differ in the last
+    bit in floating point; stopping on an exact comparison can leave such a vertex,
+    and the start's stale cost with it, unrepaired.
+    """
+    tol = 1e-9 * max(1.0, abs(a1), abs(b1))
+    if a1 < b1 - tol:
+        return True
+    if a1 > b1 + tol:
+        return False
+    return a2 <= b2 + 1e-9 * max(1.0, abs(a2), abs(b2))
+
+
+@njit(cache=True)
 def _update_vertex(cost, g, rhs, heap, idx, goal, sx, sy, km, h, w):
     if idx != goal:
         ux = idx % w
@@ -173,7 +189,7 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
     expanded = 0
     while heap.size > 0:
         ks = _key(g, rhs, start, sx, sy, km, w)
-        if not ((heap.k1[0], heap.k2[0]) < ks or rhs[start] > g[start]):
+        if not (_not_after(heap.k1[0], heap.k2[0], ks[0], ks[1]) or rhs[start] != g[start]):
             break
         k1, k2, u = heap.pop()
         if g[u] == rhs[u]:
@@ -216,7 +232,7 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
 
 
 @njit(cache=True)
-def _extract(cost, g, start, goal, h, w, max_len):
+def _extract(cost, g, rhs, start, goal, h, w, max_len):
     path = np.empty(max_len, dtype=np.int64)
     n = 0
     u = start
@@ -231,8 +247,9 @@ def _extract(cost, g, start, goal, h, w, max_len):
             c = _edge(cost, ux, uy, k, h, w)
             if c < INF:
                 v = (uy + _DY[k]) * w + ux + _DX[k]
-                if c + g[v] < best:
-                    best = c + g[v]
+                gv = min(g[v], rhs[v])  # an overconsistent cell's rhs already holds its better cost
+                if c + gv < best:
+                    best = c + gv
                     best_v = v
         if best_v < 0 or best == INF:
             return path[:0]
@@ -282,8 +299,8 @@ class DStarLite:
                                  self.w, limit)
         if self.g[self.start] == INF and self.rhs[self.start] == INF:
             return np.zeros((0, 2), dtype=np.int64)
-        idx = _extract(self.cost, self.g, self.start, self.goal, self.h, self.w, 4 * (self.h + self.w) + self.h
-                       * self.w // 8 + 16)
+        longest = 4 * (self.h + self.w) + self.h * self.w // 8 + 16
+        idx = _extract(self.cost, self.g, self.rhs, self.start, self.goal, self.h, self.w, longest)
         return np.stack([idx % self.w, idx // self.w], -1)
 
     def path_cost(self) -> float:

@@ -1,20 +1,362 @@
-"""The planning host process (``python -m planner_host``).
+"""The planning host process (``python -m planner_host``): the LAGR planning computer.
 
-Foundation stage: the shared host lifecycle only. Mapper, planner, arbiter
-and feedback come with the planning-host issue.
+Mapper, planner, arbiter and feedback in one process on one Zenoh session,
+talking through the same keys they would use as separate processes:
+
+- the **mapper** takes terrain and traversability patches from both eyes
+  and hazards from the low-level host, and publishes changed cells on
+  ``<ns>/planner/map/update`` and the combined map (``nav_msgs/OccupancyGrid``)
+  on ``<ns>/planner/map`` at 1 Hz and on request (a queryable); it saves
+  the map every few seconds and restores it on start;
+- the **planner** (D* Lite, optimistic circle) repairs its path from the
+  changed cells and the robot's motion; ``nav_msgs/Path`` on
+  ``<ns>/planner/path``; the goal from ``<ns>/goal`` or ``--goal X,Y``;
+- the **arbiter** runs the controllers of ``--mode`` at 10 Hz in the system
+  clock, publishes every controller's votes and vetoes on
+  ``<ns>/planner/votes`` and the command on ``<ns>/planner/cmd``;
+- the **feedback** part (mode ``feedback``) turns a vetoed plan direction
+  into a point in the map, published on ``<ns>/planner/feedback``.
 """
 
 from __future__ import annotations
 
+import argparse
+import math
+import os
+import threading
+import time
 from collections.abc import Sequence
+from pathlib import Path
 
-from lagr.host import Host
+import numpy as np
+import zenoh
+
+from lagr import messages
+from lagr.host import Host, HostError
+from planner_host.arbiter import MODES, Arbiter, Decision, Feedback
+from planner_host.controllers import ACTIONS, Context
+from planner_host.gridmap import GridSpec
+from planner_host.mapper import LETHAL, T_OBSTACLE, Mapper
+from planner_host.planner import OPTIMISTIC, PESSIMISTIC, GridPlanner
+
+PLANNING_MODES = ("planner-only", "planner-reactive", "feedback", "pessimistic")
+LOCAL_RADIUS_M = 4.0
+LOOKAHEAD_M = 1.2
+GOAL_TOLERANCE_M = 0.5
+
+
+def point(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"expected finite X,Y, got {text!r}")
+    return x, y
 
 
 class PlannerHost(Host):
-    """The LAGR planning computer."""
+    """The LAGR planning computer: mapper, planner, arbiter and feedback."""
 
     name = "planner"
+
+    @classmethod
+    def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("--control", dest="control_mode", choices=MODES, default="feedback",
+                            help="the paper's experiment modes plus the pessimistic baseline (default feedback)")
+        parser.add_argument("--goal", type=point, metavar="X,Y", help="goal in map (default: from <ns>/goal)")
+        parser.add_argument("--map-size", type=float, default=200.0, metavar="M",
+                            help="side of the square global map around the origin, metres (default 200)")
+        parser.add_argument("--map-file", metavar="FILE",
+                            help="where the map is saved and restored (default ~/.cache/lagr/<ns>/map.npz)")
+        parser.add_argument("--fresh-map", action="store_true", help="do not restore a saved map")
+        parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
+        parser.add_argument("--rate", type=float, default=10.0, help="arbiter rate, Hz (default 10)")
+        parser.add_argument("--max-speed", type=float, default=0.8, help="forward speed limit, m/s (default 0.8)")
+
+    def setup(self) -> None:
+        args = self.args
+        if not 10.0 <= args.map_size <= 2000.0:
+            raise HostError(f"--map-size {args.map_size:g} m is outside 10 .. 2000 m")
+        self.mode = args.control_mode
+        self.grid = GridSpec.centred(args.map_size)
+        self.mapper = Mapper(self.grid)
+        self.map_file = Path(args.map_file) if args.map_file else \
+            Path(os.path.expanduser(f"~/.cache/lagr/{self.keys.ns.replace('/', '_')}/map.npz"))
+        if not args.fresh_map and self.map_file.exists():
+            if self.mapper.load(self.map_file):
+                known = int((self.mapper.cost != 255).sum())
+                self.log.info("restored the map from %s (%d known cells)", self.map_file, known)
+            else:
+                self.log.warning("could not restore %s (other grid or damaged); starting a fresh map", self.map_file)
+        inflation = PESSIMISTIC if self.mode == "pessimistic" else OPTIMISTIC
+        self.planner = GridPlanner(self.grid, self.mapper.cost, inflation)
+        self.arbiter = Arbiter(self.mode)
+        self.arbiter.drive.max_speed = args.max_speed
+        self.feedback = Feedback() if self.mode == "feedback" else None
+        self.lock = threading.RLock()
+        self.pose: tuple[float, float, float] | None = None
+        self.goal: tuple[float, float] | None = args.goal
+        self.path: np.ndarray | None = None
+        self.no_path = False
+        self.at_goal = False
+        self.last_decision: Decision | None = None
+        self.counts = {"feedback_points": 0, "replans": 0}
+        self._last_map, self._last_save, self._last_path_pub = 0.0, time.monotonic(), -math.inf
+        k = self.keys
+        self.pub_update = self.publisher(k.map_update(), "lagr_msgs/msg/MapUpdate")
+        self.pub_map = self.publisher(k.map(), "nav_msgs/msg/OccupancyGrid")
+        self.pub_path = self.publisher(k.path(), "nav_msgs/msg/Path")
+        self.pub_votes = self.publisher(k.votes(), "lagr_msgs/msg/Votes")
+        self.pub_feedback = self.publisher(k.feedback(), "lagr_msgs/msg/FeedbackPoint")
+        self.pub_cmd = self.publisher(k.cmd(), "geometry_msgs/msg/TwistStamped")
+        for pair in ("left", "right"):
+            self.subscribe(k.terrain(pair), "lagr_msgs/msg/TerrainPatch", self._on_terrain)
+            self.subscribe(k.traversability(pair), "lagr_msgs/msg/TraversabilityPatch", self._on_colour)
+        self.subscribe(k.hazard(), "lagr_msgs/msg/Hazard", self._on_hazard)
+        self.subscribe(k.odom(), "nav_msgs/msg/Odometry", self._on_odom)
+        self.subscribe(k.goal(), "geometry_msgs/msg/PoseStamped", self._on_goal)
+        self._declared.append(self.session.declare_queryable(k.map(), self._on_map_query))
+        self.planner.update(*np.nonzero(self.mapper.cost.T != 255))  # a restored map counts from the start
+        self.log.info("mode %s, %g m map, planner inflation %.2f m", self.mode, args.map_size, inflation)
+
+    # --- inputs ------------------------------------------------------------------
+
+    def _changed(self, ix: np.ndarray, iy: np.ndarray, stamp: float) -> None:
+        if len(ix) == 0:
+            return
+        with self.lock:
+            self.planner.update(ix, iy)
+        self.pub_update.put(messages.default(
+            "lagr_msgs/msg/MapUpdate", header=messages.header(stamp, "map"), resolution=self.grid.resolution,
+            origin_x=self.grid.origin_x, origin_y=self.grid.origin_y, ix=ix.astype(np.int32),
+            iy=iy.astype(np.int32), cost=self.mapper.cost[iy, ix]))
+
+    def _on_terrain(self, msg) -> None:
+        n = len(msg.x)
+        if not (len(msg.y) == len(msg.kind) == len(msg.height) == len(msg.confidence) == n):
+            self.count("malformed")
+            return
+        self._changed(*self.mapper.add_terrain(msg.x, msg.y, msg.kind, msg.height, msg.confidence),
+                      messages.seconds(msg.header.stamp))
+
+    def _on_colour(self, msg) -> None:
+        n = len(msg.x)
+        if not (len(msg.y) == len(msg.cost) == len(msg.confidence) == n):
+            self.count("malformed")
+            return
+        self._changed(*self.mapper.add_colour(msg.x, msg.y, msg.cost, msg.confidence),
+                      messages.seconds(msg.header.stamp))
+
+    def _on_hazard(self, msg) -> None:
+        if not (math.isfinite(msg.position.x) and math.isfinite(msg.position.y)):
+            self.count("dropped")
+            return
+        self._changed(*self.mapper.add_hazard(msg.position.x, msg.position.y), messages.seconds(msg.header.stamp))
+
+    def _on_odom(self, msg) -> None:
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+        if not all(math.isfinite(v) for v in (p.x, p.y, yaw)):
+            self.count("dropped")
+            return
+        self.pose = (p.x, p.y, yaw)
+
+    def _on_goal(self, msg) -> None:
+        goal = (msg.pose.position.x, msg.pose.position.y)
+        if not all(math.isfinite(v) for v in goal):
+            self.count("dropped")
+            return
+        with self.lock:
+            if self.goal != goal:
+                self.goal = goal
+                self.planner.dstar = None  # a new goal is a new search
+                self.log.info("goal (%.2f, %.2f)", *goal)
+
+    def _on_map_query(self, query: zenoh.Query) -> None:
+        msg = self._map_message()
+        if msg is not None:
+            query.reply(self.keys.map(), messages.encode(msg),
+                        encoding=zenoh.Encoding(messages.encoding_for("nav_msgs/msg/OccupancyGrid")))
+
+    # --- the 10 Hz cycle -------------------------------------------------------------
+
+    def run(self) -> None:
+        for now in self.clock.every(self.args.rate, self.stop_event):
+            try:
+                self.cycle(now)
+            except ValueError as exc:  # e.g. a goal outside the map: say so, keep running
+                self._log_rarely("cycle_errors", "cycle failed: %s", exc)
+                self.count("cycle_errors")
+            self._housekeeping(now)
+
+    def cycle(self, now: float) -> None:
+        pose, goal = self.pose, self.goal
+        if pose is None or goal is None:
+            return
+        if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) < GOAL_TOLERANCE_M:
+            if not self.at_goal:
+                self.log.info("goal reached at (%.2f, %.2f)", pose[0], pose[1])
+            self.at_goal = True
+            self._command(now, 0.0, 0.0)
+            return
+        self.at_goal = False
+        plan_direction = None
+        if self.mode in PLANNING_MODES:
+            with self.lock:
+                if self.planner.dstar is None:
+                    self.planner.set_goal(*goal, pose[:2])
+                self.path = self.planner.plan(pose[:2])
+                self.counts["replans"] += 1
+            if self.path is None:
+                if not self.no_path:
+                    self.log.warning("no path to the goal (%.1f, %.1f) exists in the map", *goal)
+                self.no_path = True
+            else:
+                self.no_path = False
+                plan_direction = self._direction_along(pose, self.path)
+        goal_direction = math.remainder(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2], 2 * math.pi)
+        stereo, colour = self._local_obstacles(pose)
+        decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction))
+        if self.mode == "planner-only" and self.path is None:
+            decision.v, decision.omega = 0.0, 0.0
+        self.last_decision = decision
+        self._command(now, decision.v, decision.omega)
+        self._publish_votes(now, decision, plan_direction)
+        if self.feedback is not None:
+            obstacles_map = self._to_map(pose, stereo)
+            spot = self.feedback.point(now, decision, pose, self.path, obstacles_map)
+            if spot is not None:
+                self._changed(*self.mapper.add_feedback(*spot, self.feedback.params.radius_m), now)
+                self.counts["feedback_points"] += 1
+                fb = messages.default("lagr_msgs/msg/FeedbackPoint", header=messages.header(now, "map"),
+                                      radius=self.feedback.params.radius_m,
+                                      plan_direction=float(plan_direction or 0.0))
+                fb.position.x, fb.position.y = spot
+                self.pub_feedback.put(fb)
+
+    def _direction_along(self, pose, path: np.ndarray) -> float:
+        d = np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])
+        nearest = int(np.argmin(d))
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path[nearest:], axis=0).T))])
+        target = path[nearest + int(np.searchsorted(along, LOOKAHEAD_M).clip(0, len(along) - 1))]
+        return math.remainder(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2], 2 * math.pi)
+
+    def _local_obstacles(self, pose) -> tuple[np.ndarray, np.ndarray]:
+        """Stereo (and hazard) and colour obstacle cells near the robot, in the robot frame."""
+        r = int(LOCAL_RADIUS_M / self.grid.resolution)
+        cx, cy = self.grid.index(pose[0], pose[1])
+        n = self.grid.cells
+        x0, x1, y0, y1 = max(0, cx - r), min(n, cx + r + 1), max(0, cy - r), min(n, cy + r + 1)
+        with self.mapper.lock:
+            terrain = self.mapper.terrain[y0:y1, x0:x1]
+            hazard = self.mapper.hazard[y0:y1, x0:x1]
+            colour = self.mapper.colour[y0:y1, x0:x1]
+        out = []
+        colour_lethal = int(self.mapper.params.colour_lethal * 254)
+        for mask in ((terrain == T_OBSTACLE) | hazard, (colour != 255) & (colour >= colour_lethal)):
+            iy, ix = np.nonzero(mask)
+            mx, my = self.grid.centre(ix + x0, iy + y0)
+            dx, dy = mx - pose[0], my - pose[1]
+            c, s = math.cos(pose[2]), math.sin(pose[2])
+            local = np.stack([c * dx + s * dy, -s * dx + c * dy], -1)
+            out.append(local[np.hypot(local[:, 0], local[:, 1]) <= LOCAL_RADIUS_M])
+        return out[0], out[1]
+
+    @staticmethod
+    def _to_map(pose, local: np.ndarray) -> np.ndarray:
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        return np.stack([pose[0] + c * local[:, 0] - s * local[:, 1], pose[1] + s * local[:, 0] + c * local[:, 1]],
+                        -1) if len(local) else np.zeros((0, 2))
+
+    # --- outputs -----------------------------------------------------------------
+
+    def _command(self, now: float, v: float, omega: float) -> None:
+        msg = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(now, "base_link"))
+        msg.twist.linear.x, msg.twist.angular.z = float(v), float(omega)
+        self.pub_cmd.put(msg)
+
+    def _publish_votes(self, now: float, d: Decision, plan_direction: float | None) -> None:
+        self.pub_votes.put(messages.default(
+            "lagr_msgs/msg/Votes", header=messages.header(now, "base_link"), angles=ACTIONS.astype(np.float32),
+            controllers=self.arbiter.names, votes=d.votes.astype(np.float32).reshape(-1),
+            vetoes=d.vetoes.reshape(-1).astype(bool), total=d.total.astype(np.float32),
+            vetoed=d.vetoed.astype(bool), chosen=d.index,
+            plan_direction=float(plan_direction if plan_direction is not None else math.nan),
+            plan_vetoed=bool(d.plan_vetoed)))
+
+    def _map_message(self):
+        occupancy = self.mapper.occupancy()
+        if occupancy is None:
+            return None
+        grid, (x0, y0) = occupancy
+        msg = messages.default("nav_msgs/msg/OccupancyGrid", header=messages.header(self.clock.now(), "map"),
+                               data=grid.reshape(-1))
+        msg.info.resolution = self.grid.resolution
+        msg.info.width, msg.info.height = grid.shape[1], grid.shape[0]
+        msg.info.origin.position.x = self.grid.origin_x + x0 * self.grid.resolution
+        msg.info.origin.position.y = self.grid.origin_y + y0 * self.grid.resolution
+        msg.info.origin.orientation.w = 1.0
+        return msg
+
+    def _publish_path(self, now: float) -> None:
+        path = self.path
+        poses = []
+        if path is not None:
+            for x, y in path[:: max(1, len(path) // 400)]:
+                pose = messages.default("geometry_msgs/msg/PoseStamped", header=messages.header(now, "map"))
+                pose.pose.position.x, pose.pose.position.y, pose.pose.orientation.w = float(x), float(y), 1.0
+                poses.append(pose)
+        self.pub_path.put(messages.default("nav_msgs/msg/Path", header=messages.header(now, "map"), poses=poses))
+
+    def _housekeeping(self, now: float) -> None:
+        wall = time.monotonic()
+        if now - self._last_path_pub >= 0.5 and self.mode in PLANNING_MODES:
+            self._last_path_pub = now
+            self._publish_path(now)
+        if wall - self._last_map >= 1.0:
+            self._last_map = wall
+            msg = self._map_message()
+            if msg is not None:
+                self.pub_map.put(msg)
+        if wall - self._last_save >= self.args.save_every:
+            self._last_save = wall
+            self._save()
+
+    def _save(self) -> None:
+        try:
+            self.map_file.parent.mkdir(parents=True, exist_ok=True)
+            self.mapper.save(self.map_file)
+        except OSError as exc:
+            self._log_rarely("save_errors", "could not save the map to %s: %s", self.map_file, exc)
+            self.count("save_errors")
+
+    def on_clock_jump(self, old: float, new: float) -> None:
+        super().on_clock_jump(old, new)
+        self._last_path_pub = -math.inf
+        if self.feedback is not None:
+            self.feedback._last = -math.inf
+
+    def teardown(self) -> None:
+        if getattr(self, "mapper", None) is not None:
+            self._save()
+
+    def status_values(self) -> dict[str, str]:
+        if getattr(self, "mapper", None) is None:
+            return {}
+        d = self.last_decision
+        return {
+            "mode": self.mode,
+            "goal": "none" if self.goal is None else f"{self.goal[0]:.2f},{self.goal[1]:.2f}",
+            "no_path": str(self.no_path),
+            "at_goal": str(self.at_goal),
+            "feedback_points": str(self.counts["feedback_points"]),
+            "replans": str(self.counts["replans"]),
+            "known_cells": str(int((self.mapper.cost != 255).sum())),
+            "lethal_cells": str(int((self.mapper.cost == LETHAL).sum())),
+            "chosen_deg": "-" if d is None or d.index < 0 else f"{math.degrees(ACTIONS[d.index]):.0f}",
+            "all_vetoed": str(bool(d is not None and d.vetoed.all())),
+        }
 
 
 def main(argv: Sequence[str] | None = None) -> int:

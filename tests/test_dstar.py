@@ -134,3 +134,26 @@ def test_repairing_near_the_robot_is_much_cheaper_than_a_fresh_plan():
     planner.set_costs(block, np.full(len(block), math.inf))
     planner.plan()
     assert 0 < planner.expanded < full / 5
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_repairs_on_open_ground_with_many_equal_cost_paths(seed):
+    """Open grids have many optimal paths whose keys tie; repairs must still be exact
+    (this once caught a search stopping on a last-bit difference between equal keys)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 12))
+    cost = np.ones((n, n))
+    start, goal = (0, int(rng.integers(0, n))), (n - 1, int(rng.integers(0, n)))
+    planner = DStarLite(cost.copy(), goal, start)
+    planner.plan()
+    for _ in range(3):
+        k = int(rng.integers(1, 12))
+        cells = np.stack([rng.integers(0, n, k), rng.integers(0, n, k)], -1)
+        values = rng.choice([1.0, 1.5, 2.0, 3.0, math.inf], k)
+        keep = [i for i in range(k) if tuple(cells[i]) not in (start, goal)]
+        cells, values = cells[keep], values[keep]
+        for (x, y), v in zip(cells, values, strict=True):  # repeated cells: the last value wins, as in set_costs
+            cost[y, x] = v
+        planner.set_costs(cells, values)
+        check(planner, cost, start, goal)

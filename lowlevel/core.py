@@ -105,7 +105,8 @@ class LowLevelCore:
 
     def _on_motor_currents(self, s, _t) -> None:
         self.state.currents = (s["LeftCurrent"], s["RightCurrent"])
-        for hazard in self.hazards.currents(*self.state.currents, self.pose.pose, self.now()):
+        speed = max(abs(v) for v in self.state.wheel_speeds)
+        for hazard in self.hazards.currents(*self.state.currents, self.pose.pose, self.now(), speed):
             self.out.hazard(hazard)
 
     def _on_imu_rates(self, s, _t) -> None:

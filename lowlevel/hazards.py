@@ -3,12 +3,14 @@ wheel slip — each placed where it happened, for the mapper's hazard map.
 
 - A bumper hit is placed at the middle of the front face (the bump switch).
 - A current spike (either motor above ``current_high_a`` for
-  ``current_hold_s``, longer than accelerating takes) means the robot pushes against something ahead: placed
+  ``current_hold_s`` with the wheels stalled; a hard start or a quick turn
+  draws as much, but with the wheels turning) means the robot pushes against something ahead: placed
   at the front face too.
 - Slip: the wheels travelled much farther than the robot moved. Robot motion
   comes from GPS, averaged over one second at each end of a three-second
   window, so GPS noise is averaged down and its slowly wandering error
-  cancels; a yaw mismatch between wheels and gyro is slip too. Placed under
+  cancels. (Wheels and gyro disagreeing on yaw is not used: tyres scrub in
+  every hard turn, and that is no hazard.) Placed under
   the drive wheels, at the mean position over the window where it happened.
 """
 
@@ -30,12 +32,12 @@ class HazardParams:
     current_high_a: float = 12.0
     current_low_a: float = 8.0
     current_hold_s: float = 0.6  # longer than the current of a hard start or a quick turn
+    stall_speed: float = 0.15  # m/s: wheels slower than this with high current are stalled
     slip_window_s: float = 3.0
     slip_average_s: float = 1.0
     slip_min_travel_m: float = 1.0
     slip_ratio: float = 0.7  # robot motion below this share of wheel travel ...
     slip_margin_m: float = 0.3  # ... minus this GPS margin, is slip
-    yaw_mismatch_rad: float = 0.5
     repeat_s: float = 1.0  # at most one hazard of a kind per this interval
 
 
@@ -82,9 +84,14 @@ class HazardDetector:
         self._bumper = closed
         return out
 
-    def currents(self, left_a: float, right_a: float, pose, now: float) -> list[Hazard]:
+    def currents(self, left_a: float, right_a: float, pose, now: float, wheel_speed: float = 0.0) -> list[Hazard]:
+        """High current with the wheels (nearly) stopped: a stalled motor pushing on something.
+
+        High current while the wheels turn is accelerating or turning hard, not a hazard;
+        wheels spinning without moving the robot are reported as slip instead.
+        """
         p = self.params
-        peak = max(left_a, right_a)
+        peak = max(left_a, right_a) if abs(wheel_speed) < p.stall_speed else 0.0
         if peak < p.current_low_a:
             self._current_since, self._current_armed = None, True
             return []
@@ -114,10 +121,10 @@ class HazardDetector:
         late = samples[samples[:, 0] >= now - p.slip_average_s]
         moved = float(np.hypot(*(late[:, 1:3].mean(0) - early[:, 1:3].mean(0))))
         travel = float(late[:, 3].mean() - early[:, 3].mean())
-        mismatch = abs(float(late[:, 4].mean() - early[:, 4].mean()))
+        mismatch = abs(float(late[:, 4].mean() - early[:, 4].mean()))  # kept in the window for diagnosis
         slipping = travel >= p.slip_min_travel_m and moved < p.slip_ratio * travel - p.slip_margin_m
         self.grip = min(1.0, moved / travel) if slipping else 1.0
-        if slipping or mismatch > p.yaw_mismatch_rad:
+        if slipping:
             ratio = 1.0 - moved / travel if travel > 0 else 1.0
             where = samples[:, 5:7].mean(axis=0)
             return self._emit(WHEEL_SLIP, (float(where[0]), float(where[1])), max(ratio, min(1.0, mismatch)), now)

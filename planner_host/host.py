@@ -218,8 +218,8 @@ class PlannerHost(Host):
         goal_direction = math.remainder(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2], 2 * math.pi)
         stereo, colour = self._local_obstacles(pose)
         decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction))
-        if self.mode == "planner-only" and self.path is None:
-            decision.v, decision.omega = 0.0, 0.0
+        if self.mode in PLANNING_MODES and self.path is None:
+            decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
         self.last_decision = decision
         self._command(now, decision.v, decision.omega)
         self._publish_votes(now, decision, plan_direction)
@@ -243,18 +243,21 @@ class PlannerHost(Host):
         return math.remainder(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2], 2 * math.pi)
 
     def _local_obstacles(self, pose) -> tuple[np.ndarray, np.ndarray]:
-        """Stereo (and hazard) and colour obstacle cells near the robot, in the robot frame."""
+        """Stereo and colour obstacle cells near the robot, in the robot frame.
+
+        Hazards are not among them: a slip is no shape to steer round, and what the
+        bumper hit is in the stereo map; hazards reach the controllers through the plan.
+        """
         r = int(LOCAL_RADIUS_M / self.grid.resolution)
         cx, cy = self.grid.index(pose[0], pose[1])
         n = self.grid.cells
         x0, x1, y0, y1 = max(0, cx - r), min(n, cx + r + 1), max(0, cy - r), min(n, cy + r + 1)
         with self.mapper.lock:
             terrain = self.mapper.terrain[y0:y1, x0:x1]
-            hazard = self.mapper.hazard[y0:y1, x0:x1]
             colour = self.mapper.colour[y0:y1, x0:x1]
         out = []
         colour_lethal = int(self.mapper.params.colour_lethal * 254)
-        for mask in ((terrain == T_OBSTACLE) | hazard, (colour != 255) & (colour >= colour_lethal)):
+        for mask in (terrain == T_OBSTACLE, (colour != 255) & (colour >= colour_lethal)):
             iy, ix = np.nonzero(mask)
             mx, my = self.grid.centre(ix + x0, iy + y0)
             dx, dy = mx - pose[0], my - pose[1]

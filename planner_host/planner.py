@@ -93,9 +93,12 @@ class GridPlanner:
         if not self.grid.inside(sx, sy):
             return None
         start = (int(sx), int(sy))
-        if math.isinf(self.dstar.cost[start[1], start[0]]):
-            # the robot's own cell looks blocked (it stands next to an obstacle): plan from it anyway
-            self.dstar.set_costs(np.array([start]), np.array([1.0]))
+        # Where the robot stands is drivable, whatever the map says (a hazard it just reported,
+        # an obstacle it brushes): cells it covers may be left, at a price, so it can plan away.
+        cx, cy = self.grid.disk(*robot_xy, OPTIMISTIC)
+        under = np.isinf(self.dstar.cost[cy, cx])
+        if under.any():
+            self.dstar.set_costs(np.stack([cx[under], cy[under]], -1), np.full(int(under.sum()), 20.0))
         self.dstar.move_start(start)
         cells = self.dstar.plan()
         if len(cells) == 0:

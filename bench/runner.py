@@ -23,6 +23,7 @@ SUITES: dict[str, str] = {
     "sim": "bench.sim",
     "lowlevel": "bench.lowlevel",
     "eye": "bench.eye",
+    "planner": "bench.planner",
 }
 
 
@@ -73,7 +74,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"lagr bench: running {suite} ...", file=sys.stderr, flush=True)
         start = time.monotonic()
         results = importlib.import_module(SUITES[suite]).run(quick=args.quick)
-        figures += [f for f in results if any(f.name.startswith(n) for n in wanted)]
+        # a suite's own name selects all it measures; a longer prefix selects figures
+        figures += [f for f in results if suite in wanted or any(f.name.startswith(n) for n in wanted)]
         print(f"lagr bench: {suite} done in {time.monotonic() - start:.1f} s", file=sys.stderr, flush=True)
     print(format_table(figures))
     if args.json:

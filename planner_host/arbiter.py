@@ -17,15 +17,42 @@ from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHe
 MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic")
 
 
-def controllers_for(mode: str) -> list:
+CONTROLLER_PARAMETERS = {
+    "follow-plan": ("weight", "sigma_deg"),
+    "goal-heading": ("weight", "sigma_deg"),
+    "avoid-stereo": ("weight", "sigma_deg", "reach_m"),
+    "avoid-colour": ("weight", "sigma_deg", "reach_m"),
+    "veto-stereo": ("margin_m", "travel_m"),
+    "veto-colour": ("margin_m", "travel_m"),
+}
+
+
+def controllers_for(mode: str, settings: dict | None = None) -> list:
+    """The controllers of a mode, with parameters from ``settings`` ({name: {param: value}})."""
     if mode not in MODES:
         raise ValueError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
+    settings = settings or {}
+    for name, params in settings.items():
+        if name not in CONTROLLER_PARAMETERS:
+            raise ValueError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLER_PARAMETERS)}")
+        if not isinstance(params, dict):
+            raise ValueError(f"{name}: parameters must be a mapping")
+        for key, value in params.items():
+            if key not in CONTROLLER_PARAMETERS[name]:
+                raise ValueError(f"{name}.{key}: unknown parameter (allowed: {', '.join(CONTROLLER_PARAMETERS[name])})")
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                raise ValueError(f"{name}.{key}: must be a number, got {value!r}")
+
+    def make(cls, name, *args):
+        return cls(*args, **settings.get(name, {}))
+
     if mode == "planner-only":
-        return [FollowPlan()]
-    reactive = [Avoid("stereo"), Avoid("colour"), Veto("stereo"), Veto("colour")]
+        return [make(FollowPlan, "follow-plan")]
+    reactive = [make(Avoid, "avoid-stereo", "stereo"), make(Avoid, "avoid-colour", "colour"),
+                make(Veto, "veto-stereo", "stereo"), make(Veto, "veto-colour", "colour")]
     if mode == "reactive-only":
-        return [GoalHeading(), *reactive]
-    return [FollowPlan(), *reactive]
+        return [make(GoalHeading, "goal-heading"), *reactive]
+    return [make(FollowPlan, "follow-plan"), *reactive]
 
 
 @dataclass
@@ -50,9 +77,9 @@ class DriveParams:
 
 
 class Arbiter:
-    def __init__(self, mode: str = "feedback", drive: DriveParams | None = None) -> None:
+    def __init__(self, mode: str = "feedback", drive: DriveParams | None = None, settings: dict | None = None) -> None:
         self.mode = mode
-        self.controllers = controllers_for(mode)
+        self.controllers = controllers_for(mode, settings)
         self.drive = drive or DriveParams()
         self._rotation_veto = [c for c in self.controllers if isinstance(c, Veto)]
 

@@ -63,7 +63,10 @@ class GoalHeading(FollowPlan):
 
 
 class Avoid:
-    """Negative votes: a sum of Gaussians, one per sensed obstacle, nearer ones stronger."""
+    """Negative votes: a sum of Gaussians, one per sensed obstacle, nearer ones stronger.
+
+    Its name says ``colour`` for the colour (traversability) obstacles: ``avoid-colour``.
+    """
 
     def __init__(self, source: str, weight: float = 0.6, sigma_deg: float = 12.0, reach_m: float = 4.0) -> None:
         self.source = source

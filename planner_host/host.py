@@ -29,11 +29,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import yaml
 import zenoh
 
 from lagr import messages
 from lagr.host import Host, HostError
-from planner_host.arbiter import MODES, Arbiter, Decision, Feedback
+from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers_for
 from planner_host.controllers import ACTIONS, Context
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import LETHAL, T_OBSTACLE, Mapper
@@ -73,6 +74,9 @@ class PlannerHost(Host):
         parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
         parser.add_argument("--rate", type=float, default=10.0, help="arbiter rate, Hz (default 10)")
         parser.add_argument("--max-speed", type=float, default=0.8, help="forward speed limit, m/s (default 0.8)")
+        parser.add_argument("--controllers", metavar="FILE",
+                            help="YAML of controller weights and parameters, e.g. {follow-plan: {weight: 1.0}, "
+                                 "veto-stereo: {margin_m: 0.15}} (see docs/planner.md)")
 
     def setup(self) -> None:
         args = self.args
@@ -91,7 +95,7 @@ class PlannerHost(Host):
                 self.log.warning("could not restore %s (other grid or damaged); starting a fresh map", self.map_file)
         inflation = PESSIMISTIC if self.mode == "pessimistic" else OPTIMISTIC
         self.planner = GridPlanner(self.grid, self.mapper.cost, inflation)
-        self.arbiter = Arbiter(self.mode)
+        self.arbiter = Arbiter(self.mode, settings=self._controller_settings())
         self.arbiter.drive.max_speed = args.max_speed
         self.feedback = Feedback() if self.mode == "feedback" else None
         self.lock = threading.RLock()
@@ -119,6 +123,23 @@ class PlannerHost(Host):
         self._declared.append(self.session.declare_queryable(k.map(), self._on_map_query))
         self.planner.update(*np.nonzero(self.mapper.cost.T != 255))  # a restored map counts from the start
         self.log.info("mode %s, %g m map, planner inflation %.2f m", self.mode, args.map_size, inflation)
+
+    def _controller_settings(self) -> dict:
+        if not self.args.controllers:
+            return {}
+        try:
+            data = yaml.safe_load(Path(self.args.controllers).read_text()) or {}
+        except OSError as exc:
+            raise HostError(f"{self.args.controllers}: cannot read: {exc.strerror}") from None
+        except yaml.YAMLError as exc:
+            raise HostError(f"{self.args.controllers}: YAML syntax error: {exc}") from None
+        if not isinstance(data, dict):
+            raise HostError(f"{self.args.controllers}: must map controller names to parameters")
+        try:
+            controllers_for(self.mode, data)
+        except ValueError as exc:
+            raise HostError(f"{self.args.controllers}: {exc}") from None
+        return data
 
     # --- inputs ------------------------------------------------------------------
 

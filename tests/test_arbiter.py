@@ -125,3 +125,14 @@ def test_pessimistic_planner_finds_no_path_through_a_body_sized_gap():
         planner = GridPlanner(grid, mapper.cost, inflation)
         planner.set_goal(8.0, 0.0, (0.0, 0.0))
         assert (planner.plan((0.0, 0.0)) is not None) == expect
+
+
+def test_controller_weights_come_from_configuration():
+    arbiter = Arbiter("feedback", settings={"follow-plan": {"weight": 2.5}, "veto-stereo": {"margin_m": 0.3}})
+    follow = next(c for c in arbiter.controllers if c.name == "follow-plan")
+    veto = next(c for c in arbiter.controllers if c.name == "veto-stereo")
+    assert follow.weight == 2.5 and veto.margin == 0.3
+    for bad, message in (({"fly": {}}, "unknown controller"), ({"follow-plan": {"wait": 1}}, "unknown parameter"),
+                         ({"follow-plan": {"weight": "big"}}, "must be a number")):
+        with pytest.raises(ValueError, match=message):
+            controllers_for("feedback", bad)

@@ -92,9 +92,9 @@ def _mapper_ms(repeat: int) -> float:
     t, c = result.terrain, result.traversability
     grid = GridSpec.centred(200.0)
     samples = []
-    for i in range(repeat):
+    planner = GridPlanner(grid, Mapper(grid).cost)  # built once: a 2000 x 2000 grid takes a while
+    for _ in range(repeat):
         mapper = Mapper(grid)
-        planner = GridPlanner(grid, mapper.cost) if i == 0 else planner
         planner.map_cost = mapper.cost
         start = time.perf_counter()
         planner.update(*mapper.add_terrain(t.x, t.y, t.kind, t.height, t.confidence))

@@ -104,6 +104,7 @@ class PlannerHost(Host):
         self.path: np.ndarray | None = None
         self.no_path = False
         self.at_goal = False
+        self._announced_goal: tuple[float, float] | None = None
         self.last_decision: Decision | None = None
         self.counts = {"feedback_points": 0, "replans": 0}
         self._last_map, self._last_save, self._last_path_pub = 0.0, time.monotonic(), -math.inf
@@ -216,8 +217,9 @@ class PlannerHost(Host):
         if pose is None or goal is None:
             return
         if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) < GOAL_TOLERANCE_M:
-            if not self.at_goal:
+            if not self.at_goal and self._announced_goal != goal:
                 self.log.info("goal reached at (%.2f, %.2f)", pose[0], pose[1])
+                self._announced_goal = goal
             self.at_goal = True
             self._command(now, 0.0, 0.0)
             return

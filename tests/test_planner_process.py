@@ -14,6 +14,7 @@ from lagr.keys import Keys
 from tests.helpers.driver import TruthRecorder
 
 KEYS = Keys()
+GOAL = "9,0"
 WORLD = """
 name: detour
 gps_origin: {lat: 33.7756, lon: -84.3963}
@@ -39,7 +40,7 @@ def start_robot(router: str, world: str, map_file: str, mode: str = "feedback", 
               name="eye/left"),
         Child(python_module("eye", "--pair", "right", "--connect", router, "--clock", "sim", "--lockstep"),
               name="eye/right"),
-        Child(python_module("planner_host", "--connect", router, "--clock", "sim", "--lockstep", "--goal", "9,0",
+        Child(python_module("planner_host", "--connect", router, "--clock", "sim", "--lockstep", "--goal", GOAL,
                             "--control", mode, "--map-file", map_file, "--map-size", "60",
                             *(["--fresh-map"] if fresh else [])), name="planner"),
     ]

@@ -70,10 +70,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if unknown:
         parser.error(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(SUITES)}")
     figures: list[Figure] = []
+    failed = []
     for suite in dict.fromkeys(n.split(".")[0] for n in wanted):
         print(f"lagr bench: running {suite} ...", file=sys.stderr, flush=True)
         start = time.monotonic()
-        results = importlib.import_module(SUITES[suite]).run(quick=args.quick)
+        try:
+            results = importlib.import_module(SUITES[suite]).run(quick=args.quick)
+        except Exception as exc:  # one broken suite must not cost the others' figures
+            print(f"lagr bench: {suite} failed: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+            failed.append(suite)
+            continue
         # a suite's own name selects all it measures; a longer prefix selects figures
         figures += [f for f in results if suite in wanted or any(f.name.startswith(n) for n in wanted)]
         print(f"lagr bench: {suite} done in {time.monotonic() - start:.1f} s", file=sys.stderr, flush=True)
@@ -81,6 +87,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps([f.as_dict() for f in figures], indent=2) + "\n")
         print(f"wrote {args.json}", file=sys.stderr)
+    if failed:
+        print(f"lagr bench: failed suites: {', '.join(failed)}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -270,7 +270,7 @@ class DStarLite:
     """Incremental shortest paths to one goal on a cost grid (see module docstring)."""
 
     def __init__(self, cost: np.ndarray, goal: tuple[int, int], start: tuple[int, int]) -> None:
-        self.cost = np.ascontiguousarray(cost, dtype=np.float64)
+        self.cost = np.array(cost, dtype=np.float64)  # a copy: set_costs must not change the caller's grid
         self.h, self.w = self.cost.shape
         self.goal = self._index(goal)
         self.start = self._index(start)

@@ -378,6 +378,7 @@ class PlannerHost(Host):
             "at_goal": str(self.at_goal),
             "feedback_points": str(self.counts["feedback_points"]),
             "replans": str(self.counts["replans"]),
+            "fresh_searches": str(self.planner.fresh_searches),
             "known_cells": str(int((self.mapper.cost != 255).sum())),
             "lethal_cells": str(int((self.mapper.cost == LETHAL).sum())),
             "chosen_deg": "-" if d is None or d.index < 0 else f"{math.degrees(ACTIONS[d.index]):.0f}",

@@ -40,6 +40,7 @@ class GridPlanner:
         self.dstar: DStarLite | None = None
         self.goal: tuple[int, int] | None = None
         self.last_path: np.ndarray | None = None
+        self.fresh_searches = 0
 
     def _planner_cost(self, window: np.ndarray) -> np.ndarray:
         lethal = (window == LETHAL).astype(np.uint8)
@@ -101,6 +102,13 @@ class GridPlanner:
             self.dstar.set_costs(np.stack([cx[under], cy[under]], -1), np.full(int(under.sum()), 20.0))
         self.dstar.move_start(start)
         cells = self.dstar.plan()
+        if len(cells) == 0:
+            # Before saying there is no way, search once from scratch: an incremental repair
+            # can go wrong after mixed cost changes around a moving start (a known defect,
+            # see docs/planner.md), and a robot that wrongly believes it is walled in stops.
+            self.fresh_searches += 1
+            self.dstar = DStarLite(self.dstar.cost, self.goal, start)
+            cells = self.dstar.plan()
         if len(cells) == 0:
             self.last_path = None
             return None

@@ -115,28 +115,26 @@ def _edge(cost, ux, uy, k, h, w):
     return _STEP[k] * 0.5 * (cu + cv)
 
 
+KEY_QUANTUM = 1e-7
+_PER_QUANTUM = 1e7
+
+
+@njit(cache=True)
+def _quantise(value):
+    # Keys that are equal on paper (g + h + km reached by different sums) differ in
+    # their last bits; the queue, the stale-entry test and the stopping test must all
+    # see them as equal, or the search stops with a stale start cost. Snap to a grid.
+    if value == INF:
+        return value
+    return math.floor(value * _PER_QUANTUM + 0.5) * KEY_QUANTUM
+
+
 @njit(cache=True)
 def _key(g, rhs, idx, sx, sy, km, w):
     m = min(g[idx], rhs[idx])
     x = idx % w
     y = idx // w
-    return (m + _octile(x, y, sx, sy) + km, m)
-
-
-@njit(cache=True)
-def _not_after(a1, a2, b1, b2):
-    """(a1, a2) <= (b1, b2), with ties in k1 judged to a rounding tolerance.
-
-    Keys that are equal on paper (g + h along one optimal path) differ in the last
-    bit in floating point; stopping on an exact comparison can leave such a vertex,
-    and the start's stale cost with it, unrepaired.
-    """
-    tol = 1e-9 * max(1.0, abs(a1), abs(b1))
-    if a1 < b1 - tol:
-        return True
-    if a1 > b1 + tol:
-        return False
-    return a2 <= b2 + 1e-9 * max(1.0, abs(a2), abs(b2))
+    return (_quantise(m + _octile(x, y, sx, sy) + km), m)  # k2 = g or rhs itself: no sum to disagree on
 
 
 @njit(cache=True)
@@ -189,7 +187,7 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
     expanded = 0
     while heap.size > 0:
         ks = _key(g, rhs, start, sx, sy, km, w)
-        if not (_not_after(heap.k1[0], heap.k2[0], ks[0], ks[1]) or rhs[start] != g[start]):
+        if not ((heap.k1[0], heap.k2[0]) <= ks or rhs[start] != g[start]):
             break
         k1, k2, u = heap.pop()
         if g[u] == rhs[u]:
@@ -283,8 +281,8 @@ class DStarLite:
         self.heap = _Heap(max(1024, n // 8))
         gx, gy = goal
         sx, sy = start
-        k = _octile(gx, gy, sx, sy)
-        self.heap.push(float(k), 0.0, self.goal)
+        k1, k2 = _key(self.g, self.rhs, self.goal, sx, sy, 0.0, self.w)
+        self.heap.push(k1, k2, self.goal)
         self.expanded = 0
 
     def _index(self, cell: tuple[int, int]) -> int:

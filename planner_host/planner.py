@@ -103,9 +103,8 @@ class GridPlanner:
         self.dstar.move_start(start)
         cells = self.dstar.plan()
         if len(cells) == 0:
-            # Before saying there is no way, search once from scratch: an incremental repair
-            # can go wrong after mixed cost changes around a moving start (a known defect,
-            # see docs/planner.md), and a robot that wrongly believes it is walled in stops.
+            # Before saying there is no way, search once from scratch: a robot that wrongly
+            # believes it is walled in stops for good, and a fresh search is cheap next to that.
             self.fresh_searches += 1
             self.dstar = DStarLite(self.dstar.cost, self.goal, start)
             cells = self.dstar.plan()

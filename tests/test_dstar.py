@@ -157,3 +157,37 @@ def test_repairs_on_open_ground_with_many_equal_cost_paths(seed):
             cost[y, x] = v
         planner.set_costs(cells, values)
         check(planner, cost, start, goal)
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_repairs_around_a_moving_robot(seed):
+    """The planner's real pattern: the robot moves along its plan and the cells around
+    it change both ways (ground, colour costs, obstacles, the cost-20 cells under it)."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 14))
+    cost = np.ones((n, n))
+    start = (int(rng.integers(0, n)), int(rng.integers(0, n)))
+    goal = (int(rng.integers(0, n)), int(rng.integers(0, n)))
+    if start == goal:
+        return
+    planner = DStarLite(cost.copy(), goal, start)
+    path = planner.plan()
+    for _ in range(6):
+        if len(path) > 2 and rng.random() < 0.6:
+            start = tuple(int(v) for v in path[rng.integers(1, len(path) - 1)])
+            planner.move_start(start)
+        k = int(rng.integers(1, 12))
+        cells = np.stack([np.clip(start[0] + rng.integers(-3, 4, k), 0, n - 1),
+                          np.clip(start[1] + rng.integers(-3, 4, k), 0, n - 1)], -1)
+        values = rng.choice([1.0, 1.5, 2.0, 20.0, math.inf], k)
+        keep = [i for i in range(k) if tuple(cells[i]) != goal]
+        cells, values = cells[keep], values[keep]
+        for (x, y), v in zip(cells, values, strict=True):
+            cost[y, x] = v
+        planner.set_costs(cells, values)
+        if math.isinf(cost[start[1], start[0]]):
+            path = planner.plan()
+            continue  # standing on a blocked cell: no claim to check
+        path = check(planner, cost, start, goal)
+        path = path if path is not None else np.zeros((0, 2), int)

@@ -135,6 +135,7 @@ class SimClock(Clock):
         self.samples = 0
         self._subscriber = None
         self._time_ns = 0
+        self._targets: dict[int, float] = {}  # waiting thread -> the time it waits for
         self._loops: dict[int, float | None] = {}
         self._next_loop = 1
         self._ack: Callable[[int], None] | None = None
@@ -164,7 +165,12 @@ class SimClock(Clock):
                 jumped_from = self._time
                 self.epoch += 1
             self._time = t
-            self._cond.notify_all()
+            # Wake waiters only when one of them is due (or time jumped, or a lock-step
+            # ack may be owed): a 100 Hz clock would otherwise wake a 10 Hz loop ten
+            # times for each tick it runs.
+            if self._ack is not None or jumped_from is not None or not self._targets or \
+                    t >= min(self._targets.values()):
+                self._cond.notify_all()
         if jumped_from is not None:
             self._report_jump(jumped_from, t)
 
@@ -185,13 +191,18 @@ class SimClock(Clock):
         return True
 
     def wait_until(self, t: float, stop: threading.Event) -> bool:
+        me = threading.get_ident()
         with self._cond:
             epoch = self.epoch
-            while self._time is None or self._time < t:
-                if stop.is_set() or self.epoch != epoch:
-                    return False
-                self._cond.wait(_POLL_S)
-            return self.epoch == epoch
+            self._targets[me] = t
+            try:
+                while self._time is None or self._time < t:
+                    if stop.is_set() or self.epoch != epoch:
+                        return False
+                    self._cond.wait(_POLL_S)
+                return self.epoch == epoch
+            finally:
+                self._targets.pop(me, None)
 
     # --- lock-step participation ------------------------------------------------
 

@@ -132,7 +132,7 @@ class LowLevelCore:
         wheel_rate = wheel_yaw_rate(*self.state.wheel_speeds)
         grip = self.hazards.grip  # < 1 while slipping: scale the travel by what the robot really made
         self.pose.predict(grip * (dl + dr) / 2.0, gyro, dt, slipping=grip < 1.0)
-        self.hazards.wheels((dl + dr) / 2.0)
+        self.hazards.wheels((dl + dr) / 2.0, wheel_rate, gyro - self.pose.x[3], dt)
         gripping = not self.state.bumper and max(self.state.currents) < self.hazards.params.current_low_a
         if gripping and grip == 1.0:
             self.pose.observe_wheel_yaw_rate(gyro, wheel_rate)

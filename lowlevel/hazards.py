@@ -57,9 +57,10 @@ class HazardDetector:
         self._current_since: float | None = None
         self._current_armed = True
         self._last: dict[int, float] = {}
-        # t, gps x, gps y, wheel travel, pose x, pose y
+        # t, gps x, gps y, wheel travel, yaw mismatch, pose x, pose y
         self._gps: deque[tuple[float, ...]] = deque()
         self._wheel_travel = 0.0
+        self._yaw_mismatch = 0.0
         self.counts = {BUMPER: 0, MOTOR_CURRENT: 0, WHEEL_SLIP: 0}
         self.grip = 1.0  # robot motion over wheel travel in the last window (1 = no slip)
 
@@ -103,13 +104,14 @@ class HazardDetector:
             return self._emit(MOTOR_CURRENT, self.front_point(pose), peak, now)
         return []
 
-    def wheels(self, distance: float) -> None:
-        """Accumulate wheel travel (either direction)."""
+    def wheels(self, distance: float, wheel_rate: float, gyro_rate: float, dt: float) -> None:
+        """Accumulate wheel travel and wheel-vs-gyro yaw mismatch."""
         self._wheel_travel += abs(distance)
+        self._yaw_mismatch += (wheel_rate - gyro_rate) * dt
 
     def gps(self, gx: float, gy: float, pose, now: float) -> list[Hazard]:
         p = self.params
-        self._gps.append((now, gx, gy, self._wheel_travel, pose[0], pose[1]))
+        self._gps.append((now, gx, gy, self._wheel_travel, self._yaw_mismatch, pose[0], pose[1]))
         while self._gps and now - self._gps[0][0] > p.slip_window_s:
             self._gps.popleft()
         if now - self._gps[0][0] < p.slip_window_s - 0.25:
@@ -119,9 +121,11 @@ class HazardDetector:
         late = samples[samples[:, 0] >= now - p.slip_average_s]
         moved = float(np.hypot(*(late[:, 1:3].mean(0) - early[:, 1:3].mean(0))))
         travel = float(late[:, 3].mean() - early[:, 3].mean())
+        mismatch = abs(float(late[:, 4].mean() - early[:, 4].mean()))  # kept in the window for diagnosis
         slipping = travel >= p.slip_min_travel_m and moved < p.slip_ratio * travel - p.slip_margin_m
         self.grip = min(1.0, moved / travel) if slipping else 1.0
-        if slipping:  # magnitude: the share of wheel travel lost to slip
-            where = samples[:, 4:6].mean(axis=0)
-            return self._emit(WHEEL_SLIP, (float(where[0]), float(where[1])), 1.0 - self.grip, now)
+        if slipping:
+            ratio = 1.0 - moved / travel if travel > 0 else 1.0
+            where = samples[:, 5:7].mean(axis=0)
+            return self._emit(WHEEL_SLIP, (float(where[0]), float(where[1])), max(ratio, min(1.0, mismatch)), now)
         return []

@@ -117,7 +117,7 @@ def test_colour_model_learns_mud_from_slipping_and_sees_a_distant_patch():
         vehicle.step(dt)
         t = step * dt
         wheel = (vehicle.left.distance + vehicle.right.distance) / 2
-        detector.wheels(wheel - travelled)
+        detector.wheels(wheel - travelled, 0.0, 0.0, dt)
         travelled = wheel
         if step % 40 == 0:  # GPS at 5 Hz
             fix = sensors.gps(t)["GPS_POSITION"]

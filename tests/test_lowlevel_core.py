@@ -220,7 +220,7 @@ def test_hazard_points():
     t = 0.0
     for i in range(60):  # wheels at 1 m/s, robot at 0.3 m/s
         t = i * 0.1
-        detector.wheels(0.1)
+        detector.wheels(0.1, 0.0, 0.0, 0.1)
         if i % 2 == 0:
             slips += detector.gps(0.03 * i, 0.0, (0.03 * i, 0.0, 0.0), t)
     assert slips and slips[0].kind == WHEEL_SLIP

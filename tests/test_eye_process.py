@@ -14,18 +14,11 @@ from lagr import messages
 from lagr.keys import Keys
 from sim_bridge.world import obstacle_distance, parse_world
 from tests.helpers.driver import Commander
+from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
-WORLD = """
-name: two_trees
-gps_origin: {lat: 33.7756, lon: -84.3963}
-bounds: {xmin: -20, ymin: -20, xmax: 20, ymax: 20}
-start: {x: 0.0, y: 0.0, yaw: 0.0}
-goal: {x: 10.0, y: 0.0}
-obstacles:
-  - {kind: tree, x: 4.0, y: 2.0, radius: 0.25, height: 4.0}
-  - {kind: tree, x: 4.5, y: -2.0, radius: 0.3, height: 4.0}
-"""
+WORLD = world_yaml("two_trees", ["{kind: tree, x: 4.0, y: 2.0, radius: 0.25, height: 4.0}",
+                                "{kind: tree, x: 4.5, y: -2.0, radius: 0.3, height: 4.0}"])
 
 
 @pytest.fixture

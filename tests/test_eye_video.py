@@ -21,17 +21,10 @@ from lagr.keys import Keys
 from sim_bridge.cameras import CameraRig
 from sim_bridge.render import Scene
 from sim_bridge.world import obstacle_distance, parse_world
+from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
-WORLD = """
-name: tree
-gps_origin: {lat: 33.7756, lon: -84.3963}
-bounds: {xmin: -20, ymin: -20, xmax: 20, ymax: 20}
-start: {x: 0.0, y: 0.0, yaw: 0.0}
-goal: {x: 10.0, y: 0.0}
-obstacles:
-  - {kind: tree, x: 4.0, y: 2.0, radius: 0.25, height: 4.0}
-"""
+WORLD = world_yaml("tree", ["{kind: tree, x: 4.0, y: 2.0, radius: 0.25, height: 4.0}"])
 EXAMPLE = str(resources.files("eye") / "calibration_example.yaml")
 
 

@@ -19,25 +19,12 @@ from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
 from sim_bridge.world import load_world
 from tests.helpers.driver import Commander, OdomRecorder, TruthRecorder
+from tests.helpers.status import status_values
+from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
-LOG_WORLD = """
-name: log_ahead
-gps_origin: {lat: 33.7756, lon: -84.3963}
-bounds: {xmin: -20, ymin: -20, xmax: 20, ymax: 20}
-start: {x: 0.0, y: 0.0, yaw: 0.0}
-goal: {x: 10.0, y: 0.0}
-obstacles:
-  - {kind: log, from: [3.0, -2.0], to: [3.0, 2.0], radius: 0.2}
-"""
-EMPTY_WORLD = """
-name: empty
-gps_origin: {lat: 33.7756, lon: -84.3963}
-bounds: {xmin: -60, ymin: -60, xmax: 60, ymax: 60}
-start: {x: 0.0, y: 0.0, yaw: 0.0}
-goal: {x: 10.0, y: 0.0}
-obstacles: []
-"""
+LOG_WORLD = world_yaml("log_ahead", ["{kind: log, from: [3.0, -2.0], to: [3.0, 2.0], radius: 0.2}"])
+EMPTY_WORLD = world_yaml("empty", [], half_size=60.0)
 
 
 class Robot:
@@ -212,9 +199,7 @@ def test_a_recorded_can_trace_replays_into_the_host(router, client, tmp_path, ho
     assert trace.stat().st_size > 1000
     # a fresh low-level host on the same bus, fed only by the replayed trace
     session = client()
-    sub = session.declare_subscriber(KEYS.status("lowlevel"), lambda s: inbox.add(
-        {kv.key: kv.value for kv in messages.decode_sample(s.payload.to_bytes(), str(s.encoding),
-                                                           "diagnostic_msgs/msg/DiagnosticArray").status[0].values}))
+    sub = session.declare_subscriber(KEYS.status("lowlevel"), lambda s: inbox.add(status_values(s)))
     host_process("lowlevel")
     player = Child([sys.executable, "-m", "can.player", "-i", "zenoh", "-c", "vehicle", str(trace)],
                    env={"LAGR_ZENOH_CONNECT": router}, name="can.player")
@@ -233,9 +218,7 @@ def test_a_recorded_can_trace_replays_into_the_host(router, client, tmp_path, ho
 
 def test_garbage_on_the_bus_and_on_the_command_key_is_counted(router, client, host_process, inbox):
     session = client()
-    sub = session.declare_subscriber(KEYS.status("lowlevel"), lambda s: inbox.add(
-        {kv.key: kv.value for kv in messages.decode_sample(s.payload.to_bytes(), str(s.encoding),
-                                                           "diagnostic_msgs/msg/DiagnosticArray").status[0].values}))
+    sub = session.declare_subscriber(KEYS.status("lowlevel"), lambda s: inbox.add(status_values(s)))
     child = host_process("lowlevel")
     bus = ZenohBus("vehicle", connect=router)
     cmd = session.declare_publisher(KEYS.cmd(), encoding=messages.encoding_for("geometry_msgs/msg/TwistStamped"))

@@ -16,6 +16,7 @@ from lagr import messages
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import wait_for_subscribers
+from tests.helpers.status import status_values
 
 KEYS = Keys()
 
@@ -41,18 +42,13 @@ def test_two_processes_exchange_messages_through_the_router(router, client, inbo
     assert messages.seconds(inbox.items[10].header.stamp) == pytest.approx(100.2)
 
 
-def _status_values(sample):
-    msg = _decode(sample, "diagnostic_msgs/msg/DiagnosticArray")
-    return {kv.key: kv.value for kv in msg.status[0].values}
-
-
 def _publish_clock(publisher, t):
     publisher.put(messages.encode(messages.default("rosgraph_msgs/msg/Clock", clock=messages.time_msg(t))))
 
 
 def test_host_follows_sim_clock_and_reports_a_backwards_jump(router, client, host_process, inbox):
     session = client()
-    sub = session.declare_subscriber(KEYS.status("planner"), lambda s: inbox.add(_status_values(s)))
+    sub = session.declare_subscriber(KEYS.status("planner"), lambda s: inbox.add(status_values(s)))
     clock = session.declare_publisher(
         KEYS.clock(), encoding=zenoh.Encoding(messages.encoding_for("rosgraph_msgs/msg/Clock"))
     )

@@ -10,18 +10,10 @@ import pytest
 from lagr import robot
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.world import parse_world
+from tests.helpers.worlds import world_yaml
 
-WORLD = """
-name: t
-gps_origin: {lat: 33.7756, lon: -84.3963}
-bounds: {xmin: -30, ymin: -30, xmax: 30, ymax: 30}
-start: {x: 0.0, y: 0.0, yaw: 0.0}
-goal: {x: 20.0, y: 0.0}
-obstacles:
-  - {kind: log, from: [4.0, -3.0], to: [4.0, 3.0], radius: 0.2}
-zones:
-  - {kind: mud, polygon: [[-25, -10], [-5, -10], [-5, 10], [-25, 10]]}
-"""
+WORLD = world_yaml("t", ["{kind: log, from: [4.0, -3.0], to: [4.0, 3.0], radius: 0.2}"], half_size=30.0,
+                   goal=(20.0, 0.0), zones=["{kind: mud, polygon: [[-25, -10], [-5, -10], [-5, 10], [-25, 10]]}"])
 DT = 0.005
 
 

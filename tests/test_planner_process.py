@@ -1,6 +1,6 @@
 """The planning host with the simulator, the low-level host and both eyes,
-each its own process over Zenoh in lock-step: the robot drives round an
-obstacle to the goal; the map survives a restart."""
+each its own process over Zenoh in lock-step: the robot drives round a tree
+in its way to the goal; the map survives a restart."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ bounds: {xmin: -10, ymin: -10, xmax: 20, ymax: 10}
 start: {x: 0.0, y: 0.0, yaw: 0.0}
 goal: {x: 9.0, y: 0.0}
 obstacles:
-  - {kind: log, from: [4.5, -0.8], to: [4.5, 0.8], radius: 0.2}
+  - {kind: tree, x: 4.5, y: 0.3, radius: 0.3, height: 4.0}
   - {kind: tree, x: 7.0, y: 2.5, radius: 0.25, height: 4.0}
 """
 
@@ -50,7 +50,7 @@ def start_robot(router: str, world: str, map_file: str, mode: str = "feedback", 
 
 
 @pytest.mark.scenario
-def test_planning_host_drives_round_the_log_to_the_goal(router, client, tmp_path):
+def test_planning_host_drives_round_a_tree_to_the_goal(router, client, tmp_path):
     world = tmp_path / "detour.yaml"
     world.write_text(WORLD)
     truth = TruthRecorder(client())

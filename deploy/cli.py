@@ -14,6 +14,7 @@ from collections.abc import Sequence
 # name -> (module with main(argv), one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "router": ("deploy.router", "run the robot's Zenoh router (tcp/127.0.0.1:7447 by default)"),
+    "up": ("deploy.up", "run the whole robot for one mission: lagr up --world cul_de_sac"),
     "bench": ("bench.runner", "run the benchmark suite and print a table of figures"),
 }
 

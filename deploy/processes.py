@@ -8,6 +8,7 @@ escalates from SIGTERM to SIGKILL after a grace period.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import queue
 import signal
@@ -15,7 +16,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
 from lagr.netutil import free_port, tcp_endpoint
@@ -27,21 +28,40 @@ class ProcessStartError(RuntimeError):
     """A child exited or stayed silent before it was ready."""
 
 
-class Child:
-    """A child process whose stdout lines are read on a thread."""
+PR_SET_PDEATHSIG = 1
 
-    def __init__(self, argv: Sequence[str], env: dict[str, str] | None = None, name: str = "") -> None:
+
+def _die_with_parent() -> None:
+    # Runs in the child between fork and exec: if the launcher is killed outright
+    # (SIGKILL, OOM), the kernel sends the child SIGTERM instead of orphaning it.
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+class Child:
+    """A child process whose stdout lines are read on a thread.
+
+    ``on_line`` is called with every line as it arrives (the launcher prefixes
+    and prints them); the lines are kept as well for :meth:`text`.
+    """
+
+    def __init__(self, argv: Sequence[str], env: dict[str, str] | None = None, name: str = "",
+                 on_line: Callable[[str], None] | None = None, wrap: Sequence[str] = ()) -> None:
         self.argv = list(argv)
         self.name = name or " ".join(argv[:3])
         self.lines: queue.Queue[str] = queue.Queue()
         self.output: list[str] = []
+        self.on_line = on_line
         self.proc = subprocess.Popen(
-            self.argv,
+            [*wrap, *self.argv],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
             env={**os.environ, **(env or {})},
             start_new_session=True,
+            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
         )
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
@@ -51,6 +71,11 @@ class Child:
         for line in self.proc.stdout:
             self.output.append(line)
             self.lines.put(line)
+            if self.on_line is not None:
+                try:
+                    self.on_line(line)
+                except Exception:  # printing must never stop the reader
+                    pass
 
     def wait_for_line(self, mark: str, timeout_s: float) -> str:
         deadline = time.monotonic() + timeout_s
@@ -73,21 +98,22 @@ class Child:
     def text(self) -> str:
         return "".join(self.output)
 
-    def stop(self, grace_s: float = 3.0) -> int:
-        """SIGTERM the process group, then SIGKILL after ``grace_s``."""
+    def signal(self, sig: int = signal.SIGTERM) -> None:
+        """Send ``sig`` to the child's whole process group (if it still runs)."""
         if self.proc.poll() is None:
             try:
-                os.killpg(self.proc.pid, signal.SIGTERM)
-            except ProcessLookupError:
+                os.killpg(self.proc.pid, sig)
+            except (ProcessLookupError, PermissionError):
                 pass
-            try:
-                self.proc.wait(timeout=grace_s)
-            except subprocess.TimeoutExpired:
-                try:
-                    os.killpg(self.proc.pid, signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
-                self.proc.wait(timeout=5.0)
+
+    def stop(self, grace_s: float = 3.0) -> int:
+        """SIGTERM the process group, then SIGKILL after ``grace_s``."""
+        self.signal(signal.SIGTERM)
+        try:
+            self.proc.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            self.signal(signal.SIGKILL)
+            self.proc.wait(timeout=5.0)
         self._reader.join(timeout=1.0)
         return self.proc.returncode
 

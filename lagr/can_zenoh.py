@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import os
 import queue
+import threading
 import time
 import uuid
 from typing import Any
@@ -104,6 +105,9 @@ class ZenohBus(can.BusABC):
             except Exception as exc:
                 raise can.CanInitializationError(str(exc)) from None
         self._session = session
+        # send() may run on any thread (the low-level host's loop and its CAN
+        # callbacks) while shutdown() undeclares: the lock keeps them apart.
+        self._send_lock = threading.Lock()
         self._publisher = session.declare_publisher(
             self.key, encoding=zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
         )
@@ -149,12 +153,17 @@ class ZenohBus(can.BusABC):
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         if len(msg.data or b"") > 8 or msg.is_fd:
             raise can.CanOperationError("the zenoh interface carries classic CAN frames (at most 8 data bytes)")
-        self._publisher.put(messages.encode(frame_to_msg(msg)), attachment=self._id)
+        payload = messages.encode(frame_to_msg(msg))
+        with self._send_lock:
+            if self._is_shutdown:
+                raise can.CanOperationError("the zenoh CAN bus is shut down")
+            self._publisher.put(payload, attachment=self._id)
 
     def shutdown(self) -> None:
-        if self._is_shutdown:
-            return
-        super().shutdown()
+        with self._send_lock:
+            if self._is_shutdown:
+                return
+            super().shutdown()
         self._subscriber.undeclare()
         self._publisher.undeclare()
         if self._owns_session:

@@ -1,0 +1,237 @@
+"""Watching a mission from outside the robot: outcome, figures of merit, liveness.
+
+The launcher's :class:`MissionMonitor` is a Zenoh client like any tool. It reads
+the simulator's ground truth (which no host may use), the planner's path and
+feedback points and every host's status, and decides when the run is over:
+
+* ``goal``      the robot's centre is within ``goal_tolerance_m`` of the goal;
+* ``collision`` the body touched an obstacle (the simulator counts contacts);
+* ``stuck``     the best distance to the goal has not improved by
+  ``progress_m`` for ``stuck_after_s`` sim seconds;
+* ``timeout``   sim time reached ``timeout_s``.
+
+It also keeps the trajectory, path length, bumper hits, the smallest
+clearance between the real footprint and any obstacle, and warns (through
+``emit``) when a host's status stops arriving.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import zenoh
+
+from lagr import messages
+from lagr.keys import Keys
+from sim_bridge.world import World, footprint_clearance
+
+OUTCOMES = ("goal", "collision", "stuck", "timeout")
+SILENT_AFTER_S = 3.0
+CLEARANCE_PERIOD_S = 0.1
+
+
+@dataclass
+class MissionRules:
+    goal: tuple[float, float]
+    timeout_s: float = 300.0
+    goal_tolerance_m: float = 1.0
+    stuck_after_s: float = 90.0
+    progress_m: float = 0.5
+    stop_on_collision: bool = True
+
+
+@dataclass
+class MissionState:
+    """Everything the summary and the figure need, updated as truth arrives."""
+
+    sim_time_s: float = 0.0
+    real_time_factor: float = 0.0
+    x: float = math.nan
+    y: float = math.nan
+    yaw: float = 0.0
+    goal_distance_m: float = math.inf
+    path_length_m: float = 0.0
+    collisions: int = 0
+    bumper_hits: int = 0
+    min_clearance_m: float = math.inf
+    feedback_points: list[tuple[float, float]] = field(default_factory=list)
+    trajectory: list[tuple[float, float, float]] = field(default_factory=list)  # (t, x, y)
+    last_plan: list[tuple[float, float]] = field(default_factory=list)
+    planner_state: str = "starting"
+    outcome: str | None = None
+
+
+class MissionMonitor:
+    """See the module docstring. Call :meth:`close` when done."""
+
+    def __init__(self, session: zenoh.Session, keys: Keys, world: World, rules: MissionRules,
+                 emit: Callable[[str], None] = print, hosts: tuple[str, ...] = ()) -> None:
+        self.session = session
+        self.keys = keys
+        self.world = world
+        self.rules = rules
+        self.emit = emit
+        self.state = MissionState()
+        self.finished = threading.Event()
+        self.lock = threading.Lock()
+        self.malformed = 0
+        self._best = math.inf
+        self._best_at = 0.0
+        self._last_bumper = False
+        self._last_clearance_t = -math.inf
+        self._last_status: dict[str, float] = {h: time.monotonic() for h in hosts}
+        self._silent: set[str] = set()
+        self._started = time.monotonic()
+        self._subs = [
+            session.declare_subscriber(keys.truth("state"), self._decoded("lagr_msgs/msg/SimTruth", self._on_truth)),
+            session.declare_subscriber(keys.path(), self._decoded("nav_msgs/msg/Path", self._on_path)),
+            session.declare_subscriber(keys.feedback(), self._decoded("lagr_msgs/msg/FeedbackPoint",
+                                                                       self._on_feedback)),
+            session.declare_subscriber(f"{keys.ns}/**/status", self._on_status),
+        ]
+
+    # --- inputs ------------------------------------------------------------
+
+    def _decoded(self, typename: str, handler: Callable) -> Callable[[zenoh.Sample], None]:
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), typename)
+            except messages.DecodeError:
+                self.malformed += 1
+                return
+            with self.lock:
+                handler(msg)
+
+        return on_sample
+
+    def _on_truth(self, m) -> None:
+        s, r = self.state, self.rules
+        t = messages.seconds(m.header.stamp)
+        if t + 1e-6 < s.sim_time_s:
+            self.emit(f"{'launcher':<9}| sim time went back from {s.sim_time_s:.1f} to {t:.1f} s "
+                      "(the simulator restarted); the mission goes on from there")
+            self._best_at = t
+        if not math.isnan(s.x):
+            s.path_length_m += math.hypot(m.x - s.x, m.y - s.y)
+        s.sim_time_s, s.x, s.y, s.yaw = t, m.x, m.y, m.yaw
+        s.real_time_factor = m.real_time_factor
+        s.trajectory.append((t, m.x, m.y))
+        s.collisions = max(s.collisions, int(m.collisions))
+        if m.bumper and not self._last_bumper:
+            s.bumper_hits += 1
+        self._last_bumper = bool(m.bumper)
+        if t - self._last_clearance_t >= CLEARANCE_PERIOD_S or m.in_contact:
+            self._last_clearance_t = t
+            s.min_clearance_m = min(s.min_clearance_m, 0.0 if m.in_contact else
+                                    max(0.0, footprint_clearance(self.world, m.x, m.y, m.yaw)))
+        s.goal_distance_m = math.hypot(r.goal[0] - m.x, r.goal[1] - m.y)
+        if s.goal_distance_m < self._best - r.progress_m:
+            self._best, self._best_at = s.goal_distance_m, t
+        if s.outcome is None:
+            if s.goal_distance_m <= r.goal_tolerance_m:
+                self._finish("goal")
+            elif s.collisions > 0 and r.stop_on_collision:
+                self._finish("collision")
+            elif t - self._best_at >= r.stuck_after_s:
+                self._finish("stuck")
+            elif t >= r.timeout_s:
+                self._finish("timeout")
+
+    def _on_path(self, m) -> None:
+        self.state.last_plan = [(p.pose.position.x, p.pose.position.y) for p in m.poses]
+
+    def _on_feedback(self, m) -> None:
+        self.state.feedback_points.append((m.position.x, m.position.y))
+
+    def _on_status(self, sample: zenoh.Sample) -> None:
+        key = str(sample.key_expr)
+        host = key.removeprefix(f"{self.keys.ns}/").removesuffix("/status")
+        with self.lock:
+            self._last_status[host] = time.monotonic()
+            if host in self._silent:
+                self._silent.discard(host)
+                self.emit(f"{'launcher':<9}| {host} is answering again")
+        if host == "planner":
+            try:
+                msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding),
+                                             "diagnostic_msgs/msg/DiagnosticArray")
+            except messages.DecodeError:
+                self.malformed += 1
+                return
+            values = {kv.key: kv.value for st in msg.status for kv in st.values}
+            with self.lock:
+                self.state.planner_state = planner_state(values)
+
+    def _finish(self, outcome: str) -> None:
+        self.state.outcome = outcome
+        self.finished.set()
+
+    # --- for the launcher --------------------------------------------------
+
+    def check_liveness(self) -> list[str]:
+        """Hosts whose status stopped arriving (each warned about once)."""
+        now = time.monotonic()
+        newly = []
+        with self.lock:
+            for host, last in self._last_status.items():
+                if now - last > SILENT_AFTER_S and host not in self._silent:
+                    self._silent.add(host)
+                    newly.append(host)
+        for host in newly:
+            silent_s = now - self._last_status[host]
+            self.emit(f"{'launcher':<9}| WARNING: {host} stopped answering (no status for {silent_s:.0f} s)")
+        return newly
+
+    def progress_line(self) -> str:
+        with self.lock:
+            s = self.state
+            distance = "?" if math.isinf(s.goal_distance_m) else f"{s.goal_distance_m:5.1f} m"
+            return (f"sim {s.sim_time_s:6.1f} s  rtf {s.real_time_factor:4.2f}  to goal {distance}  "
+                    f"collisions {s.collisions}  feedback {len(s.feedback_points)}  {s.planner_state}")
+
+    def summary(self, world: str, mode: str, seed: int, wall_time_s: float) -> dict:
+        with self.lock:
+            s = self.state
+            return {
+                "world": world,
+                "mode": mode,
+                "seed": seed,
+                "outcome": s.outcome or "timeout",
+                "sim_time_s": round(s.sim_time_s, 3),
+                "wall_time_s": round(wall_time_s, 3),
+                "path_length_m": round(s.path_length_m, 3),
+                "collisions": s.collisions,
+                "bumper_hits": s.bumper_hits,
+                "feedback_points": len(s.feedback_points),
+                "min_clearance_m": None if math.isinf(s.min_clearance_m) else round(s.min_clearance_m, 3),
+                "goal_distance_m": None if math.isinf(s.goal_distance_m) else round(s.goal_distance_m, 3),
+            }
+
+    def trajectory(self) -> np.ndarray:
+        with self.lock:
+            return np.array(self.state.trajectory, float).reshape(-1, 3)
+
+    def close(self) -> None:
+        for sub in self._subs:
+            try:
+                sub.undeclare()
+            except Exception:
+                pass
+        self._subs.clear()
+
+
+def planner_state(values: dict[str, str]) -> str:
+    """A word for what the planning host is doing, from its status values."""
+    if values.get("at_goal") == "True":
+        return "at goal"
+    if values.get("no_path") == "True":
+        return "no path"
+    if values.get("all_vetoed") == "True":
+        return "all vetoed"
+    chosen = values.get("chosen_deg", "-")
+    return "driving" if chosen == "-" else f"driving {chosen}°"

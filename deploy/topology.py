@@ -1,0 +1,88 @@
+"""What runs for one mission: the hosts' command lines, from world and options.
+
+The launcher, the network-namespace harness and the experiments all build the
+robot from here, so a host is started the same way everywhere: the simulator
+with the world, the low-level host with the world's GPS datum and start pose,
+both eyes, and the planning host with the goal, the control mode and a map big
+enough for the world.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from deploy.processes import python_module
+from deploy.supervisor import HostSpec
+from sim_bridge.world import World
+
+ROBOT_HOSTS = ("sim", "lowlevel", "eye/left", "eye/right", "planner")
+LOCKSTEP_MEMBERS = ("lowlevel", "eye/left", "eye/right", "planner")
+
+
+@dataclass
+class MissionOptions:
+    world_path: Path
+    world: World
+    mode: str = "feedback"
+    lockstep: bool = True
+    rtf: float = 1.0
+    seed: int = 0
+    map_file: Path = Path("map.npz")
+    ns: str | None = None
+    log_level: str = "INFO"
+    # Zenoh: the endpoint each host connects to, and an optional config per host.
+    connect: dict[str, str] = field(default_factory=dict)
+    zenoh_configs: dict[str, Path] = field(default_factory=dict)
+    wrap: dict[str, list[str]] = field(default_factory=dict)  # e.g. ip netns exec per host
+    planner_args: list[str] = field(default_factory=list)
+
+
+def map_size_for(world: World, margin_m: float = 10.0) -> float:
+    """Side of the planner's square map (centred on the origin) covering the world."""
+    b = world.bounds
+    half = max(abs(b.xmin), abs(b.xmax), abs(b.ymin), abs(b.ymax))
+    return float(min(2000.0, max(20.0, math.ceil(2 * half + margin_m))))
+
+
+def _common(o: MissionOptions, host: str) -> list[str]:
+    args = ["--log-level", o.log_level]
+    if o.ns:
+        args += ["--ns", o.ns]
+    if host in o.connect:
+        args += ["--connect", o.connect[host]]
+    if host in o.zenoh_configs:
+        args += ["--zenoh-config", str(o.zenoh_configs[host])]
+    if host != "sim":
+        args += ["--clock", "sim"] + (["--lockstep"] if o.lockstep else [])
+    return args
+
+
+def host_specs(o: MissionOptions) -> list[HostSpec]:
+    """The robot's hosts for this mission, simulator first."""
+    w = o.world
+    if o.lockstep:
+        timing = ["--lockstep", *[a for h in LOCKSTEP_MEMBERS for a in ("--expect", h)], "--expect-timeout", "180"]
+    else:
+        timing = ["--rtf", f"{o.rtf:g}"]
+    lat, lon = w.gps_origin
+    x, y, yaw = w.start
+    gx, gy = w.goal
+    planner = ["--goal", f"{gx:g},{gy:g}", "--control", o.mode, "--map-size", f"{map_size_for(w):g}",
+               "--map-file", str(o.map_file), *o.planner_args]
+    specs = [
+        HostSpec("sim", python_module("sim_bridge", *_common(o, "sim"), "--world", str(o.world_path),
+                                      "--seed", str(o.seed), *timing)),
+        HostSpec("lowlevel", python_module("lowlevel", *_common(o, "lowlevel"), "--datum", f"{lat:.9f},{lon:.9f}",
+                                           "--initial-pose", f"{x:g},{y:g},{yaw:g}")),
+        HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), "--pair", "left")),
+        HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), "--pair", "right")),
+        # A fresh map for the mission; a restarted planner gets its saved map back.
+        HostSpec("planner", python_module("planner_host", *_common(o, "planner"), *planner, "--fresh-map"),
+                 restart_argv=python_module("planner_host", *_common(o, "planner"), *planner)),
+    ]
+    for spec in specs:
+        spec.wrap = list(o.wrap.get(spec.name, []))
+        spec.env.setdefault("PYTHONUNBUFFERED", "1")
+    return specs

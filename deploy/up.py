@@ -1,0 +1,246 @@
+"""``lagr up``: the whole robot as separate processes, one mission, one command.
+
+Starts the router, the simulator, the low-level host, both eyes and the
+planning host as separate OS processes (each its own Zenoh session), keeps
+them running (a crashed host is restarted with back-off), watches the run from
+outside through ground truth, and ends it at the goal, the first collision,
+when the robot is stuck, or at the timeout. Then it stops everything, writes
+the summary JSON and the run's figure, and exits with the outcome's code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from datetime import datetime
+from pathlib import Path
+
+from deploy.console import Console
+from deploy.mission import MissionMonitor, MissionRules
+from deploy.mission_figure import mission_figure
+from deploy.processes import READY_MARK, ProcessStartError, python_module
+from deploy.supervisor import HostSpec, Supervisor
+from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
+from lagr.keys import Keys
+from lagr.netutil import free_port, tcp_endpoint
+from lagr.session import RouterUnreachable, open_client
+from planner_host.arbiter import MODES
+from sim_bridge.world import WorldError, load_world, resolve_world_path
+
+EXIT_CODES = {"goal": 0, "collision": 10, "stuck": 11, "timeout": 12}
+EXIT_INTERRUPTED = 130
+EXIT_START_FAILED = 4
+EXIT_USAGE = 2
+START_TIMEOUT_S = 180.0
+STARTED_MARK = "] started (ns="  # the line every host logs once its session and setup are done
+STALL_AFTER_S = 60.0  # wall seconds without sim time advancing
+
+
+def positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or math.isinf(value):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="lagr up",
+        description="Run the whole robot (router, simulator, low-level host, two eyes, planning host) "
+                    "as separate processes over Zenoh for one mission, then print and save its summary.",
+        epilog="Exit codes: 0 goal, 10 collision, 11 stuck, 12 timeout, 130 interrupted, "
+               "4 a host failed to start, 2 bad arguments.",
+    )
+    p.add_argument("--world", default="cul_de_sac", help="shipped world name or path to a world YAML "
+                   "(default cul_de_sac)")
+    p.add_argument("--mode", choices=MODES, default="feedback", help="control mode (default feedback)")
+    timing = p.add_mutually_exclusive_group()
+    timing.add_argument("--lockstep", action="store_true", default=True,
+                        help="sim time waits for every host each tick (default; reproducible on any machine)")
+    timing.add_argument("--rtf", type=positive, default=None, metavar="X",
+                        help="free-run the simulator at X times real time instead of lock-step")
+    p.add_argument("--seed", type=int, default=0, help="seed of the simulator's noise (default 0)")
+    p.add_argument("--timeout", type=positive, default=300.0, metavar="SIM_SECONDS",
+                   help="end the run after this much sim time (default 300)")
+    p.add_argument("--stuck-after", type=positive, default=90.0, metavar="SIM_SECONDS",
+                   help="stuck when the best distance to the goal has not improved by 0.5 m for this long "
+                        "(default 90)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="run directory for map, summary and figure (default runs/WORLD-MODE-TIME)")
+    p.add_argument("--summary", type=Path, default=None, metavar="FILE.json",
+                   help="summary JSON (default DIR/summary.json)")
+    p.add_argument("--figure", type=Path, default=None, metavar="FILE.png", help="run figure (default DIR/figure.png)")
+    p.add_argument("--router", default=None, metavar="ENDPOINT",
+                   help="where the launcher's router listens (default tcp/127.0.0.1:7447; 'auto' picks a free port)")
+    p.add_argument("--ns", default=None, help="key namespace (default lagr)")
+    p.add_argument("--quiet", action="store_true", help="no host logs or progress line; just the summary")
+    p.add_argument("--log-level", default="INFO", help="hosts' logging level (default INFO)")
+    p.add_argument("--no-restart", action="store_true", help="do not restart hosts that exit")
+    return p
+
+
+class Launch:
+    """One ``lagr up`` run; see the module docstring."""
+
+    def __init__(self, args: argparse.Namespace, console: Console) -> None:
+        self.args = args
+        self.console = console
+        self.world_path = resolve_world_path(args.world)
+        self.world = load_world(args.world)
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        self.out = args.out or Path("runs") / f"{self.world.name}-{args.mode}-{stamp}"
+        self.summary_path = args.summary or self.out / "summary.json"
+        self.figure_path = args.figure or self.out / "figure.png"
+        self.map_file = self.out / "map.npz"
+        router = args.router or tcp_endpoint(7447)
+        self.router = tcp_endpoint(free_port()) if router == "auto" else router
+        self.keys = Keys.resolve(args.ns)
+        self.supervisor = Supervisor(console.log)
+        self.monitor: MissionMonitor | None = None
+        self.session = None
+        self.interrupted = threading.Event()
+        self.started_at = time.monotonic()
+
+    def mission_options(self) -> MissionOptions:
+        a = self.args
+        return MissionOptions(
+            world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None,
+            rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
+            connect={h: self.router for h in ROBOT_HOSTS},
+        )
+
+    def router_spec(self) -> HostSpec:
+        return HostSpec("router", python_module("deploy.router", "--listen", self.router,
+                                                *(["--ns", self.args.ns] if self.args.ns else [])),
+                        env={"PYTHONUNBUFFERED": "1"})
+
+    def start(self) -> None:
+        self.out.mkdir(parents=True, exist_ok=True)
+        say = self.console.log
+        say(f"{'launcher':<9}| world {self.world.name} ({self.world_path}), mode {self.args.mode}, "
+            f"{'lock-step' if self.args.rtf is None else f'rtf {self.args.rtf:g}'}, seed {self.args.seed}, "
+            f"router {self.router}, run directory {self.out}")
+        router = self.supervisor.start(self.router_spec())
+        say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
+        router.wait_for_line(READY_MARK, 20.0)
+        self.session = open_client(self.router, timeout_s=10.0)
+        rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
+        self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS)
+        specs = host_specs(self.mission_options())
+        for spec in specs:
+            spec.restart = not self.args.no_restart
+            child = self.supervisor.start(spec)
+            say(f"{'launcher':<9}| {spec.name} started (pid {child.proc.pid})")
+        self._wait_started([spec.name for spec in specs])
+        say(f"{'launcher':<9}| all hosts up after {time.monotonic() - self.started_at:.1f} s")
+
+    def _wait_started(self, names: list[str]) -> None:
+        # Polled rather than blocking on one child, so Ctrl-C and restarts are seen.
+        deadline = time.monotonic() + START_TIMEOUT_S
+        waiting = list(names)
+        while waiting and not self.interrupted.is_set():
+            waiting = [n for n in waiting if STARTED_MARK not in self.supervisor.child(n).text()]
+            if time.monotonic() > deadline:
+                raise ProcessStartError(f"{', '.join(waiting)} not started within {START_TIMEOUT_S:.0f} s")
+            self.interrupted.wait(0.1)
+
+    def watch(self) -> str:
+        """Wait for the outcome (or Ctrl-C); returns the outcome word."""
+        assert self.monitor is not None
+        last_sim, last_advance = -1.0, time.monotonic()
+        while not self.interrupted.is_set():
+            if self.monitor.finished.wait(0.25):
+                break
+            self.monitor.check_liveness()
+            self.console.progress(self.monitor.progress_line())
+            sim = self.monitor.state.sim_time_s
+            if sim > last_sim:
+                last_sim, last_advance = sim, time.monotonic()
+            elif time.monotonic() - last_advance > STALL_AFTER_S:
+                self.console.say(f"{'launcher':<9}| sim time has not advanced for {STALL_AFTER_S:.0f} s; giving up")
+                self.monitor.state.outcome = "timeout"
+                break
+        self.console.end_progress()
+        if self.interrupted.is_set():
+            return "interrupted"
+        return self.monitor.state.outcome or "timeout"
+
+    def stop(self) -> dict:
+        t0 = time.monotonic()
+        codes = self.supervisor.stop(grace_s=2.5, last=("router",))
+        if self.monitor is not None:
+            self.monitor.close()
+        if self.session is not None:
+            self.session.close()
+        self.console.log(f"{'launcher':<9}| all hosts stopped in {time.monotonic() - t0:.1f} s")
+        return codes
+
+    def report(self, outcome: str) -> dict:
+        assert self.monitor is not None
+        summary = self.monitor.summary(self.world.name, self.args.mode, self.args.seed,
+                                       time.monotonic() - self.started_at)
+        summary["outcome"] = outcome
+        summary["restarts"] = {name: self.supervisor.restarts(name) for name in self.supervisor.names()
+                               if self.supervisor.restarts(name)}
+        self.summary_path.parent.mkdir(parents=True, exist_ok=True)
+        self.summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+        mission_figure(self.figure_path, self.world, self.monitor.trajectory(), self.monitor.state.last_plan,
+                       self.map_file if self.map_file.exists() else None, summary)
+        return summary
+
+
+def print_summary(console: Console, summary: dict, summary_path: Path, figure_path: Path) -> None:
+    console.say("")
+    console.say(f"outcome: {summary['outcome']}")
+    width = max(len(k) for k in summary)
+    for key, value in summary.items():
+        if key != "outcome":
+            console.say(f"  {key:<{width}}  {value}")
+    console.say(f"summary: {summary_path}")
+    console.say(f"figure:  {figure_path}")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    console = Console(quiet=args.quiet)
+    try:
+        launch = Launch(args, console)
+    except (WorldError, OSError) as exc:
+        parser.exit(EXIT_USAGE, f"lagr up: error: {exc}\n")
+
+    def interrupt(*_) -> None:
+        launch.interrupted.set()
+
+    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
+    outcome = "interrupted"
+    try:
+        try:
+            launch.start()
+        except (ProcessStartError, RouterUnreachable) as exc:
+            console.say(f"lagr up: a host failed to start: {exc}")
+            launch.stop()
+            return EXIT_START_FAILED
+        if not launch.interrupted.is_set():
+            outcome = launch.watch()
+        console.say(f"{'launcher':<9}| run ended: {outcome}; stopping the robot")
+        launch.stop()
+        summary = launch.report(outcome)
+        print_summary(console, summary, launch.summary_path, launch.figure_path)
+        return EXIT_CODES.get(outcome, EXIT_INTERRUPTED)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -13,7 +13,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -24,6 +26,7 @@ from pathlib import Path
 from deploy.console import Console
 from deploy.mission import MissionMonitor, MissionRules
 from deploy.mission_figure import mission_figure
+from deploy.netns import NetnsError, NetnsLab, unavailable_reason
 from deploy.processes import READY_MARK, ProcessStartError, python_module
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
@@ -33,6 +36,7 @@ from lagr.session import RouterUnreachable, open_client
 from planner_host.arbiter import MODES
 from sim_bridge.world import WorldError, load_world, resolve_world_path
 
+LAB_MEMBERS = ("launcher", "router", *ROBOT_HOSTS)
 EXIT_CODES = {"goal": 0, "collision": 10, "stuck": 11, "timeout": 12}
 EXIT_INTERRUPTED = 130
 EXIT_START_FAILED = 4
@@ -85,6 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no host logs or progress line; just the summary")
     p.add_argument("--log-level", default="INFO", help="hosts' logging level (default INFO)")
     p.add_argument("--no-restart", action="store_true", help="do not restart hosts that exit")
+    p.add_argument("--netns", action="store_true",
+                   help="give every host its own network namespace on a private bridge (needs root; "
+                        "hosts talk over real interfaces on 10.77.0.0/24)")
+    p.add_argument("--lab-prefix", default=None, help=argparse.SUPPRESS)  # set by --netns for the inner run
     return p
 
 
@@ -101,8 +109,11 @@ class Launch:
         self.summary_path = args.summary or self.out / "summary.json"
         self.figure_path = args.figure or self.out / "figure.png"
         self.map_file = self.out / "map.npz"
+        self.lab = NetnsLab(LAB_MEMBERS, prefix=args.lab_prefix) if args.lab_prefix else None
         router = args.router or tcp_endpoint(7447)
         self.router = tcp_endpoint(free_port()) if router == "auto" else router
+        if self.lab is not None:
+            self.router = f"tcp/{self.lab.address('router')}:7447"
         self.keys = Keys.resolve(args.ns)
         self.supervisor = Supervisor(console.log)
         self.monitor: MissionMonitor | None = None
@@ -116,12 +127,13 @@ class Launch:
             world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None,
             rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
             connect={h: self.router for h in ROBOT_HOSTS},
+            wrap={h: self.lab.wrap(h) for h in ROBOT_HOSTS} if self.lab else {},
         )
 
     def router_spec(self) -> HostSpec:
         return HostSpec("router", python_module("deploy.router", "--listen", self.router,
                                                 *(["--ns", self.args.ns] if self.args.ns else [])),
-                        env={"PYTHONUNBUFFERED": "1"})
+                        env={"PYTHONUNBUFFERED": "1"}, wrap=self.lab.wrap("router") if self.lab else [])
 
     def start(self) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
@@ -209,9 +221,42 @@ def print_summary(console: Console, summary: dict, summary_path: Path, figure_pa
     console.say(f"figure:  {figure_path}")
 
 
+def run_in_netns(parser: argparse.ArgumentParser, argv: list[str]) -> int:
+    """Make the namespaces, run the launcher inside its own one, remove them."""
+    reason = unavailable_reason()
+    if reason:
+        parser.exit(EXIT_USAGE, f"lagr up: error: --netns: {reason}\n")
+    lab = NetnsLab(LAB_MEMBERS)
+    inner = [a for a in argv if a != "--netns"]
+    try:
+        lab.create()
+    except NetnsError as exc:
+        parser.exit(EXIT_START_FAILED, f"lagr up: error: --netns: {exc}\n")
+    print(f"launcher | network namespaces {lab.prefix}-*: " +
+          ", ".join(f"{m} {lab.address(m)}" for m in lab.members), flush=True)
+    try:
+        child = subprocess.Popen([*lab.wrap("launcher"), sys.executable, "-m", "deploy.up", *inner,
+                                  "--lab-prefix", lab.prefix], env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+        def forward(sig, _frame) -> None:
+            child.send_signal(sig)
+
+        previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            return child.wait()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+    finally:
+        lab.remove()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    if args.netns and not args.lab_prefix:
+        return run_in_netns(parser, argv)
     console = Console(quiet=args.quiet)
     try:
         launch = Launch(args, console)

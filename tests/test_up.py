@@ -130,3 +130,23 @@ def test_lagr_up_rejects_bad_arguments_clearly(argv, message):
     result = subprocess.run(["lagr", "up", *argv], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert message in result.stderr
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(400)
+def test_lagr_up_runs_the_mission_with_every_host_in_its_own_network_namespace(tmp_path):
+    from deploy.netns import namespace_names, unavailable_reason
+
+    reason = unavailable_reason()
+    if reason:
+        pytest.skip(reason)
+    before = set(namespace_names())
+    result = subprocess.run(["lagr", "up", "--world", "open_field", "--netns", "--out", str(tmp_path),
+                             "--timeout", "150"], capture_output=True, text=True, timeout=380)
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]
+    out = result.stdout
+    # The router listened on an address that exists only inside its namespace, and the hosts reached it.
+    assert re.search(r"listening on tcp/10\.77\.0\.\d+:7447", out), out[-3000:]
+    assert "127.0.0.1" not in "".join(line for line in out.splitlines() if "connect" in line.lower())
+    assert json.loads((tmp_path / "summary.json").read_text())["outcome"] == "goal"
+    assert set(namespace_names()) == before, "the namespaces were removed"

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "router": ("deploy.router", "run the robot's Zenoh router (tcp/127.0.0.1:7447 by default)"),
     "up": ("deploy.up", "run the whole robot for one mission: lagr up --world cul_de_sac"),
+    "certs": ("deploy.security", "make a CA, host certificates and mTLS + access-control Zenoh configs"),
     "bench": ("bench.runner", "run the benchmark suite and print a table of figures"),
 }
 

@@ -28,11 +28,12 @@ from deploy.mission import MissionMonitor, MissionRules
 from deploy.mission_figure import mission_figure
 from deploy.netns import NetnsError, NetnsLab, unavailable_reason
 from deploy.processes import READY_MARK, ProcessStartError, python_module
+from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
-from lagr.session import RouterUnreachable, open_client
+from lagr.session import RouterUnreachable, SessionOptions, open_session
 from planner_host.arbiter import MODES
 from sim_bridge.world import WorldError, load_world, resolve_world_path
 
@@ -92,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--netns", action="store_true",
                    help="give every host its own network namespace on a private bridge (needs root; "
                         "hosts talk over real interfaces on 10.77.0.0/24)")
+    p.add_argument("--secure", action="store_true",
+                   help="mTLS and access control: make a CA and host certificates in DIR/tls and run every "
+                        "session over TLS with the router's access-control list (see lagr certs)")
     p.add_argument("--lab-prefix", default=None, help=argparse.SUPPRESS)  # set by --netns for the inner run
     return p
 
@@ -114,6 +118,9 @@ class Launch:
         self.router = tcp_endpoint(free_port()) if router == "auto" else router
         if self.lab is not None:
             self.router = f"tcp/{self.lab.address('router')}:7447"
+        if args.secure:
+            self.router = "tls/" + self.router.split("/", 1)[1]
+        self.secure_configs: dict[str, Path] = {}
         self.keys = Keys.resolve(args.ns)
         self.supervisor = Supervisor(console.log)
         self.monitor: MissionMonitor | None = None
@@ -128,23 +135,33 @@ class Launch:
             rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
             connect={h: self.router for h in ROBOT_HOSTS},
             wrap={h: self.lab.wrap(h) for h in ROBOT_HOSTS} if self.lab else {},
+            zenoh_configs={h: self.secure_configs[identity_for(h)] for h in ROBOT_HOSTS} if self.secure_configs
+            else {},
         )
 
     def router_spec(self) -> HostSpec:
-        return HostSpec("router", python_module("deploy.router", "--listen", self.router,
+        config = ["--zenoh-config", str(self.secure_configs["router"])] if self.secure_configs else []
+        return HostSpec("router", python_module("deploy.router", "--listen", self.router, *config,
                                                 *(["--ns", self.args.ns] if self.args.ns else [])),
                         env={"PYTHONUNBUFFERED": "1"}, wrap=self.lab.wrap("router") if self.lab else [])
 
     def start(self) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
         say = self.console.log
+        if self.args.secure:
+            host_ip = self.router.split("/", 1)[1].rsplit(":", 1)[0]
+            self.secure_configs = make_all(self.out / "tls", self.keys.ns, router_ips=[host_ip],
+                                           listen=self.router, connect=self.router)
+            say(f"{'launcher':<9}| mTLS and access control: certificates and configs in {self.out / 'tls'}")
         say(f"{'launcher':<9}| world {self.world.name} ({self.world_path}), mode {self.args.mode}, "
             f"{'lock-step' if self.args.rtf is None else f'rtf {self.args.rtf:g}'}, seed {self.args.seed}, "
             f"router {self.router}, run directory {self.out}")
         router = self.supervisor.start(self.router_spec())
         say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
         router.wait_for_line(READY_MARK, 20.0)
-        self.session = open_client(self.router, timeout_s=10.0)
+        tools = self.secure_configs.get("tools")
+        self.session = open_session(SessionOptions(config_file=tools, connect=[self.router],
+                                                   connect_timeout_s=10.0), "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS)
         specs = host_specs(self.mission_options())

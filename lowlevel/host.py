@@ -91,6 +91,7 @@ class LowLevel(Host):
     # --- inputs ------------------------------------------------------------------
 
     def _on_cmd(self, msg) -> None:
+        self.count("commands")
         twist = msg.twist
         if not self.core.command(float(twist.linear.x), float(twist.angular.z), messages.seconds(msg.header.stamp)):
             self.count("dropped")

@@ -92,7 +92,7 @@ class MissionMonitor:
             session.declare_subscriber(keys.path(), self._decoded("nav_msgs/msg/Path", self._on_path)),
             session.declare_subscriber(keys.feedback(), self._decoded("lagr_msgs/msg/FeedbackPoint",
                                                                        self._on_feedback)),
-            session.declare_subscriber(f"{keys.ns}/**/status", self._on_status),
+            session.declare_subscriber(keys.status_all(), self._on_status),
         ]
 
     # --- inputs ------------------------------------------------------------
@@ -150,7 +150,7 @@ class MissionMonitor:
 
     def _on_status(self, sample: zenoh.Sample) -> None:
         key = str(sample.key_expr)
-        host = key.removeprefix(f"{self.keys.ns}/").removesuffix("/status")
+        host = self.keys.host_from_status(key)
         with self.lock:
             self._last_status[host] = time.monotonic()
             if host in self._silent:

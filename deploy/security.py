@@ -35,6 +35,8 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
+from lagr.keys import Keys
+
 # identity (certificate CN) -> host key name (None: not a host)
 IDENTITIES: dict[str, str | None] = {
     "router": "router",
@@ -112,27 +114,29 @@ def make_host_cert(out: Path, identity: str, ca: x509.Certificate, ca_key: ec.El
 
 def publish_keys(identity: str, ns: str) -> list[str]:
     """Key expressions ``identity`` may put on (ingress at the router)."""
+    k = Keys(ns)
     host = IDENTITIES[identity]
-    own = [f"{ns}/lockstep/done/{host}"] if host and host != "router" else []
+    own = [k.lockstep_done(host)] if host and host != "router" else []
     if host:
-        own.append(f"{ns}/{host}/**")  # its status, and everything under its own name
+        own.append(k.under_host(host))  # its status, and everything under its own name
     extra = {
-        "sim": [f"{ns}/clock", f"{ns}/sim/**", f"{ns}/can/**"],  # the vehicle's side of the CAN bus
-        "lowlevel": [f"{ns}/can/**"],  # drive frames to the vehicle
-        "tools": [f"{ns}/goal", f"{ns}/sim/control", f"{ns}/bench/**"],
+        "sim": [k.clock(), k.sim_all(), k.can_all()],  # the vehicle's side of the CAN bus
+        "lowlevel": [k.can_all()],  # drive frames to the vehicle
+        "tools": [k.goal(), k.sim_control(), k.bench_all()],
     }.get(identity, [])
     return own + extra
 
 
 def acl_config(ns: str = "lagr") -> dict:
     """The router's ``access_control`` section: deny by default, allow per identity."""
+    k = Keys(ns)
     rules = [
         # Everyone may receive anything (egress) and subscribe to or ask about anything under ns.
         {"id": "receive", "permission": "allow", "flows": ["egress"], "messages": ALL_MESSAGES,
-         "key_exprs": [f"{ns}/**", ns]},
+         "key_exprs": [k.everything(), ns]},
         {"id": "listen", "permission": "allow", "flows": ["ingress"],
          "messages": ["declare_subscriber", "query", "declare_liveliness_subscriber", "liveliness_query"],
-         "key_exprs": [f"{ns}/**", ns]},
+         "key_exprs": [k.everything(), ns]},
     ]
     subjects = []
     policies = [{"id": "everyone listens", "rules": ["receive", "listen"], "subjects": list(IDENTITIES)}]
@@ -144,11 +148,11 @@ def acl_config(ns: str = "lagr") -> dict:
         if host:
             rules.append({"id": f"{identity}: liveliness", "permission": "allow", "flows": ["ingress"],
                           "messages": ["liveliness_token"],
-                          "key_exprs": [f"{ns}/alive/{host}", f"{ns}/lockstep/member/{host}"]})
+                          "key_exprs": [k.alive(host), k.lockstep_member(host)]})
             own_rules.append(f"{identity}: liveliness")
         if identity == "planner":  # serves the map on request
             rules.append({"id": "planner: map server", "permission": "allow", "flows": ["ingress"],
-                          "messages": ["declare_queryable", "reply"], "key_exprs": [f"{ns}/planner/map"]})
+                          "messages": ["declare_queryable", "reply"], "key_exprs": [k.map()]})
             own_rules.append("planner: map server")
         policies.append({"id": identity, "rules": own_rules, "subjects": [identity]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,

@@ -83,6 +83,9 @@ class Keys:
     def host_from_done(self, key: str) -> str:
         return key.removeprefix(f"{self.ns}/lockstep/done/")
 
+    def sim_all(self) -> str:
+        return f"{self.ns}/sim/**"
+
     def truth_all(self) -> str:
         return f"{self.ns}/sim/truth/**"
 
@@ -140,6 +143,16 @@ class Keys:
     def status(self, host: str) -> str:
         return f"{self.ns}/{host}/status"
 
+    def status_all(self) -> str:
+        return f"{self.ns}/**/status"
+
+    def host_from_status(self, key: str) -> str:
+        return key.removeprefix(f"{self.ns}/").removesuffix("/status")
+
+    def under_host(self, host: str) -> str:
+        """Every key under a host's own name (its status and its outputs)."""
+        return f"{self.ns}/{host}/**"
+
     def alive(self, host: str) -> str:
         return f"{self.ns}/alive/{host}"
 
@@ -152,3 +165,6 @@ class Keys:
     # benchmarks and tests
     def bench(self, what: str) -> str:
         return f"{self.ns}/bench/{what}"
+
+    def bench_all(self) -> str:
+        return f"{self.ns}/bench/**"

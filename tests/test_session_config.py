@@ -29,7 +29,7 @@ def test_no_config_enables_multicast(path):
     data = json5.loads(path.read_text())
     assert data["scouting"]["multicast"]["enabled"] is False, "multicast scouting must be disabled explicitly"
     text = path.read_text()
-    assert re.search(r"multicast\s*:\s*\{[^}]*enabled\s*:\s*false", text, re.S)
+    assert re.search(r"\"?multicast\"?\s*:\s*\{[^}]*\"?enabled\"?\s*:\s*false", text, re.S)
 
 
 @pytest.mark.parametrize("path", all_json5_files(), ids=lambda p: p.name)

@@ -122,7 +122,7 @@ def publish_keys(identity: str, ns: str) -> list[str]:
     extra = {
         "sim": [k.clock(), k.sim_all(), k.can_all()],  # the vehicle's side of the CAN bus
         "lowlevel": [k.can_all()],  # drive frames to the vehicle
-        "tools": [k.goal(), k.sim_control(), k.bench_all()],
+        "tools": [k.goal(), k.sim_control(), k.bench_all(), k.under_host("recorder")],
     }.get(identity, [])
     return own + extra
 

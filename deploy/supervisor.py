@@ -123,18 +123,20 @@ class Supervisor:
                     self._note(f"{host.spec.name} restarted (restart {host.restarts}, pid {host.child.proc.pid})")
 
     def stop(self, grace_s: float = 2.5, last: Sequence[str] = ()) -> dict[str, int | None]:
-        """Stop every host within ``grace_s`` (those in ``last`` after the others)."""
+        """Stop every host within ``grace_s``: all at once, then those in ``last`` one by one, in order."""
         self._stopping.set()
         if self._watcher is not None:
             self._watcher.join(timeout=1.0)
         with self._lock:
             running = list(self._hosts.values())
         deadline = time.monotonic() + grace_s
-        first = [h for h in running if h.spec.name not in last]
-        later = [h for h in running if h.spec.name in last]
-        for group, share in ((first, 0.7), (later, 1.0)):
+        groups = [[h for h in running if h.spec.name not in last]]
+        groups += [[h for h in running if h.spec.name == name] for name in last]
+        for i, group in enumerate(groups):
             for host in group:
                 host.child.signal(signal.SIGTERM)
+            # The first group gets most of the time: hosts flush maps and files on the way out.
+            share = 0.7 if i == 0 and len(groups) > 1 else 1.0 / max(1, len(groups) - i)
             until = time.monotonic() + (deadline - time.monotonic()) * share
             for host in group:
                 try:

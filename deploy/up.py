@@ -84,6 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--summary", type=Path, default=None, metavar="FILE.json",
                    help="summary JSON (default DIR/summary.json)")
     p.add_argument("--figure", type=Path, default=None, metavar="FILE.png", help="run figure (default DIR/figure.png)")
+    p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
+                   help="record every message of the run to MCAP (sim time as log time)")
     p.add_argument("--router", default=None, metavar="ENDPOINT",
                    help="where the launcher's router listens (default tcp/127.0.0.1:7447; 'auto' picks a free port)")
     p.add_argument("--ns", default=None, help="key namespace (default lagr)")
@@ -110,6 +112,8 @@ class Launch:
         self.world = load_world(args.world)
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
         self.out = args.out or Path("runs") / f"{self.world.name}-{args.mode}-{stamp}"
+        if args.record is not None and (args.record.suffix != ".mcap" or not args.record.parent.is_dir()):
+            raise OSError(f"--record {args.record}: needs a .mcap file in an existing directory")
         self.summary_path = args.summary or self.out / "summary.json"
         self.figure_path = args.figure or self.out / "figure.png"
         self.map_file = self.out / "map.npz"
@@ -145,6 +149,14 @@ class Launch:
                                                 *(["--ns", self.args.ns] if self.args.ns else [])),
                         env={"PYTHONUNBUFFERED": "1"}, wrap=self.lab.wrap("router") if self.lab else [])
 
+    def recorder_spec(self) -> HostSpec:
+        argv = python_module("bag.record", "-o", str(self.args.record.resolve()), "--connect", self.router,
+                             "--clock", "sim", *(["--ns", self.args.ns] if self.args.ns else []))
+        if self.secure_configs:
+            argv += ["--zenoh-config", str(self.secure_configs["tools"])]
+        # In --netns runs it shares the launcher's namespace, which children inherit.
+        return HostSpec("recorder", argv, env={"PYTHONUNBUFFERED": "1"})
+
     def start(self) -> None:
         self.out.mkdir(parents=True, exist_ok=True)
         say = self.console.log
@@ -165,6 +177,8 @@ class Launch:
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS)
         specs = host_specs(self.mission_options())
+        if self.args.record is not None:
+            specs.insert(0, self.recorder_spec())
         for spec in specs:
             spec.restart = not self.args.no_restart
             child = self.supervisor.start(spec)
@@ -205,7 +219,7 @@ class Launch:
 
     def stop(self) -> dict:
         t0 = time.monotonic()
-        codes = self.supervisor.stop(grace_s=2.5, last=("router",))
+        codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router"))
         if self.monitor is not None:
             self.monitor.close()
         if self.session is not None:
@@ -218,6 +232,8 @@ class Launch:
         summary = self.monitor.summary(self.world.name, self.args.mode, self.args.seed,
                                        time.monotonic() - self.started_at)
         summary["outcome"] = outcome
+        if self.args.record is not None:
+            summary["recording"] = str(self.args.record)
         summary["restarts"] = {name: self.supervisor.restarts(name) for name in self.supervisor.names()
                                if self.supervisor.restarts(name)}
         self.summary_path.parent.mkdir(parents=True, exist_ok=True)

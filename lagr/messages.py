@@ -88,6 +88,17 @@ def msg_class(typename: str):
         raise DecodeError(f"unknown message type {typename!r}") from None
 
 
+@cache
+def message_definition(typename: str) -> str:
+    """The full ROS 2 message definition (dependencies concatenated the way
+    rosbag2 writes them) — the ``ros2msg`` schema of an MCAP channel."""
+    try:
+        text, _ = typestore().generate_msgdef(typename, ros_version=2)
+    except Exception as exc:  # rosbags raises several kinds for unknown names
+        raise DecodeError(f"unknown message type {typename!r}") from exc
+    return text
+
+
 def encoding_for(typename: str) -> str:
     return ENCODING_PREFIX + typename
 

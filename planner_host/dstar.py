@@ -15,81 +15,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import float64, int64, njit
-from numba.experimental import jitclass
+from numba import njit
 
 INF = np.inf
 SQRT2 = math.sqrt(2.0)
 _DX = np.array([1, -1, 0, 0, 1, 1, -1, -1], dtype=np.int64)
 _DY = np.array([0, 0, 1, -1, 1, -1, 1, -1], dtype=np.int64)
 _STEP = np.array([1.0, 1.0, 1.0, 1.0, SQRT2, SQRT2, SQRT2, SQRT2])
-
-
-@jitclass([("k1", float64[:]), ("k2", float64[:]), ("idx", int64[:]), ("size", int64)])
-class _Heap:
-    """Binary min-heap of (k1, k2, cell) on growable arrays (entries go stale, never removed)."""
-
-    def __init__(self, capacity):
-        self.k1 = np.empty(capacity, np.float64)
-        self.k2 = np.empty(capacity, np.float64)
-        self.idx = np.empty(capacity, np.int64)
-        self.size = 0
-
-    def _less(self, a, b):
-        return self.k1[a] < self.k1[b] or (self.k1[a] == self.k1[b] and self.k2[a] < self.k2[b])
-
-    def _swap(self, a, b):
-        self.k1[a], self.k1[b] = self.k1[b], self.k1[a]
-        self.k2[a], self.k2[b] = self.k2[b], self.k2[a]
-        self.idx[a], self.idx[b] = self.idx[b], self.idx[a]
-
-    def push(self, k1, k2, idx):
-        if self.size == len(self.k1):
-            grown = 2 * len(self.k1)
-            for name in range(3):
-                if name == 0:
-                    new = np.empty(grown, np.float64)
-                    new[: self.size] = self.k1[: self.size]
-                    self.k1 = new
-                elif name == 1:
-                    new = np.empty(grown, np.float64)
-                    new[: self.size] = self.k2[: self.size]
-                    self.k2 = new
-                else:
-                    newi = np.empty(grown, np.int64)
-                    newi[: self.size] = self.idx[: self.size]
-                    self.idx = newi
-        i = self.size
-        self.k1[i], self.k2[i], self.idx[i] = k1, k2, idx
-        self.size += 1
-        while i > 0:
-            parent = (i - 1) // 2
-            if self._less(i, parent):
-                self._swap(i, parent)
-                i = parent
-            else:
-                break
-
-    def pop(self):
-        k1, k2, idx = self.k1[0], self.k2[0], self.idx[0]
-        self.size -= 1
-        last = self.size
-        if last > 0:
-            self.k1[0], self.k2[0], self.idx[0] = self.k1[last], self.k2[last], self.idx[last]
-            i = 0
-            while True:
-                left = 2 * i + 1
-                if left >= last:
-                    break
-                child = left
-                if left + 1 < last and self._less(left + 1, left):
-                    child = left + 1
-                if self._less(child, i):
-                    self._swap(child, i)
-                    i = child
-                else:
-                    break
-        return k1, k2, idx
 
 
 @njit(cache=True)
@@ -137,6 +69,97 @@ def _key(g, rhs, idx, sx, sy, km, w):
     return (_quantise(m + _octile(x, y, sx, sy) + km), m)  # k2 = g or rhs itself: no sum to disagree on
 
 
+# The priority queue: a binary min-heap of (k1, k2, cell) held in plain arrays —
+# (k1, k2, idx, size[1]) — so that every compiled function caches on disk (a
+# jitclass would not, and the planner would spend seconds compiling at each start).
+# Entries go stale and are never removed one by one; when the arrays fill up the heap
+# is compacted to one fresh entry per inconsistent cell, which always fits, because
+# the capacity is the number of cells.
+
+
+def _new_heap(cells: int, capacity: int | None = None):
+    # One fresh entry per inconsistent cell fits after a compaction, and a push needs one more.
+    capacity = max(cells + 1, capacity or cells + 16)
+    return (np.empty(capacity, np.float64), np.empty(capacity, np.float64), np.empty(capacity, np.int64),
+            np.zeros(1, np.int64))
+
+
+@njit(cache=True)
+def _less(heap, a, b):
+    k1, k2 = heap[0], heap[1]
+    return k1[a] < k1[b] or (k1[a] == k1[b] and k2[a] < k2[b])
+
+
+@njit(cache=True)
+def _swap(heap, a, b):
+    k1, k2, idx = heap[0], heap[1], heap[2]
+    k1[a], k1[b] = k1[b], k1[a]
+    k2[a], k2[b] = k2[b], k2[a]
+    idx[a], idx[b] = idx[b], idx[a]
+
+
+@njit(cache=True)
+def _sift_down(heap, i, size):
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            return
+        child = left
+        if left + 1 < size and _less(heap, left + 1, left):
+            child = left + 1
+        if _less(heap, child, i):
+            _swap(heap, child, i)
+            i = child
+        else:
+            return
+
+
+@njit(cache=True)
+def _compact(heap, g, rhs, sx, sy, km, w):
+    k1, k2, idx, size = heap
+    seen = np.zeros(len(g), np.bool_)
+    m = 0
+    for i in range(size[0]):
+        u = idx[i]
+        if g[u] != rhs[u] and not seen[u]:
+            seen[u] = True
+            a, b = _key(g, rhs, u, sx, sy, km, w)
+            k1[m], k2[m], idx[m] = a, b, u
+            m += 1
+    size[0] = m
+    for i in range(m // 2 - 1, -1, -1):
+        _sift_down(heap, i, m)
+
+
+@njit(cache=True)
+def _hpush(heap, a, b, u, g, rhs, sx, sy, km, w):
+    k1, k2, idx, size = heap
+    if size[0] == len(k1):
+        _compact(heap, g, rhs, sx, sy, km, w)
+    i = size[0]
+    k1[i], k2[i], idx[i] = a, b, u
+    size[0] = i + 1
+    while i > 0:
+        parent = (i - 1) // 2
+        if _less(heap, i, parent):
+            _swap(heap, i, parent)
+            i = parent
+        else:
+            break
+
+
+@njit(cache=True)
+def _hpop(heap):
+    k1, k2, idx, size = heap
+    a, b, u = k1[0], k2[0], idx[0]
+    size[0] -= 1
+    last = size[0]
+    if last > 0:
+        k1[0], k2[0], idx[0] = k1[last], k2[last], idx[last]
+        _sift_down(heap, 0, last)
+    return a, b, u
+
+
 @njit(cache=True)
 def _update_vertex(cost, g, rhs, heap, idx, goal, sx, sy, km, h, w):
     if idx != goal:
@@ -152,7 +175,7 @@ def _update_vertex(cost, g, rhs, heap, idx, goal, sx, sy, km, h, w):
         rhs[idx] = best
     if g[idx] != rhs[idx]:
         k1, k2 = _key(g, rhs, idx, sx, sy, km, w)
-        heap.push(k1, k2, idx)
+        _hpush(heap, k1, k2, idx, g, rhs, sx, sy, km, w)
 
 
 @njit(cache=True)
@@ -185,16 +208,16 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
     sx = start % w
     sy = start // w
     expanded = 0
-    while heap.size > 0:
+    while heap[3][0] > 0:
         ks = _key(g, rhs, start, sx, sy, km, w)
-        if not ((heap.k1[0], heap.k2[0]) <= ks or rhs[start] != g[start]):
+        if not ((heap[0][0], heap[1][0]) <= ks or rhs[start] != g[start]):
             break
-        k1, k2, u = heap.pop()
+        k1, k2, u = _hpop(heap)
         if g[u] == rhs[u]:
             continue  # consistent: a stale entry
         knew = _key(g, rhs, u, sx, sy, km, w)
         if (k1, k2) < knew:
-            heap.push(knew[0], knew[1], u)
+            _hpush(heap, knew[0], knew[1], u, g, rhs, sx, sy, km, w)
             continue
         if (k1, k2) > knew:
             continue  # a fresher entry for u is in the heap
@@ -214,7 +237,7 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
                         rhs[v] = c + g[u]
                         if g[v] != rhs[v]:
                             kk = _key(g, rhs, v, sx, sy, km, w)
-                            heap.push(kk[0], kk[1], v)
+                            _hpush(heap, kk[0], kk[1], v, g, rhs, sx, sy, km, w)
         else:
             g_old = g[u]
             g[u] = INF
@@ -259,15 +282,11 @@ def _extract(cost, g, rhs, start, goal, h, w, max_len):
     return path[:n]
 
 
-@njit(cache=True)
-def _push(heap, k1, k2, idx):
-    heap.push(k1, k2, idx)
-
-
 class DStarLite:
     """Incremental shortest paths to one goal on a cost grid (see module docstring)."""
 
-    def __init__(self, cost: np.ndarray, goal: tuple[int, int], start: tuple[int, int]) -> None:
+    def __init__(self, cost: np.ndarray, goal: tuple[int, int], start: tuple[int, int],
+                 queue_capacity: int | None = None) -> None:
         self.cost = np.array(cost, dtype=np.float64)  # a copy: set_costs must not change the caller's grid
         self.h, self.w = self.cost.shape
         self.goal = self._index(goal)
@@ -278,11 +297,10 @@ class DStarLite:
         self.g = np.full(n, INF)
         self.rhs = np.full(n, INF)
         self.rhs[self.goal] = 0.0
-        self.heap = _Heap(max(1024, n // 8))
-        gx, gy = goal
+        self.heap = _new_heap(n, queue_capacity)
         sx, sy = start
         k1, k2 = _key(self.g, self.rhs, self.goal, sx, sy, 0.0, self.w)
-        self.heap.push(k1, k2, self.goal)
+        _hpush(self.heap, k1, k2, self.goal, self.g, self.rhs, sx, sy, 0.0, self.w)
         self.expanded = 0
 
     def _index(self, cell: tuple[int, int]) -> int:
@@ -324,3 +342,13 @@ class DStarLite:
             raise ValueError("cells outside the grid")
         _set_costs(self.cost, self.g, self.rhs, self.heap, np.ascontiguousarray(cells[:, 0]),
                    np.ascontiguousarray(cells[:, 1]), values, self.goal, sx, sy, self.km, self.h, self.w)
+
+
+def warm_up() -> None:
+    """Load (or, the first time on a machine, compile) every kernel on a tiny grid,
+    so the host's first real plan does not stall its control loop."""
+    d = DStarLite(np.ones((4, 4)), (0, 0), (3, 3))
+    d.plan()
+    d.set_costs(np.array([[1, 1]]), np.array([INF]))
+    d.move_start((1, 0))
+    d.plan()

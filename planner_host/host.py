@@ -36,6 +36,7 @@ from lagr import messages
 from lagr.host import Host, HostError
 from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers_for
 from planner_host.controllers import ACTIONS, Context
+from planner_host.dstar import warm_up
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import LETHAL, T_OBSTACLE, Mapper
 from planner_host.planner import OPTIMISTIC, PESSIMISTIC, GridPlanner
@@ -83,6 +84,9 @@ class PlannerHost(Host):
         if not 10.0 <= args.map_size <= 2000.0:
             raise HostError(f"--map-size {args.map_size:g} m is outside 10 .. 2000 m")
         self.mode = args.control_mode
+        t0 = time.monotonic()
+        warm_up()  # before "started": in lock-step the simulator waits for us, free-running it would not
+        self.log.info("planner kernels ready in %.1f s", time.monotonic() - t0)
         self.grid = GridSpec.centred(args.map_size)
         self.mapper = Mapper(self.grid)
         self.map_file = Path(args.map_file) if args.map_file else \

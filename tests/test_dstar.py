@@ -191,3 +191,29 @@ def test_repairs_around_a_moving_robot(seed):
             continue  # standing on a blocked cell: no claim to check
         path = check(planner, cost, start, goal)
         path = path if path is not None else np.zeros((0, 2), int)
+
+
+def test_many_repairs_on_a_small_grid_fill_and_compact_the_queue_without_changing_answers():
+    # 6x6 cells and the smallest queue allowed (37 entries): repairs push more than that
+    # at once, so the queue is compacted again and again; every answer must still be Dijkstra's.
+    rng = np.random.default_rng(7)
+    cost = random_grid(rng, 6)
+    goal = free_cell(rng, cost)
+    start = free_cell(rng, cost)
+    planner = DStarLite(cost, goal, start, queue_capacity=1)
+    assert len(planner.heap[0]) == 37
+    peak = 0
+    for _ in range(300):
+        cells = rng.integers(0, 6, size=(3, 2))
+        values = rng.choice([1.0, 3.0, math.inf], size=3)
+        for (x, y), v in zip(cells, values, strict=True):
+            if (int(x), int(y)) not in (goal, start):
+                cost[y, x] = v
+        keep = [i for i, (x, y) in enumerate(cells) if (int(x), int(y)) not in (goal, start)]
+        planner.set_costs(cells[keep], values[keep])
+        peak = max(peak, int(planner.heap[3][0]))
+        path = check(planner, cost, start, goal)
+        if path is not None and len(path) > 1:
+            start = tuple(int(v) for v in path[1])
+            planner.move_start(start)
+    assert peak == 37, "the queue filled up (and was compacted)"

@@ -1,4 +1,4 @@
-"""``lagr bag``: inspect and repair recordings (info, recover, export-can)."""
+"""``lagr bag``: inspect and repair recordings (info, recover, export-can, add-view)."""
 
 from __future__ import annotations
 
@@ -18,6 +18,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     exp = sub.add_parser("export-can", help="write the recorded CAN frames as .asc or .blf (python-can)")
     exp.add_argument("file", type=Path)
     exp.add_argument("output", type=Path, help="OUT.asc or OUT.blf")
+    view = sub.add_parser("add-view", help="copy a recording with the viewer topics added (cameras as Images, "
+                          "the trajectory) for Foxglove and deploy/foxglove/lagr.json")
+    view.add_argument("file", type=Path)
+    view.add_argument("output", type=Path, nargs="?", help="output file (default FILE.view.mcap)")
+    view.add_argument("--ns", default=None, help="key namespace of the recording (default lagr)")
     args = p.parse_args(argv)
     if not args.file.is_file():
         p.exit(2, f"lagr bag {args.command}: error: {args.file}: no such file\n")
@@ -33,6 +38,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             count, truncated = recover(args.file, output)
             print(f"{output}: {count} messages, summary and index written"
                   + (f" ({args.file} broke off mid-record; everything before it is kept)" if truncated else ""))
+        elif args.command == "add-view":
+            from bag.add_view import add_view
+
+            output = args.output or args.file.with_suffix(".view.mcap")
+            copied, added = add_view(args.file, output, args.ns)
+            print(f"{output}: {copied} messages copied, {added} viewer messages added")
         else:
             from bag.export_can import export_can
 

@@ -66,7 +66,8 @@ class Replay(Host):
         parser.add_argument("--keys", action="append", default=[], metavar="EXPR",
                             help="replay only keys matching EXPR (repeatable; default all)")
         parser.add_argument("--exclude", action="append", default=[], metavar="EXPR",
-                            help="leave out keys matching EXPR, e.g. 'lagr/planner/**' (repeatable)")
+                            help="leave out keys matching EXPR, e.g. the planner's own outputs, "
+                                 "NS/planner/** (repeatable)")
         parser.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
         parser.add_argument("--loop", action="store_true", help="start again at the end until stopped")
 

@@ -24,6 +24,7 @@ SUITES: dict[str, str] = {
     "lowlevel": "bench.lowlevel",
     "eye": "bench.eye",
     "planner": "bench.planner",
+    "record": "bench.record",
 }
 
 

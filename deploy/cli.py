@@ -18,7 +18,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "certs": ("deploy.security", "make a CA, host certificates and mTLS + access-control Zenoh configs"),
     "record": ("bag.record", "record every message on <ns>/** to MCAP: lagr record -o run.mcap"),
     "replay": ("bag.replay", "publish a recording back onto Zenoh with its timing"),
-    "bag": ("bag.cli", "inspect and repair recordings: info, recover, export-can"),
+    "bag": ("bag.cli", "inspect and repair recordings: info, recover, export-can, add-view"),
+    "view": ("bag.view", "forward live traffic to the Foxglove app (WebSocket on 127.0.0.1:8765)"),
     "bench": ("bench.runner", "run the benchmark suite and print a table of figures"),
 }
 

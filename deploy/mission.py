@@ -87,6 +87,8 @@ class MissionMonitor:
         self._last_status: dict[str, float] = {h: time.monotonic() for h in hosts}
         self._silent: set[str] = set()
         self._started = time.monotonic()
+        self._first_truth: tuple[float, float] | None = None  # (wall, sim) of the first truth message
+        self._last_truth_wall = 0.0
         self._subs = [
             session.declare_subscriber(keys.truth("state"), self._decoded("lagr_msgs/msg/SimTruth", self._on_truth)),
             session.declare_subscriber(keys.path(), self._decoded("nav_msgs/msg/Path", self._on_path)),
@@ -118,6 +120,10 @@ class MissionMonitor:
             self._best_at = t
         if not math.isnan(s.x):
             s.path_length_m += math.hypot(m.x - s.x, m.y - s.y)
+        wall = time.monotonic()
+        if self._first_truth is None:
+            self._first_truth = (wall, t)
+        self._last_truth_wall = wall
         s.sim_time_s, s.x, s.y, s.yaw = t, m.x, m.y, m.yaw
         s.real_time_factor = m.real_time_factor
         s.trajectory.append((t, m.x, m.y))
@@ -210,7 +216,14 @@ class MissionMonitor:
                 "feedback_points": len(s.feedback_points),
                 "min_clearance_m": None if math.isinf(s.min_clearance_m) else round(s.min_clearance_m, 3),
                 "goal_distance_m": None if math.isinf(s.goal_distance_m) else round(s.goal_distance_m, 3),
+                "real_time_factor": round(self.mean_real_time_factor(), 3),
             }
+
+    def mean_real_time_factor(self) -> float:
+        """Sim seconds per wall second while the simulation ran (start-up not counted)."""
+        if self._first_truth is None or self._last_truth_wall <= self._first_truth[0]:
+            return 0.0
+        return (self.state.sim_time_s - self._first_truth[1]) / (self._last_truth_wall - self._first_truth[0])
 
     def trajectory(self) -> np.ndarray:
         with self.lock:

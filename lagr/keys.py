@@ -162,6 +162,10 @@ class Keys:
     def host_from_alive(self, key: str) -> str:
         return key.removeprefix(f"{self.ns}/alive/")
 
+    # derived topics for viewers (lagr view, lagr bag add-view)
+    def view(self, what: str) -> str:
+        return f"{self.ns}/view/{what}"
+
     # benchmarks and tests
     def bench(self, what: str) -> str:
         return f"{self.ns}/bench/{what}"

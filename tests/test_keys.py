@@ -10,7 +10,7 @@ import pytest
 from lagr.keys import KeyExprError, Keys, resolve_namespace
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ["lagr", "eye", "planner_host", "lowlevel", "sim_bridge", "deploy", "bench", "experiments"]
+PACKAGES = ["lagr", "eye", "planner_host", "lowlevel", "sim_bridge", "deploy", "bench", "experiments", "bag"]
 # A string literal that starts like one of our keys: "lagr/...", "{ns}/...", "{self.ns}/..."
 KEY_LITERAL = re.compile(r"""["'](lagr/|\{(self\.)?(ns|namespace|prefix)\}/)""")
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import zenoh
 
+from bag.keyfilter import KeyFilter
 from bag.mcap_io import McapSink
 from lagr import messages
 from lagr.host import Host, HostError
@@ -37,6 +38,8 @@ class Recorder(Host):
         parser.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.mcap", help="output file")
         parser.add_argument("--keys", action="append", metavar="EXPR",
                             help="Zenoh key expression to record (repeatable; default <ns>/**)")
+        parser.add_argument("--exclude", action="append", default=[], metavar="EXPR",
+                            help="leave out keys matching EXPR, e.g. the camera streams NS/sim/camera/** (repeatable)")
         parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd",
                             help="chunk compression (default zstd)")
         parser.add_argument("--flush-period", type=float, default=FLUSH_PERIOD_S, metavar="S",
@@ -55,6 +58,7 @@ class Recorder(Host):
         self.untyped = 0
         self.sink: McapSink | None = None
         self.subscribers: list = []
+        self.filter = KeyFilter((), args.exclude)
 
     def setup(self) -> None:
         self.sink = McapSink(self.args.output, compression=self.args.compression)
@@ -64,7 +68,10 @@ class Recorder(Host):
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         # Keep the callback short: stamp, copy, queue. The writer thread does the rest.
-        self.queue.put((str(sample.key_expr), str(sample.encoding), sample.payload.to_bytes(), self.now_ns()))
+        key = str(sample.key_expr)
+        if self.filter.exclude and not self.filter(key):
+            return
+        self.queue.put((key, str(sample.encoding), sample.payload.to_bytes(), self.now_ns()))
         self.received += 1
 
     def now_ns(self) -> int:

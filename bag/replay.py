@@ -18,6 +18,7 @@ from pathlib import Path
 
 import zenoh
 
+from bag.keyfilter import KeyFilter
 from bag.mcap_io import read_messages
 from lagr import messages
 from lagr.host import Host, HostError
@@ -33,25 +34,6 @@ def positive(text: str) -> float:
     if not value > 0:
         raise argparse.ArgumentTypeError(f"{text!r} must be positive")
     return value
-
-
-class KeyFilter:
-    """Include/exclude by key expression (a key passes when it intersects an include and no exclude)."""
-
-    def __init__(self, include: Sequence[str] = (), exclude: Sequence[str] = ()) -> None:
-        try:
-            self.include = [zenoh.KeyExpr(e) for e in include]
-            self.exclude = [zenoh.KeyExpr(e) for e in exclude]
-        except Exception as exc:
-            raise HostError(f"not a valid key expression: {exc}") from None
-        self._cache: dict[str, bool] = {}
-
-    def __call__(self, key: str) -> bool:
-        if key not in self._cache:
-            k = zenoh.KeyExpr(key)
-            self._cache[key] = ((not self.include or any(e.intersects(k) for e in self.include))
-                                and not any(e.intersects(k) for e in self.exclude))
-        return self._cache[key]
 
 
 class Replay(Host):

@@ -20,6 +20,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "replay": ("bag.replay", "publish a recording back onto Zenoh with its timing"),
     "bag": ("bag.cli", "inspect and repair recordings: info, recover, export-can, add-view"),
     "view": ("bag.view", "forward live traffic to the Foxglove app (WebSocket on 127.0.0.1:8765)"),
+    "experiment": ("experiments.cli", "the paper's cul-de-sac experiments (paper) and a wider suite (suite)"),
     "bench": ("bench.runner", "run the benchmark suite and print a table of figures"),
 }
 

@@ -86,6 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--figure", type=Path, default=None, metavar="FILE.png", help="run figure (default DIR/figure.png)")
     p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
                    help="record every message of the run to MCAP (sim time as log time)")
+    p.add_argument("--record-exclude", action="append", default=[], metavar="EXPR",
+                   help="leave these keys out of the recording (repeatable), e.g. the camera streams NS/sim/camera/**")
     p.add_argument("--router", default=None, metavar="ENDPOINT",
                    help="where the launcher's router listens (default tcp/127.0.0.1:7447; 'auto' picks a free port)")
     p.add_argument("--ns", default=None, help="key namespace (default lagr)")
@@ -151,7 +153,8 @@ class Launch:
 
     def recorder_spec(self) -> HostSpec:
         argv = python_module("bag.record", "-o", str(self.args.record.resolve()), "--connect", self.router,
-                             "--clock", "sim", *(["--ns", self.args.ns] if self.args.ns else []))
+                             "--clock", "sim", *(["--ns", self.args.ns] if self.args.ns else []),
+                             *[a for expr in self.args.record_exclude for a in ("--exclude", expr)])
         if self.secure_configs:
             argv += ["--zenoh-config", str(self.secure_configs["tools"])]
         # In --netns runs it shares the launcher's namespace, which children inherit.

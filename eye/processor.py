@@ -12,7 +12,7 @@ import numpy as np
 
 from eye.geometry import planar_transform, transform_points
 from eye.stereo import Matcher, MatcherParams, points_camera
-from eye.terrain import Cells, TerrainParams, bin_cells, fit_ground, group_cells, heights
+from eye.terrain import Cells, TerrainParams, bin_cells, fit_ground, group_cells, heights, obstacle_range
 from eye.traversability import ColourModel, ColourParams, colour_bins
 
 
@@ -95,7 +95,8 @@ class EyeProcessor:
         flat = np.hypot(pts_base[:, 0], pts_base[:, 1])
         in_range = (flat >= p.terrain.min_range) & (flat <= p.terrain.max_range)
         pts_map = transform_points(base_to_map, pts_base)
-        terrain = bin_cells(pts_map[in_range], h[in_range], p.terrain)
+        precise = flat <= obstacle_range(cal.fx, cal.baseline, p.terrain)
+        terrain = bin_cells(pts_map[in_range], h[in_range], p.terrain, precise[in_range])
 
         # --- where every processed pixel lies on the ground (or at its stereo point) ---
         rays, rows, cols = self._grid_rays(cal)

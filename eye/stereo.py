@@ -23,6 +23,8 @@ class MatcherParams:
     speckle_range: int = 2
     disp12_max_diff: int = 1
     edge_jump: float = 2.0  # px; 0 keeps depth-edge pixels
+    edge_window_h: int = 7  # px: also drop pixels whose row neighbourhood this wide spans > edge_jump_h
+    edge_jump_h: float = 1.0  # px
 
 
 class Matcher:
@@ -57,6 +59,15 @@ class Matcher:
             spread = cv2.dilate(filled, kernel) - cv2.erode(np.where(np.isnan(raw), 1e6, raw).astype(np.float32),
                                                              kernel)
             raw[spread > self.params.edge_jump] = np.nan
+        if self.params.edge_window_h > 1:
+            # The blend across a vertical depth edge (a log end, a trunk) spreads over a few
+            # columns in small steps the 3x3 test misses. Along a row the ground's disparity
+            # is constant, so a wide row window can look for smaller jumps without eating ground.
+            kernel = np.ones((1, self.params.edge_window_h), np.uint8)
+            filled = np.nan_to_num(raw, nan=0.0)
+            low = cv2.erode(np.where(np.isnan(raw), 1e6, raw).astype(np.float32), kernel)
+            spread = cv2.dilate(filled, kernel) - low
+            raw[spread > self.params.edge_jump_h] = np.nan
         return raw
 
 

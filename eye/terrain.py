@@ -5,6 +5,15 @@ The ground plane is fitted by RANSAC to the near-field points in base_link
 height above the local ground rather than above an assumed flat world.
 A cell is an obstacle when enough of its points stand higher than
 ``obstacle_height``; its confidence grows with the points it holds.
+
+Stereo depth error grows with the square of the range (σ_Z = σ_d Z² / f B):
+at 7 m the simulator's 0.12 m baseline and 246 px focal length put a
+matched surface ±0.4 m off, enough to fill a 0.85 m corridor with phantom
+obstacle. So a point counts toward an obstacle only within
+:func:`obstacle_range` (where σ_Z stays within ``obstacle_depth_sigma``);
+farther away a cell is ground if everything in it is low, and otherwise
+not reported at all, so the map keeps what it knew until the robot is near
+enough to tell.
 """
 
 from __future__ import annotations
@@ -29,6 +38,14 @@ class TerrainParams:
     ransac_iterations: int = 40
     ransac_tolerance: float = 0.04
     seed: int = 0
+    disparity_sigma_px: float = 0.25  # SGBM's sub-pixel error on textured surfaces
+    obstacle_depth_sigma: float = 0.12  # m: the depth error an obstacle cell may carry (about a cell)
+
+
+def obstacle_range(fx: float, baseline: float, params: TerrainParams) -> float:
+    """Range (m) within which stereo depth is precise enough to mark obstacles."""
+    return min(params.max_range, float(np.sqrt(params.obstacle_depth_sigma * fx * baseline /
+                                               params.disparity_sigma_px)))
 
 
 @dataclass
@@ -86,14 +103,22 @@ def group_cells(xy: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarr
     return inverse, cx, cy
 
 
-def bin_cells(points_map: np.ndarray, h: np.ndarray, params: TerrainParams) -> Cells:
-    """Cells of ``resolution`` from map points and their heights above ground."""
+def bin_cells(points_map: np.ndarray, h: np.ndarray, params: TerrainParams,
+              precise: np.ndarray | None = None) -> Cells:
+    """Cells of ``resolution`` from map points and their heights above ground.
+
+    Points not ``precise`` (beyond :func:`obstacle_range`) can make a cell ground
+    but never an obstacle; a far cell with something tall in it is left out.
+    """
     if len(points_map) == 0:
         empty = np.zeros(0, np.float32)
         return Cells(empty, empty, empty, empty, np.zeros(0, np.uint8))
     inverse, cx, cy = group_cells(points_map, params.resolution)
     count = np.bincount(inverse)
-    high = np.bincount(inverse, weights=((h > params.obstacle_height) & (h < params.max_height)).astype(np.float64))
+    tall = (h > params.obstacle_height) & (h < params.max_height)
+    if precise is not None:
+        tall &= precise
+    high = np.bincount(inverse, weights=tall.astype(np.float64), minlength=len(cx))
     top = np.full(len(cx), -np.inf)
     np.maximum.at(top, inverse, np.minimum(h, params.max_height))
     obstacle = high >= params.min_obstacle_points

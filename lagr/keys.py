@@ -83,6 +83,12 @@ class Keys:
     def host_from_done(self, key: str) -> str:
         return key.removeprefix(f"{self.ns}/lockstep/done/")
 
+    def camera_all(self) -> str:
+        return f"{self.ns}/sim/camera/**"
+
+    def truth_images(self) -> list[str]:
+        return [f"{self.ns}/sim/truth/*/depth", f"{self.ns}/sim/truth/*/label"]
+
     def sim_all(self) -> str:
         return f"{self.ns}/sim/**"
 

@@ -15,10 +15,12 @@ def test_wall_clock_rate_loop_runs_at_rate():
     ticks = []
     for t in clock.every(50.0, stop):
         ticks.append(t)
-        if len(ticks) == 6:
+        if len(ticks) == 11:
             break
-    gaps = [b - a for a, b in zip(ticks, ticks[1:], strict=False)]
-    assert all(0.01 < g < 0.06 for g in gaps), gaps
+    # Ticks keep to a fixed 20 ms schedule: none comes early, and a late one (a busy
+    # machine) is made up by the next, so the average period stays 20 ms.
+    assert all(t - ticks[0] >= i * 0.02 - 0.002 for i, t in enumerate(ticks)), ticks
+    assert 0.18 <= ticks[-1] - ticks[0] <= 0.30, ticks
 
 
 def test_sim_clock_waits_for_sim_time():

@@ -13,6 +13,7 @@ from skimage import data
 from eye.geometry import planar_transform, pose_transform, transform_points
 from eye.processor import Calibration, EyeProcessor
 from eye.stereo import Matcher
+from eye.terrain import TerrainParams, obstacle_range
 from lagr import geo
 from lowlevel.hazards import WHEEL_SLIP, HazardDetector
 from sim_bridge.cameras import CameraRig
@@ -63,7 +64,8 @@ def test_stereo_depth_and_terrain_cells_match_truth(seed):
         assert np.median(np.abs(depth[band] - left.depth[band]) / left.depth[band]) <= 0.05
         pts_map, pts_base, labels, _ = truth_points(left, cal, pose)
         distance = np.hypot(pts_base[:, 0], pts_base[:, 1])
-        in_reach = (distance > 0.5) & (distance < 6.0)
+        # obstacles are marked only where stereo depth is precise enough (eye.terrain.obstacle_range)
+        in_reach = (distance > 0.5) & (distance < obstacle_range(cal.fx, cal.baseline, TerrainParams()))
         truth_obstacles = cells(pts_map[in_reach & (labels >= 10) & (pts_base[:, 2] > 0.05)][:, :2])
         truth_ground = cells(pts_map[in_reach & (labels >= 1) & (labels < 10)][:, :2])
         open_ground = {c for c in truth_ground

@@ -1,0 +1,187 @@
+"""``lagr experiment``: the paper's cul-de-sac experiments and a wider suite.
+
+``lagr experiment paper`` runs the paper's four modes on ``cul_de_sac``,
+``--runs`` seeded runs each; ``lagr experiment suite`` runs every mode plus the
+pessimistic baseline on the other shipped worlds and on random cul-de-sacs.
+Every run is a full distributed ``lagr up`` (separate processes over Zenoh,
+lock-step) with its recording and summary in ``OUT/WORLD/MODE/seed-N/``. The
+results table (Markdown and CSV), one representative figure per mode and a
+vote plot at a vetoed moment are written to ``OUT``. Finished runs are not
+run again: rerun the same command to resume.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from experiments.random_worlds import write_random_worlds
+from experiments.runs import RunSpec, run_one
+from experiments.table import rows, write
+from experiments.vote_plot import vote_figure
+from planner_host.arbiter import MODES
+from sim_bridge.world import WorldError, load_world
+
+PAPER_MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback")
+SUITE_WORLDS = ("open_field", "forest", "narrow_passage", "mud_field")
+# The paper's expectations (§V), checked against our table.
+EXPECTED = {
+    "planner-only": ("collides in >= 90 % of runs", lambda r: r["collision_runs"] >= 0.9 * r["runs"]),
+    "reactive-only": ("never reaches the goal, never collides",
+                      lambda r: r["goal_pct"] == 0 and r["collision_runs"] == 0),
+    "planner-reactive": ("never reaches the goal, never collides",
+                         lambda r: r["goal_pct"] == 0 and r["collision_runs"] == 0),
+    "feedback": ("reaches the goal in >= 90 % of runs, no collision",
+                 lambda r: r["goal_pct"] >= 90 and r["collision_runs"] == 0),
+}
+
+
+def progress(done: int, total: int, started: float, label: str) -> None:
+    elapsed = time.monotonic() - started
+    eta = elapsed / done * (total - done) if done else 0.0
+    bar = "#" * int(30 * done / total) + "-" * (30 - int(30 * done / total))
+    print(f"[{bar}] {done}/{total}  {label}  elapsed {elapsed / 60:.1f} min, ETA {eta / 60:.1f} min", flush=True)
+
+
+def describe(summary: dict) -> str:
+    return (f"{summary['outcome']} after {summary['sim_time_s']:.0f} s sim"
+            + (" (already done)" if summary.get("resumed") else f" ({summary.get('run_wall_s', 0):.0f} s wall)"))
+
+
+def run_all(specs: list[RunSpec]) -> list[tuple[RunSpec, dict]]:
+    results = []
+    started = time.monotonic()
+    progress(0, len(specs), started, "starting")
+    for i, spec in enumerate(specs, 1):
+        try:
+            summary = run_one(spec)
+        except (RuntimeError, OSError) as exc:
+            print(f"  {spec.world_name} {spec.mode} seed {spec.seed}: FAILED: {exc}", flush=True)
+            continue
+        results.append((spec, summary))
+        progress(i, len(specs), started, f"{spec.world_name} {spec.mode} seed {spec.seed}: {describe(summary)}")
+    return results
+
+
+def representative(runs: list[tuple[RunSpec, dict]]) -> tuple[RunSpec, dict]:
+    """The run with the group's most common outcome and the median sim time among those."""
+    outcomes = [s["outcome"] for _, s in runs]
+    common = max(set(outcomes), key=outcomes.count)
+    same = sorted((r for r in runs if r[1]["outcome"] == common), key=lambda r: r[1]["sim_time_s"])
+    return same[len(same) // 2]
+
+
+def figures(results: list[tuple[RunSpec, dict]], out: Path) -> list[Path]:
+    made = []
+    groups: dict[tuple[str, str], list] = {}
+    for spec, summary in results:
+        groups.setdefault((spec.world_name, spec.mode), []).append((spec, summary))
+    for (world, mode), runs in groups.items():
+        spec, summary = representative(runs)
+        target = out / "figures" / f"{world}-{mode}.png"
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if (spec.out / "figure.png").exists():
+            shutil.copyfile(spec.out / "figure.png", target)
+            made.append(target)
+        if spec.recording.exists():
+            votes = vote_figure(spec.recording, out / "figures" / f"{world}-{mode}-votes.png",
+                                f"{world}, {mode}, seed {spec.seed}")
+            if votes is not None:
+                made.append(votes)
+    return made
+
+
+def expectations(table: list[dict]) -> list[str]:
+    lines = []
+    for row in table:
+        if row["world"] == "cul_de_sac" and row["mode"] in EXPECTED:
+            text, check = EXPECTED[row["mode"]]
+            lines.append(f"{row['mode']}: paper: {text} — ours: {'yes' if check(row) else 'NO'} "
+                         f"({row['goal_pct']:g} % goal, {row['collision_runs']} of {row['runs']} collided)")
+    return lines
+
+
+def report(results: list[tuple[RunSpec, dict]], out: Path, stem: str) -> None:
+    table = rows([s for _, s in results])
+    md, csv_path = write(table, out, stem)
+    made = figures(results, out)
+    (out / f"{stem}.json").write_text(json.dumps([s for _, s in results], indent=1, default=str))
+    print()
+    print(md.read_text())
+    for line in expectations(table):
+        print(line)
+    walls = [s.get("run_wall_s") for _, s in results if s.get("run_wall_s")]
+    if walls:
+        print(f"\nmedian wall time per run: {statistics.median(walls):.0f} s")
+    print(f"table: {md} and {csv_path}")
+    for path in made:
+        print(f"figure: {path}")
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError("must be at least 1")
+    return value
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="lagr experiment", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="which", required=True, metavar="EXPERIMENT")
+    paper = sub.add_parser("paper", help="the paper's four modes on cul_de_sac")
+    suite = sub.add_parser("suite", help="every mode and the pessimistic baseline on more worlds")
+    for q in (paper, suite):
+        q.add_argument("--runs", type=positive_int, default=10, help="seeded runs per world and mode (default 10)")
+        q.add_argument("--out", type=Path, default=None, help="output directory (default experiments-out/NAME)")
+        q.add_argument("--modes", default=None, help="comma-separated subset of the modes")
+        q.add_argument("--timeout", type=float, default=240.0, help="sim seconds per run (default 240)")
+    suite.add_argument("--random-worlds", type=int, default=3, metavar="K",
+                       help="random cul-de-sacs in the suite (default 3)")
+    suite.add_argument("--worlds", default=None, help="comma-separated subset of the shipped worlds")
+    args = p.parse_args(argv)
+    out = args.out or Path("experiments-out") / args.which
+    modes = PAPER_MODES if args.which == "paper" else MODES
+    if args.modes:
+        modes = tuple(m.strip() for m in args.modes.split(","))
+        unknown = [m for m in modes if m not in MODES]
+        if unknown:
+            p.error(f"unknown mode(s) {', '.join(unknown)}; modes: {', '.join(MODES)}")
+    if args.which == "paper":
+        worlds = [("cul_de_sac", "cul_de_sac")]
+    else:
+        names = SUITE_WORLDS if not args.worlds else tuple(w.strip() for w in args.worlds.split(","))
+        worlds = [(w, w) for w in names]
+        for path in write_random_worlds(out / "worlds", list(range(1, args.random_worlds + 1))):
+            worlds.append((str(path), path.stem))
+    try:
+        for world, _ in worlds:
+            load_world(world)
+    except WorldError as exc:
+        p.error(str(exc))
+    specs = [RunSpec(world, name, mode, seed, out / name / mode / f"seed-{seed}", timeout_s=args.timeout)
+             for world, name in worlds for mode in modes for seed in range(args.runs)]
+    print(f"lagr experiment {args.which}: {len(specs)} runs ({len(worlds)} world(s) x {len(modes)} mode(s) x "
+          f"{args.runs} seed(s)) into {out}", flush=True)
+    try:
+        results = run_all(specs)
+    except KeyboardInterrupt:
+        print("\ninterrupted; finished runs are kept — rerun the same command to resume", file=sys.stderr)
+        return 130
+    if not results:
+        print("no run finished", file=sys.stderr)
+        return 1
+    report(results, out, "results")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

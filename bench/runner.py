@@ -25,6 +25,7 @@ SUITES: dict[str, str] = {
     "eye": "bench.eye",
     "planner": "bench.planner",
     "record": "bench.record",
+    "system": "bench.system",
 }
 
 

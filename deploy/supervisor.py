@@ -88,6 +88,21 @@ class Supervisor:
         with self._lock:
             return self._hosts[name].restarts
 
+    def peak_rss_mb(self) -> dict[str, float]:
+        """Each running host's peak resident memory (VmHWM) so far, in MB (Linux)."""
+        peaks = {}
+        with self._lock:
+            running = [(name, h.child.proc.pid) for name, h in self._hosts.items() if h.child.proc.poll() is None]
+        for name, pid in running:
+            try:
+                with open(f"/proc/{pid}/status") as f:
+                    for line in f:
+                        if line.startswith("VmHWM:"):
+                            peaks[name] = round(int(line.split()[1]) / 1024.0, 1)
+            except (OSError, ValueError, IndexError):
+                pass
+        return peaks
+
     def names(self) -> list[str]:
         with self._lock:
             return list(self._hosts)

@@ -221,6 +221,7 @@ class Launch:
         return self.monitor.state.outcome or "timeout"
 
     def stop(self) -> dict:
+        self.peak_rss_mb = self.supervisor.peak_rss_mb()  # before they exit
         t0 = time.monotonic()
         codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router"))
         if self.monitor is not None:
@@ -237,6 +238,8 @@ class Launch:
         summary["outcome"] = outcome
         if self.args.record is not None:
             summary["recording"] = str(self.args.record)
+        peaks = getattr(self, "peak_rss_mb", {})
+        summary["peak_rss_mb"] = {**peaks, "total": round(sum(peaks.values()), 1)}
         summary["restarts"] = {name: self.supervisor.restarts(name) for name in self.supervisor.names()
                                if self.supervisor.restarts(name)}
         self.summary_path.parent.mkdir(parents=True, exist_ok=True)

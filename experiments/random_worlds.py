@@ -31,7 +31,8 @@ def random_cul_de_sac(seed: int) -> dict:
         else:  # a row of trees with gaps far too narrow to pass
             n = max(2, int(length / 0.55) + 1)
             for t in np.linspace(0, 1, n):
-                obstacles.append({"kind": "tree", "x": round(x0 + t * (x1 - x0), 2), "y": round(y0 + t * (y1 - y0), 2),
+                obstacles.append({"kind": "tree", "x": round(float(x0 + t * (x1 - x0)), 2),
+                                  "y": round(float(y0 + t * (y1 - y0)), 2),
                                   "radius": 0.22, "height": round(float(rng.uniform(3, 5)), 1)})
 
     wall((-back, half_width), (depth, half_width))

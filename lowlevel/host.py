@@ -18,7 +18,9 @@ from __future__ import annotations
 import argparse
 import math
 import threading
+import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import can
 import numpy as np
@@ -28,6 +30,7 @@ from lagr.host import Host, HostError
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
+from lowlevel.state import load_state, save_state
 
 
 def float_tuple(count: int, what: str):
@@ -61,6 +64,9 @@ class LowLevel(Host):
                            help="map origin (default: the first GPS fix)")
         group.add_argument("--initial-pose", type=float_tuple(3, "--initial-pose"), metavar="X,Y,YAW",
                            help="known start pose in map (default: position from GPS, heading from the GPS track)")
+        group.add_argument("--state-file", type=Path, metavar="FILE",
+                           help="keep the last pose here (about once a second) and start from it when the file "
+                                "exists, e.g. after a crash; it wins over --initial-pose")
         parser.add_argument("--rate", type=float, default=50.0, help="drive command and pose rate, Hz (default 50)")
 
     def setup(self) -> None:
@@ -73,11 +79,17 @@ class LowLevel(Host):
         self.pub_imu = self.publisher(self.keys.imu(), "sensor_msgs/msg/Imu")
         self.pub_gps = self.publisher(self.keys.gps(), "sensor_msgs/msg/NavSatFix")
         self.pub_hazard = self.publisher(self.keys.hazard(), "lagr_msgs/msg/Hazard")
+        initial_pose, datum = self.args.initial_pose, self.args.datum
+        saved = load_state(self.args.state_file) if self.args.state_file else None
+        if saved is not None:
+            initial_pose, datum = saved.pose, datum or saved.datum
+            self.log.info("restored the pose (%.2f, %.2f, %.2f) from %s", *saved.pose, self.args.state_file)
+        self._last_state_save = 0.0
         self.core = LowLevelCore(
             self.bus, self.clock.now,
             Outputs(odom=self._publish_odom, imu=self._publish_imu, gps=self._publish_gps,
                     hazard=self._publish_hazard),
-            datum=self.args.datum, initial_pose=self.args.initial_pose,
+            datum=datum, initial_pose=initial_pose,
         )
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
         if hasattr(self.bus, "add_listener"):  # the zenoh bus hands frames over as they arrive
@@ -122,6 +134,18 @@ class LowLevel(Host):
             except can.CanError as exc:
                 self.count("bus_errors")
                 self.log.warning("CAN send failed: %s", exc)
+            self._save_state()
+
+    def _save_state(self) -> None:
+        now = time.monotonic()
+        if self.args.state_file is None or now - self._last_state_save < 1.0 or not self.core.pose.initialised:
+            return
+        self._last_state_save = now
+        try:
+            save_state(self.args.state_file, self.core.pose.pose, self.core.datum, self.clock.now())
+        except OSError as exc:
+            self._log_rarely("state_errors", "could not save the pose to %s: %s", self.args.state_file, exc)
+            self.count("state_errors")
 
     def on_clock_jump(self, old: float, new: float) -> None:
         super().on_clock_jump(old, new)

@@ -251,3 +251,29 @@ def test_bad_lowlevel_arguments_are_clear(router):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2, result.stderr
     assert "cannot open CAN bus nonexistent_iface:vehicle" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_a_restarted_host_starts_from_the_pose_it_saved(router, client, tmp_path, host_process):
+    """--state-file: the pose is saved about once a second and a new host starts from it."""
+    from lowlevel.state import load_state
+
+    state = tmp_path / "lowlevel.json"
+    first = host_process("lowlevel", "--state-file", str(state), "--initial-pose", "3.0,4.0,0.5")
+    pause = threading.Event()
+    for _ in range(50):  # the first save comes within about a second of the pose being known (no event)
+        if load_state(state) is not None:
+            break
+        pause.wait(0.1)
+    saved = load_state(state)
+    assert saved is not None and saved.pose == pytest.approx((3.0, 4.0, 0.5), abs=1e-6)
+    first.stop()
+    odom = OdomRecorder(client())
+    second = host_process("lowlevel", "--state-file", str(state), "--initial-pose", "0,0,0")
+    assert "restored the pose (3.00, 4.00, 0.50)" in second.text()
+    for _ in range(50):
+        if odom.items:
+            break
+        pause.wait(0.1)
+    first_odom = odom.items[0]
+    assert (first_odom.pose.pose.position.x, first_odom.pose.pose.position.y) == pytest.approx((3.0, 4.0))
+    odom.close()

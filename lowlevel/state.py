@@ -1,0 +1,44 @@
+"""The low-level host's last pose on disk, so a restarted host carries on.
+
+Written atomically about once a second while the pose is known. A host
+started with ``--state-file`` that finds a recent file begins from that pose
+instead of ``--initial-pose``: after a crash the supervisor restarts it within
+a second or two, the vehicle has stopped meanwhile (its CAN watchdog), so the
+saved pose is still where the robot is.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass
+class SavedState:
+    pose: tuple[float, float, float]
+    datum: tuple[float, float] | None
+    time_s: float
+
+
+def save_state(path: Path, pose: tuple[float, float, float], datum: tuple[float, float] | None,
+               time_s: float) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps({"pose": list(pose), "datum": list(datum) if datum else None, "time_s": time_s}))
+    os.replace(tmp, path)  # a crash mid-write leaves the previous state
+
+
+def load_state(path: Path) -> SavedState | None:
+    """The saved state, or None when there is none or it cannot be used."""
+    try:
+        data = json.loads(path.read_text())
+        pose = tuple(float(v) for v in data["pose"])
+        datum = tuple(float(v) for v in data["datum"]) if data.get("datum") else None
+        time_s = float(data.get("time_s", 0.0))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if len(pose) != 3 or not all(math.isfinite(v) for v in pose) or (datum is not None and len(datum) != 2):
+        return None
+    return SavedState(pose, datum, time_s)  # type: ignore[arg-type]

@@ -1,0 +1,90 @@
+"""The experiment machinery: random worlds load and have the opening they
+claim, the table aggregates what runs report, finished runs are not run
+again, and the vote plot comes from a real recording."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bag.mcap_io import McapSink
+from experiments.random_worlds import random_cul_de_sac, write_random_worlds
+from experiments.runs import RunSpec, run_one
+from experiments.table import markdown, rows
+from experiments.vote_plot import vetoed_moment, vote_figure
+from lagr import messages
+from lagr.keys import Keys
+from planner_host.controllers import ACTIONS
+from sim_bridge.world import Log, load_world
+
+
+@pytest.mark.parametrize("seed", range(1, 9))
+def test_random_cul_de_sacs_load_and_have_one_opening_too_narrow_for_the_body(seed, tmp_path):
+    (path,) = write_random_worlds(tmp_path, [seed])
+    world = load_world(str(path))
+    description = random_cul_de_sac(seed)["description"]
+    gap = float(description.split(" m opening")[0].rsplit(" ", 1)[1])
+    assert 0.6 <= gap < 0.9, "wide enough for the planner's 0.6 m circle, too narrow for body + margin"
+    assert world.distance_to_obstacles(0.0, 0.0) > 1.0, "the start is clear"
+    closed_end = max(o.end[0] if isinstance(o, Log) else o.x for o in world.obstacles)
+    assert world.goal[0] > closed_end + 5, "the goal lies beyond the closed end"
+
+
+def summary(world="w", mode="feedback", outcome="goal", t=50.0, length=20.0, fb=3, collisions=0):
+    return {"world": world, "mode": mode, "outcome": outcome, "sim_time_s": t, "path_length_m": length,
+            "feedback_points": fb, "collisions": collisions, "min_clearance_m": 0.2}
+
+
+def test_table_counts_outcomes_and_takes_medians_over_the_right_runs():
+    table = rows([summary(t=40), summary(t=60), summary(outcome="stuck", t=90),
+                  summary(mode="planner-only", outcome="collision", collisions=1)])
+    feedback = next(r for r in table if r["mode"] == "feedback")
+    assert feedback["runs"] == 3 and math.isclose(feedback["goal_pct"], 66.7)
+    assert feedback["median_time_to_goal_s"] == 50.0, "time to goal over the runs that reached it"
+    assert feedback["stuck_runs"] == 1 and feedback["collision_runs"] == 0
+    assert next(r for r in table if r["mode"] == "planner-only")["collision_runs"] == 1
+    assert "| w | feedback | 3 | 66.7 % |" in markdown(table)
+
+
+def test_a_finished_run_is_not_run_again(tmp_path):
+    spec = RunSpec("cul_de_sac", "cul_de_sac", "feedback", 0, tmp_path / "run")
+    spec.out.mkdir()
+    spec.summary_path.write_text(json.dumps(summary()))
+    result = run_one(spec)  # would take a minute if it ran lagr up
+    assert result["resumed"] is True and result["outcome"] == "goal"
+
+
+def test_vote_plot_finds_the_moment_the_plan_is_vetoed(tmp_path):
+    keys = Keys()
+    recording = tmp_path / "votes.mcap"
+    sink = McapSink(recording)
+    n = len(ACTIONS)
+    for i, vetoed_plan in enumerate([False, False, True, False]):
+        vetoes = np.zeros(2 * n, bool)
+        if vetoed_plan:
+            vetoes[n + n // 2] = True  # the safety controller vetoes straight ahead
+        votes = messages.default(
+            "lagr_msgs/msg/Votes", header=messages.header(i * 0.1), angles=ACTIONS.astype(np.float32),
+            controllers=["follow plan", "avoid"], votes=np.full(2 * n, 0.5, np.float32), vetoes=vetoes,
+            total=np.ones(n, np.float32), vetoed=vetoes[n:].copy(), chosen=n // 2 + 3, plan_direction=0.0,
+            plan_vetoed=vetoed_plan)
+        sink.write(keys.votes(), "lagr_msgs/msg/Votes", messages.encode(votes), int(i * 1e8))
+    sink.close()
+    t, v = vetoed_moment(recording)
+    assert v.plan_vetoed and abs(t - 0.2) < 1e-6
+    figure = vote_figure(recording, tmp_path / "votes.png", "test")
+    assert figure.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_experiment_rejects_unknown_modes_and_worlds():
+    import subprocess
+
+    bad = subprocess.run(["lagr", "experiment", "paper", "--modes", "yolo"], capture_output=True, text=True,
+                         timeout=60)
+    assert bad.returncode == 2 and "unknown mode" in bad.stderr
+    worse = subprocess.run(["lagr", "experiment", "suite", "--worlds", "atlantis", "--random-worlds", "0"],
+                           capture_output=True, text=True, timeout=60)
+    assert worse.returncode == 2 and "atlantis" in worse.stderr

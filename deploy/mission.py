@@ -32,6 +32,7 @@ from sim_bridge.world import World, footprint_clearance
 
 OUTCOMES = ("goal", "collision", "stuck", "timeout")
 SILENT_AFTER_S = 3.0
+COUNTERS = ("in", "out", "dropped", "malformed", "rejected", "handler_errors")
 CLEARANCE_PERIOD_S = 0.1
 
 
@@ -86,6 +87,7 @@ class MissionMonitor:
         self._last_clearance_t = -math.inf
         self._last_status: dict[str, float] = {h: time.monotonic() for h in hosts}
         self._silent: set[str] = set()
+        self.host_counters: dict[str, dict[str, int]] = {}  # the last status of each host
         self._started = time.monotonic()
         self._first_truth: tuple[float, float] | None = None  # (wall, sim) of the first truth message
         self._last_truth_wall = 0.0
@@ -162,15 +164,16 @@ class MissionMonitor:
             if host in self._silent:
                 self._silent.discard(host)
                 self.emit(f"{'launcher':<9}| {host} is answering again")
-        if host == "planner":
-            try:
-                msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding),
-                                             "diagnostic_msgs/msg/DiagnosticArray")
-            except messages.DecodeError:
-                self.malformed += 1
-                return
-            values = {kv.key: kv.value for st in msg.status for kv in st.values}
-            with self.lock:
+        try:
+            msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding),
+                                         "diagnostic_msgs/msg/DiagnosticArray")
+        except messages.DecodeError:
+            self.malformed += 1
+            return
+        values = {kv.key: kv.value for st in msg.status for kv in st.values}
+        with self.lock:
+            self.host_counters[host] = {k: int(values[k]) for k in COUNTERS if values.get(k, "").isdigit()}
+            if host == "planner":
                 self.state.planner_state = planner_state(values)
 
     def _finish(self, outcome: str) -> None:
@@ -217,6 +220,7 @@ class MissionMonitor:
                 "min_clearance_m": None if math.isinf(s.min_clearance_m) else round(s.min_clearance_m, 3),
                 "goal_distance_m": None if math.isinf(s.goal_distance_m) else round(s.goal_distance_m, 3),
                 "real_time_factor": round(self.mean_real_time_factor(), 3),
+                "host_counters": {h: dict(c) for h, c in sorted(self.host_counters.items())},
             }
 
     def mean_real_time_factor(self) -> float:

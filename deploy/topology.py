@@ -74,8 +74,10 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
     specs = [
         HostSpec("sim", python_module("sim_bridge", *_common(o, "sim"), "--world", str(o.world_path),
                                       "--seed", str(o.seed), *timing)),
+        # The pose file is fresh for the mission and lets a restarted low-level host carry on.
         HostSpec("lowlevel", python_module("lowlevel", *_common(o, "lowlevel"), "--datum", f"{lat:.9f},{lon:.9f}",
-                                           "--initial-pose", f"{x:g},{y:g},{yaw:g}")),
+                                           "--initial-pose", f"{x:g},{y:g},{yaw:g}",
+                                           "--state-file", str(o.map_file.with_name("lowlevel-state.json")))),
         HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), "--pair", "left")),
         HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), "--pair", "right")),
         # A fresh map for the mission; a restarted planner gets its saved map back.

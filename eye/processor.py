@@ -95,7 +95,8 @@ class EyeProcessor:
         flat = np.hypot(pts_base[:, 0], pts_base[:, 1])
         in_range = (flat >= p.terrain.min_range) & (flat <= p.terrain.max_range)
         pts_map = transform_points(base_to_map, pts_base)
-        precise = flat <= obstacle_range(cal.fx, cal.baseline, p.terrain)
+        reach = obstacle_range(cal.fx, cal.baseline, p.terrain)
+        precise = flat <= reach
         terrain = bin_cells(pts_map[in_range], h[in_range], p.terrain, precise[in_range])
 
         # --- where every processed pixel lies on the ground (or at its stereo point) ---
@@ -123,7 +124,7 @@ class EyeProcessor:
 
         # --- self-supervised labels and the colour model ---
         bins = colour_bins(left)[rows, cols]
-        near = in_range & (flat <= p.label_range)
+        near = in_range & (flat <= min(p.label_range, reach))  # only precise stereo teaches the colour model
         ground_label = np.zeros(len(bins), bool)
         obstacle_label = np.zeros(len(bins), bool)
         ground_label[index[near & (h < p.terrain.ground_height)]] = True

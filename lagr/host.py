@@ -10,7 +10,9 @@ counters on ``<ns>/<name>/status`` at 1 Hz as a DiagnosticArray, and stops
 cleanly within 2 s on SIGINT or SIGTERM.
 
 Subscriptions made with :meth:`Host.subscribe` decode with the shared codec;
-a malformed sample is counted and dropped, and an exception in a handler is
+a malformed sample is counted and dropped, so is one that decodes but is
+implausible (:mod:`lagr.validate`: non-finite numbers, oversized arrays,
+absurd stamps; counted as ``rejected``), and an exception in a handler is
 logged and counted, never fatal.
 """
 
@@ -29,7 +31,7 @@ from typing import Any
 
 import zenoh
 
-from lagr import messages
+from lagr import messages, validate
 from lagr.clock import Clock, SimClock, WallClock
 from lagr.keys import KeyExprError, Keys
 from lagr.session import (
@@ -144,6 +146,11 @@ class Host:
             except messages.DecodeError as exc:
                 self.count("malformed")
                 self._log_rarely("malformed", "dropped malformed sample on %s: %s", str(sample.key_expr), exc)
+                return
+            reason = validate.problem(msg, self.clock.now() if getattr(self.clock, "started", True) else None)
+            if reason is not None:
+                self.count("rejected")
+                self._log_rarely("rejected", "dropped implausible sample on %s: %s", str(sample.key_expr), reason)
                 return
             try:
                 handler(msg)

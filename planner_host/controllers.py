@@ -88,19 +88,17 @@ class Avoid:
         return votes, np.zeros(len(ACTIONS), bool)
 
 
-class Veto:
-    """Vetoes every action whose rotation then 1 m of travel sweeps the pessimistic footprint into an obstacle."""
+class _Footprint:
+    """The body's rectangle grown by a margin, and what turning and driving it sweeps."""
 
-    def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0) -> None:
-        self.source = source
-        self.name = f"veto-{source}"
-        self.margin, self.travel = margin_m, travel_m
+    def __init__(self, margin_m: float, travel_m: float) -> None:
         self.front = robot.FRONT_M + margin_m
         self.rear = robot.REAR_M + margin_m
         self.half = robot.WIDTH_M / 2 + margin_m
+        self.travel = travel_m
 
-    def _inside(self, x: np.ndarray, y: np.ndarray, front: float) -> np.ndarray:
-        return (x <= front) & (x >= -self.rear) & (np.abs(y) <= self.half)
+    def inside(self, x: np.ndarray, y: np.ndarray, front: float | None = None) -> np.ndarray:
+        return (x <= (self.front if front is None else front)) & (x >= -self.rear) & (np.abs(y) <= self.half)
 
     def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
         """For each action: does turning in place to it hit an obstacle?"""
@@ -116,7 +114,7 @@ class Veto:
         c, s = np.cos(sweep)[:, None], np.sin(sweep)[:, None]
         x = c * points[None, :, 0] + s * points[None, :, 1]  # points seen from the turned body
         y = -s * points[None, :, 0] + c * points[None, :, 1]
-        hit = self._inside(x, y, self.front).any(axis=1)
+        hit = self.inside(x, y).any(axis=1)
         zero = int(np.argmin(np.abs(sweep)))
         for i, angle in enumerate(ACTIONS):
             j = int(np.argmin(np.abs(sweep - angle)))
@@ -130,15 +128,43 @@ class Veto:
         c, s = np.cos(ACTIONS)[:, None], np.sin(ACTIONS)[:, None]
         x = c * points[None, :, 0] + s * points[None, :, 1]
         y = -s * points[None, :, 0] + c * points[None, :, 1]
-        return self._inside(x, y, self.front + self.travel).any(axis=1)
+        return self.inside(x, y, self.front + self.travel).any(axis=1)
+
+    def blocked(self, points: np.ndarray) -> np.ndarray:
+        return self.rotation_blocked(points) | self.translation_blocked(points)
+
+
+class Veto:
+    """Vetoes every action whose rotation then 1 m of travel sweeps the pessimistic footprint into an obstacle.
+
+    An obstacle already inside the margin (the robot came too close, or the map
+    moved it) would veto every action, moving away included, and leave the robot
+    standing for ever. Such obstacles are held to the bare body instead: an action
+    may not bring the body itself into them, but may carry the robot away.
+    """
+
+    def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0) -> None:
+        self.source = source
+        self.name = f"veto-{source}"
+        self.margin, self.travel = margin_m, travel_m
+        self.with_margin = _Footprint(margin_m, travel_m)
+        self.bare = _Footprint(0.0, travel_m)
+        self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
+
+    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
+        return self.with_margin.rotation_blocked(points)
+
+    def translation_blocked(self, points: np.ndarray) -> np.ndarray:
+        return self.with_margin.translation_blocked(points)
 
     def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         points = ctx.stereo if self.source == "stereo" else ctx.colour
         if len(points):
             # A point inside the body itself cannot be there (a mapping error, or the marker of a
             # hazard the robot is standing on): it would veto every action, including moving away.
-            inside = (points[:, 0] <= robot.FRONT_M) & (points[:, 0] >= -robot.REAR_M) & \
-                (np.abs(points[:, 1]) <= robot.WIDTH_M / 2)
-            points = points[~inside]
-        veto = self.rotation_blocked(points) | self.translation_blocked(points)
+            points = points[~self.bare.inside(points[:, 0], points[:, 1])]
+        if len(points) == 0:
+            return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
+        close = self.with_margin.inside(points[:, 0], points[:, 1])
+        veto = self.with_margin.blocked(points[~close]) | self.bare.blocked(points[close])
         return np.zeros(len(ACTIONS)), veto

@@ -1,0 +1,85 @@
+"""A ``lagr up`` mission to break things in: the launcher as a child process,
+plus a client session on its router that watches ground truth and commands."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import threading
+from pathlib import Path
+
+from deploy.processes import Child
+from lagr import messages
+from lagr.keys import Keys
+from lagr.session import open_client
+
+KEYS = Keys()
+
+
+class Mission:
+    def __init__(self, out: Path, *args: str, world: str = "cul_de_sac", mode: str = "feedback") -> None:
+        self.out = out
+        self.launcher = Child(["lagr", "up", "--world", world, "--mode", mode, "--router", "auto", "--out", str(out),
+                               *args], name="lagr up")
+        self.launcher.wait_for_line("all hosts up", 240)
+        self.router = re.search(r"router (tcp/\S+?),", self.launcher.text()).group(1)
+        self.session = open_client(self.router)
+        self.truth: list[tuple[float, float, float, float, int]] = []  # (t, x, y, v, collisions)
+        self.commands: list[float] = []  # sim stamps of the planner's commands
+        self._cond = threading.Condition()
+        self._subs = [
+            self.session.declare_subscriber(KEYS.truth("state"), self._on_truth),
+            self.session.declare_subscriber(KEYS.cmd(), self._on_cmd),
+        ]
+
+    def _on_truth(self, sample) -> None:
+        m = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "lagr_msgs/msg/SimTruth")
+        with self._cond:
+            self.truth.append((messages.seconds(m.header.stamp), m.x, m.y, m.v, m.collisions))
+            self._cond.notify_all()
+
+    def _on_cmd(self, sample) -> None:
+        m = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "geometry_msgs/msg/TwistStamped")
+        self.commands.append(messages.seconds(m.header.stamp))
+
+    @property
+    def sim_time(self) -> float:
+        return self.truth[-1][0] if self.truth else 0.0
+
+    def wait_sim(self, t: float, timeout: float = 300.0) -> None:
+        with self._cond:
+            assert self._cond.wait_for(lambda: self.sim_time >= t or self.launcher.proc.poll() is not None,
+                                       timeout=timeout), f"sim time did not reach {t}"
+
+    def wait_moving(self, timeout: float = 120.0) -> None:
+        with self._cond:
+            assert self._cond.wait_for(lambda: bool(self.truth) and abs(self.truth[-1][3]) > 0.3, timeout=timeout)
+
+    def pid(self, host: str) -> int:
+        found = re.findall(rf"launcher \| {re.escape(host)} (?:started|restarted) .*?pid (\d+)", self.launcher.text())
+        return int(found[-1])
+
+    def kill(self, host: str) -> float:
+        """kill -9 ``host``; returns the sim time it happened."""
+        os.kill(self.pid(host), signal.SIGKILL)
+        return self.sim_time
+
+    def stop_delay(self, after: float) -> float:
+        """Sim seconds from the last command the vehicle got after ``after`` to standing still."""
+        with self._cond:
+            states = [s for s in self.truth if s[0] >= after]
+        last_cmd = max([c for c in self.commands if c <= after + 1.0] or [after])
+        still = next((s[0] for s in states if s[0] >= last_cmd and abs(s[3]) < 0.05), None)
+        return float("inf") if still is None else still - last_cmd
+
+    def finish(self, timeout: float = 600.0) -> dict:
+        self.launcher.proc.wait(timeout=timeout)
+        for sub in self._subs:
+            sub.undeclare()
+        self.session.close()
+        return json.loads((self.out / "summary.json").read_text())
+
+    def close(self) -> None:
+        self.launcher.stop()

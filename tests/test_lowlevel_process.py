@@ -1,6 +1,6 @@
 """The low-level host against the running simulator over Zenoh, each its own
 process, in lock-step: commands move the vehicle, a dead command source
-stops it within 250 ms, the bumper reflex holds, hazards land where they
+stops it within 200 ms, the bumper reflex holds, hazards land where they
 happened, and the pose tracks the truth."""
 
 from __future__ import annotations
@@ -96,8 +96,8 @@ def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, wo
     last_command = max(t for t in np.arange(0, 3.0, 0.1) if t < 3.0)  # commander runs at 10 Hz
     zero = [t for t, left, right, _ in drive.frames if t > last_command and left == 0 and right == 0]
     assert zero, "the low-level host must send a zero command"
-    # 250 ms watchdog + one 20 ms drive cycle + the one 10 ms tick a command takes to arrive
-    assert zero[0] - last_command <= 0.25 + 0.02 + 0.01 + 1e-3, f"zero after {zero[0] - last_command:.3f} s"
+    # 200 ms watchdog + one 20 ms drive cycle + the one 10 ms tick a command takes to arrive
+    assert zero[0] - last_command <= 0.20 + 0.02 + 0.01 + 1e-3, f"zero after {zero[0] - last_command:.3f} s"
     assert abs(truth.at(4.2).v) < 0.05
 
 
@@ -233,7 +233,7 @@ def test_garbage_on_the_bus_and_on_the_command_key_is_counted(router, client, ho
         status = inbox.wait_for(lambda items: next((s for s in items if s.get("can_error_unknown_id") == "5"
                                                     and s.get("can_error_wrong_dlc") == "5"
                                                     and s.get("malformed") == "5"
-                                                    and s.get("cmd_rejected_not_finite") == "1"), None), 15)
+                                                    and s.get("rejected") == "1"), None), 15)
         assert child.proc.poll() is None, "the host keeps running"
         assert status["bus"] == "zenoh:vehicle"
     finally:

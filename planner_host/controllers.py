@@ -139,8 +139,9 @@ class Veto:
 
     An obstacle already inside the margin (the robot came too close, or the map
     moved it) would veto every action, moving away included, and leave the robot
-    standing for ever. Such obstacles are held to the bare body instead: an action
-    may not bring the body itself into them, but may carry the robot away.
+    standing for ever. Such an obstacle vetoes instead every turn that sweeps the
+    bare body into it and every direction of travel that leads towards it: the
+    robot may only back out of its margin, never go deeper.
     """
 
     def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0) -> None:
@@ -166,5 +167,19 @@ class Veto:
         if len(points) == 0:
             return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
         close = self.with_margin.inside(points[:, 0], points[:, 1])
-        veto = self.with_margin.blocked(points[~close]) | self.bare.blocked(points[close])
+        veto = self.with_margin.blocked(points[~close])
+        if close.any():
+            near = points[close]
+            veto |= self.bare.rotation_blocked(near) | self._deeper(near)
         return np.zeros(len(ACTIONS)), veto
+
+    def _deeper(self, near: np.ndarray, step: float = 0.1) -> np.ndarray:
+        """For each action: would its first ``step`` of travel bring the body closer to a point?"""
+        def gap(x, y):
+            dx = np.maximum(np.maximum(-self.bare.rear - x, x - self.bare.front), 0.0)
+            return np.hypot(dx, np.maximum(np.abs(y) - self.bare.half, 0.0))
+
+        c, s = np.cos(ACTIONS)[:, None], np.sin(ACTIONS)[:, None]
+        x = c * near[None, :, 0] + s * near[None, :, 1]  # points seen from the body turned to each action
+        y = -s * near[None, :, 0] + c * near[None, :, 1]
+        return (gap(x - step, y) < gap(x, y) - 0.01).any(axis=1)

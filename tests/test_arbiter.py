@@ -136,3 +136,17 @@ def test_controller_weights_come_from_configuration():
                          ({"follow-plan": {"weight": "big"}}, "must be a number")):
         with pytest.raises(ValueError, match=message):
             controllers_for("feedback", bad)
+
+
+def test_a_robot_already_inside_its_margin_may_back_out_but_not_go_deeper():
+    from planner_host.controllers import ACTIONS, Context, Veto
+
+    veto = Veto("stereo")
+    # a tree trunk 0.1 m off the front-left corner: inside the 0.15 m margin, outside the body
+    trunk = np.array([[0.2 + 0.05 * math.cos(a), 0.35 + 0.05 * math.sin(a)] for a in np.linspace(0, 2 * math.pi, 12)])
+    _, vetoed = veto.evaluate(Context((0.0, 0.0, 0.0), trunk, np.zeros((0, 2)), None, 0.0))
+    assert not vetoed.all(), "some way out must stay open"
+    assert vetoed[np.argmin(np.abs(ACTIONS - math.radians(45)))], "not towards the trunk"
+    assert vetoed[np.argmin(np.abs(ACTIONS))], "not past it, closer than the margin"
+    away = (ACTIONS > math.radians(-60)) & (ACTIONS < math.radians(-10))  # turning right, short of sweeping
+    assert not vetoed[away].all(), "turning away and leaving is allowed"  # the tail into the trunk

@@ -5,6 +5,8 @@ stdout (``pytest -s``) and into docs/reliability.md."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from deploy.processes import Child, python_module
@@ -60,3 +62,59 @@ def test_garbage_on_every_key_during_the_mission_kills_no_host_and_is_counted(tm
     assert summary["collisions"] == 0
     assert summary["restarts"] == {}, "no host died (and --no-restart would have left it dead)"
     assert "exited with code" not in mission.launcher.text()
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(900)
+def test_the_router_restarts_every_host_reconnects_and_the_mission_resumes(tmp_path):
+    mission = Mission(tmp_path, "--timeout", "300")
+    try:
+        mission.wait_moving()
+        t = mission.kill("router")
+        mission.launcher.wait_for_line("router restarted", 60)
+        mission.wait_sim(t + 5.0)  # the launcher's own session reconnected too: truth flows again
+        summary = mission.finish()
+    finally:
+        mission.close()
+    print(f"router killed at {t:.1f} s sim")
+    assert summary["outcome"] == "goal", summary
+    assert summary["collisions"] == 0
+    assert set(summary["restarts"]) == {"router"}, "no host had to be restarted: they reconnected by themselves"
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(900)
+def test_an_eye_losing_its_link_for_5_s_crashes_nothing_and_its_data_flows_again(tmp_path):
+    import re
+    import subprocess
+    import time
+
+    from deploy.netns import unavailable_reason
+
+    reason = unavailable_reason()
+    if reason:
+        pytest.skip(reason)
+    launcher = Child(["lagr", "up", "--world", "cul_de_sac", "--netns", "--out", str(tmp_path), "--timeout", "300",
+                      "--record", str(tmp_path / "run.mcap")], name="lagr up")
+    try:
+        launcher.wait_for_line("progress |", 240)
+        prefix = re.search(r"network namespaces (\S+)-\*", launcher.text()).group(1)
+        eye_ns = f"{prefix}-eye-left"
+        subprocess.run(["ip", "-n", eye_ns, "link", "set", "eth0", "down"], check=True)
+        down_at = time.monotonic()
+        time.sleep(5.0)  # the fault itself: five seconds without a link
+        subprocess.run(["ip", "-n", eye_ns, "link", "set", "eth0", "up"], check=True)
+        up_at = time.monotonic()
+        assert launcher.proc.wait(timeout=600) == 0, launcher.text()[-3000:]
+    finally:
+        launcher.stop()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["outcome"] == "goal" and summary["collisions"] == 0, summary
+    assert summary["restarts"] == {}, "nothing crashed"
+    from bag.mcap_io import read_messages
+    from lagr.keys import Keys
+
+    terrain = [m.log_time_ns / 1e9 for m in read_messages(tmp_path / "run.mcap") if m.key == Keys().terrain("left")]
+    # the link went down at the first progress line, seconds into the run: terrain near the end is after it
+    assert terrain and terrain[-1] >= summary["sim_time_s"] - 5.0, "the eye's terrain flows again after the link"
+    print(f"link down for {up_at - down_at:.1f} s wall; eye/left terrain messages: {len(terrain)}")

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Patch  # noqa: E402
 
-from planner_host.mapper import T_GROUND, T_OBSTACLE, MapperParams  # noqa: E402
+from planner_host.mapper import T_FAR, T_GROUND, T_OBSTACLE, MapperParams  # noqa: E402
 from sim_bridge.world import Log, World  # noqa: E402
 
 COLOUR_LETHAL = MapperParams().colour_lethal
@@ -28,6 +28,7 @@ LAYER_COLOURS = {
     "ground": (0.90, 0.90, 0.88),
     "colour": (0.55, 0.36, 0.17),
     "stereo": (0.05, 0.05, 0.05),
+    "far": (0.55, 0.55, 0.60),
     "hazard": (0.85, 0.10, 0.10),
     "feedback": (0.15, 0.35, 0.95),
 }
@@ -41,6 +42,7 @@ def map_image(layers: dict[str, np.ndarray]) -> np.ndarray:
     rgb[terrain == T_GROUND] = LAYER_COLOURS["ground"]
     colour = layers["colour"]
     rgb[(colour != 255) & (colour >= int(COLOUR_LETHAL * 254))] = LAYER_COLOURS["colour"]
+    rgb[terrain == T_FAR] = LAYER_COLOURS["far"]
     rgb[terrain == T_OBSTACLE] = LAYER_COLOURS["stereo"]
     rgb[layers["hazard"]] = LAYER_COLOURS["hazard"]
     rgb[layers["feedback"]] = LAYER_COLOURS["feedback"]
@@ -89,7 +91,8 @@ def mission_figure(path: Path, world: World, trajectory: np.ndarray, plan: list[
     ax.plot(*world.goal, "*", ms=16, mfc="gold", mec="black", label="goal", zorder=5)
     handles, _ = ax.get_legend_handles_labels()
     handles += [Patch(color=LAYER_COLOURS[k], label=label) for k, label in
-                (("stereo", "stereo obstacle"), ("colour", "colour obstacle"), ("hazard", "hazard"),
+                (("stereo", "stereo obstacle"), ("far", "far stereo obstacle"), ("colour", "colour obstacle"),
+                 ("hazard", "hazard"),
                  ("feedback", "feedback point"), ("ground", "seen ground"))]
     ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9)
     ax.set_xlim(b.xmin, b.xmax)

@@ -9,11 +9,10 @@ A cell is an obstacle when enough of its points stand higher than
 Stereo depth error grows with the square of the range (σ_Z = σ_d Z² / f B):
 at 7 m the simulator's 0.12 m baseline and 246 px focal length put a
 matched surface ±0.4 m off, enough to fill a 0.85 m corridor with phantom
-obstacle. So a point counts toward an obstacle only within
+obstacle. So a cell is an ``OBSTACLE`` only from points within
 :func:`obstacle_range` (where σ_Z stays within ``obstacle_depth_sigma``);
-farther away a cell is ground if everything in it is low, and otherwise
-not reported at all, so the map keeps what it knew until the robot is near
-enough to tell.
+farther away it is a ``FAR_OBSTACLE``: the veto controllers keep clear of
+it, the optimistic planner may plan past it, and a nearer look settles it.
 """
 
 from __future__ import annotations
@@ -22,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-GROUND, OBSTACLE = 0, 1
+GROUND, OBSTACLE, FAR_OBSTACLE = 0, 1, 2
 
 
 @dataclass
@@ -107,8 +106,8 @@ def bin_cells(points_map: np.ndarray, h: np.ndarray, params: TerrainParams,
               precise: np.ndarray | None = None) -> Cells:
     """Cells of ``resolution`` from map points and their heights above ground.
 
-    Points not ``precise`` (beyond :func:`obstacle_range`) can make a cell ground
-    but never an obstacle; a far cell with something tall in it is left out.
+    Points not ``precise`` (beyond :func:`obstacle_range`) make a ``FAR_OBSTACLE``
+    of a cell with enough tall points, never an ``OBSTACLE``.
     """
     if len(points_map) == 0:
         empty = np.zeros(0, np.float32)
@@ -116,17 +115,19 @@ def bin_cells(points_map: np.ndarray, h: np.ndarray, params: TerrainParams,
     inverse, cx, cy = group_cells(points_map, params.resolution)
     count = np.bincount(inverse)
     tall = (h > params.obstacle_height) & (h < params.max_height)
-    if precise is not None:
-        tall &= precise
-    high = np.bincount(inverse, weights=tall.astype(np.float64), minlength=len(cx))
+    near_tall = tall & precise if precise is not None else tall
+    high = np.bincount(inverse, weights=near_tall.astype(np.float64), minlength=len(cx))
+    high_any = np.bincount(inverse, weights=tall.astype(np.float64), minlength=len(cx))
     top = np.full(len(cx), -np.inf)
     np.maximum.at(top, inverse, np.minimum(h, params.max_height))
     obstacle = high >= params.min_obstacle_points
-    ground = ~obstacle & (top < params.obstacle_height)  # cells seen only high up are neither
-    keep = obstacle | ground
+    far = ~obstacle & (high_any >= params.min_obstacle_points)
+    ground = ~obstacle & ~far & (top < params.obstacle_height)  # cells seen only high up are neither
+    keep = obstacle | far | ground
+    kind = np.where(obstacle, OBSTACLE, np.where(far, FAR_OBSTACLE, GROUND))
     return Cells(
         cx[keep].astype(np.float32), cy[keep].astype(np.float32),
-        np.where(obstacle, top, np.maximum(top, 0.0))[keep].astype(np.float32),
+        np.where(obstacle | far, top, np.maximum(top, 0.0))[keep].astype(np.float32),
         np.minimum(1.0, count / 10.0)[keep].astype(np.float32),
-        np.where(obstacle, OBSTACLE, GROUND)[keep].astype(np.uint8),
+        kind[keep].astype(np.uint8),
     )

@@ -38,7 +38,7 @@ from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers
 from planner_host.controllers import ACTIONS, Context
 from planner_host.dstar import warm_up
 from planner_host.gridmap import GridSpec
-from planner_host.mapper import LETHAL, T_OBSTACLE, Mapper
+from planner_host.mapper import LETHAL, T_FAR, T_OBSTACLE, Mapper
 from planner_host.planner import OPTIMISTIC, PESSIMISTIC, GridPlanner
 
 PLANNING_MODES = ("planner-only", "planner-reactive", "feedback", "pessimistic")
@@ -284,7 +284,8 @@ class PlannerHost(Host):
             colour = self.mapper.colour[y0:y1, x0:x1]
         out = []
         colour_lethal = int(self.mapper.params.colour_lethal * 254)
-        for mask in (terrain == T_OBSTACLE, (colour != 255) & (colour >= colour_lethal)):
+        # far, imprecise obstacles count here: the controllers keep clear of what the planner may doubt
+        for mask in ((terrain == T_OBSTACLE) | (terrain == T_FAR), (colour != 255) & (colour >= colour_lethal)):
             iy, ix = np.nonzero(mask)
             mx, my = self.grid.centre(ix + x0, iy + y0)
             dx, dy = mx - pose[0], my - pose[1]

@@ -20,7 +20,8 @@ import numpy as np
 from planner_host.gridmap import GridSpec
 
 UNKNOWN, LETHAL = 255, 254
-T_UNKNOWN, T_GROUND, T_OBSTACLE = 0, 1, 2
+T_UNKNOWN, T_GROUND, T_OBSTACLE, T_FAR = 0, 1, 2, 3
+FAR_COST = 120  # a far, imprecise obstacle: dear to plan through, not forbidden
 
 
 @dataclass
@@ -57,8 +58,13 @@ class Mapper:
         keep &= np.asarray(confidence) >= self.params.terrain_min_confidence
         with self.lock:
             ix, iy = ix[keep], iy[keep]
-            self.terrain[iy, ix] = np.where(np.asarray(kind)[keep] == 1, T_OBSTACLE, T_GROUND)
-            self.height[iy, ix] = np.asarray(height, np.float32)[keep]
+            kind = np.asarray(kind)[keep]
+            new = np.array([T_GROUND, T_OBSTACLE, T_FAR], np.uint8)[np.clip(kind, 0, 2).astype(np.int64)]
+            # A far look does not overrule what a near look found (an obstacle placed to a cell).
+            settled = (new == T_FAR) & (self.terrain[iy, ix] == T_OBSTACLE)
+            ix, iy, new = ix[~settled], iy[~settled], new[~settled]
+            self.terrain[iy, ix] = new
+            self.height[iy, ix] = np.asarray(height, np.float32)[keep][~settled]
             return self._recompute(ix, iy)
 
     def add_colour(self, x, y, cost, confidence) -> tuple[np.ndarray, np.ndarray]:
@@ -95,6 +101,7 @@ class Mapper:
         known = (terrain != T_UNKNOWN) | (colour != 255)
         soft = np.where(colour == 255, 0, colour).astype(np.int32) * 200 // 254
         soft = np.where(terrain == T_GROUND, soft // 2, soft)  # stereo saw flat ground: trust colour less
+        soft = np.where(terrain == T_FAR, np.maximum(soft, FAR_COST), soft)
         new = np.where(lethal, LETHAL, np.where(known, soft, UNKNOWN)).astype(np.uint8)
         old = self.cost[iy, ix]
         changed = new != old

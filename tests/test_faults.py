@@ -26,7 +26,8 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
             t = mission.kill(host)
             restarted = mission.launcher.wait_for_line(f"{host} restarted", 60)
             assert restarted
-            delay = mission.stop_delay(t) if host != "eye/left" else 0.0
+            mission.wait_sim(t + 1.5)
+            delay = mission.stop_delay(t, planner_commands=host == "planner") if host != "eye/left" else 0.0
             report.append((host, t, delay))
             if host != "eye/left":
                 assert delay <= STOP_WITHIN_S, f"after {host} died the vehicle took {delay:.2f} s to stop"

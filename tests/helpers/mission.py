@@ -66,11 +66,12 @@ class Mission:
         os.kill(self.pid(host), signal.SIGKILL)
         return self.sim_time
 
-    def stop_delay(self, after: float) -> float:
-        """Sim seconds from the last command the vehicle got after ``after`` to standing still."""
+    def stop_delay(self, after: float, planner_commands: bool = True) -> float:
+        """Sim seconds from losing commands to standing still: from the planner's last command
+        around ``after`` (a dead planner), or from ``after`` itself (a dead low-level host)."""
         with self._cond:
             states = [s for s in self.truth if s[0] >= after]
-        last_cmd = max([c for c in self.commands if c <= after + 1.0] or [after])
+        last_cmd = max([c for c in self.commands if c <= after + 0.2] or [after]) if planner_commands else after
         still = next((s[0] for s in states if s[0] >= last_cmd and abs(s[3]) < 0.05), None)
         return float("inf") if still is None else still - last_cmd
 

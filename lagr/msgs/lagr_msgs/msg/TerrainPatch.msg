@@ -2,6 +2,9 @@
 # Cell (i) has centre (x[i], y[i]) on a grid of `resolution` metres.
 uint8 GROUND=0
 uint8 OBSTACLE=1
+# Something stands there, seen beyond the range where stereo places it to within
+# about a cell: the controllers keep clear of it, the planner may plan past it.
+uint8 FAR_OBSTACLE=2
 std_msgs/Header header
 string pair
 float32 resolution

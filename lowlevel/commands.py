@@ -25,7 +25,7 @@ class CommandLimits:
     max_speed: float = robot.TOP_SPEED_MPS
     max_yaw_rate: float = robot.MAX_YAW_RATE_RPS
     max_accel: float = 1.5  # m/s², per wheel
-    watchdog_s: float = 0.2  # no fresh command for this long -> zero (two planner cycles)
+    watchdog_s: float = 0.15  # no fresh command for this long -> zero (one and a half planner cycles)
     max_age_s: float = 0.5  # a command stamped longer ago than this is stale
     max_future_s: float = 0.5  # ... or this far ahead of our clock
 

@@ -1,6 +1,6 @@
 """The low-level host against the running simulator over Zenoh, each its own
 process, in lock-step: commands move the vehicle, a dead command source
-stops it within 200 ms, the bumper reflex holds, hazards land where they
+stops it within 150 ms, the bumper reflex holds, hazards land where they
 happened, and the pose tracks the truth."""
 
 from __future__ import annotations
@@ -96,8 +96,8 @@ def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, wo
     last_command = max(t for t in np.arange(0, 3.0, 0.1) if t < 3.0)  # commander runs at 10 Hz
     zero = [t for t, left, right, _ in drive.frames if t > last_command and left == 0 and right == 0]
     assert zero, "the low-level host must send a zero command"
-    # 200 ms watchdog + one 20 ms drive cycle + the one 10 ms tick a command takes to arrive
-    assert zero[0] - last_command <= 0.20 + 0.02 + 0.01 + 1e-3, f"zero after {zero[0] - last_command:.3f} s"
+    # 150 ms watchdog + one 20 ms drive cycle + the one 10 ms tick a command takes to arrive
+    assert zero[0] - last_command <= 0.15 + 0.02 + 0.01 + 1e-3, f"zero after {zero[0] - last_command:.3f} s"
     assert abs(truth.at(4.2).v) < 0.05
 
 

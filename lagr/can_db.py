@@ -18,7 +18,7 @@ import can
 import cantools
 
 ENCODER_TICKS_PER_M = 2000.0
-COMMAND_TIMEOUT_S = 0.15  # vehicle-side watchdog on DRIVE_CMD (7 frames at 50 Hz)
+COMMAND_TIMEOUT_S = 0.1  # vehicle-side watchdog on DRIVE_CMD (5 frames at 50 Hz)
 MODES = {"AUTO": 0, "RC": 1, "STOPPED": 2}
 _CHECKSUMMED = {"DRIVE_CMD"}
 

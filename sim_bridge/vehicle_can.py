@@ -2,7 +2,7 @@
 
 Feedback frames go out at the cycle times of the DBC; DRIVE_CMD frames are
 checked (DBC, checksum, ranges) and a vehicle-side watchdog stops the motors
-and raises ``WatchdogFault`` when no valid command has come for 150 ms of
+and raises ``WatchdogFault`` when no valid command has come for 100 ms of
 sim time. An e-stop stops the motors whatever the commands; radio control,
 while active, drives the vehicle and is reported in ``Mode`` and on
 RC_COMMAND.

@@ -62,7 +62,7 @@ def test_watchdog_stops_the_vehicle_within_half_a_second(router, truth):
     stopped = [m for m in truth.states if messages.seconds(m.header.stamp) > 2.0 and m.watchdog_fault]
     assert stopped, "the watchdog fault must be raised"
     fault_time = messages.seconds(stopped[0].header.stamp)
-    assert 2.13 < fault_time <= 2.21, f"watchdog after {fault_time - 2.0:.2f} s"
+    assert 2.08 < fault_time <= 2.16, f"watchdog after {fault_time - 2.0:.2f} s"
     still = [m for m in truth.states if messages.seconds(m.header.stamp) > 2.0 and abs(m.v) < 0.05]
     assert still and messages.seconds(still[0].header.stamp) <= 2.5, "stopped within 0.5 s of the last command"
     assert abs(truth.at(3.5).v) < 0.02, "and the vehicle has stopped"

@@ -91,15 +91,19 @@ def _garbage(typename: str, kind: str, rng: np.random.Generator) -> bytes:
                                            "lagr_msgs/msg/Votes", "geometry_msgs/msg/TwistStamped") if t != typename]))
         return messages.encode(messages.default(other))
     if kind in ("nonfinite", "huge"):
+        untouched = messages.encode(msg)
         msg = _poison(msg, rng, kind)
+        if messages.encode(msg) == untouched:  # nothing to poison: a default message is a real command,
+            return rng.integers(0, 256, 40, dtype=np.uint8).tobytes()  # not garbage; send noise instead
         if kind == "huge" and typename == "lagr_msgs/msg/StereoPair":
             msg.left.height = msg.left.width = msg.right.height = msg.right.width = 4096
         if hasattr(msg, "header"):
             msg.header = messages.header(0.0)
         return messages.encode(msg)
     if kind == "stamp":
-        if hasattr(msg, "header"):
-            msg.header.stamp.sec = int(rng.choice([2**31 - 1, -(2**31), 10**9]))
+        if not hasattr(msg, "header"):  # unstamped types: a default message would be a real command
+            return rng.integers(0, 256, 40, dtype=np.uint8).tobytes()
+        msg.header.stamp.sec = int(rng.choice([2**31 - 1, -(2**31), 10**9]))
         return messages.encode(msg)
     raise ValueError(kind)
 

@@ -11,7 +11,7 @@ import threading
 from pathlib import Path
 
 from deploy.processes import Child
-from lagr import messages
+from lagr import messages, validate
 from lagr.keys import Keys
 from lagr.session import open_client
 
@@ -35,14 +35,22 @@ class Mission:
         ]
 
     def _on_truth(self, sample) -> None:
-        m = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "lagr_msgs/msg/SimTruth")
+        try:
+            m = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "lagr_msgs/msg/SimTruth")
+        except messages.DecodeError:  # the fuzz tests put garbage on the keys we watch too
+            return
         with self._cond:
             self.truth.append((messages.seconds(m.header.stamp), m.x, m.y, m.v, m.collisions))
             self._cond.notify_all()
 
     def _on_cmd(self, sample) -> None:
-        m = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "geometry_msgs/msg/TwistStamped")
-        self.commands.append(messages.seconds(m.header.stamp))
+        try:
+            m = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding),
+                                       "geometry_msgs/msg/TwistStamped")
+        except messages.DecodeError:
+            return
+        if validate.problem(m) is None:
+            self.commands.append(messages.seconds(m.header.stamp))
 
     @property
     def sim_time(self) -> float:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import threading
 import time
 from collections import Counter
@@ -181,6 +182,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     session = open_session(SessionOptions.from_args(args))
     fuzzer = Fuzzer(session, Keys.resolve(args.ns), args.rate, args.seed)
+    signal.signal(signal.SIGTERM, lambda *_: fuzzer.stop.set())  # a supervisor's stop: report, then go
     try:
         fuzzer.run(args.duration)
     except KeyboardInterrupt:

@@ -286,3 +286,34 @@ def test_recording_passes_the_checks_mcap_doctor_makes(recording):
             chunk = next(r for r in StreamReader(f, skip_magic=True, emit_chunks=False).records
                          if isinstance(r, Message))
         assert index.message_start_time <= chunk.log_time <= index.message_end_time
+
+
+@pytest.mark.timeout(120)
+def test_a_looping_replay_jumps_the_clock_back_and_hosts_reset_and_carry_on(recording, router, client):
+    session = client()
+    statuses: list[dict] = []
+    commands: list[float] = []
+    subs = [session.declare_subscriber(KEYS.status("planner"), lambda s: statuses.append(status_values(s))),
+            session.declare_subscriber(KEYS.cmd(), lambda s: commands.append(time.monotonic()))]
+    planner = Child(python_module("planner_host", "--connect", router, "--clock", "sim", "--goal", "25,0",
+                                  "--map-size", "60", "--fresh-map", "--map-file", str(recording.parent / "loop.npz")),
+                    name="planner")
+    planner.wait_for_line("started", 60)
+    replay = Child(python_module("bag.replay", str(recording), "--connect", router, "--rate", "2", "--loop",
+                                 "--exclude", KEYS.can_all()), name="replay")
+    try:
+        replay.wait_for_line("started", 30)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not any(int(s.get("clock_epoch", 0)) >= 2 for s in statuses):
+            time.sleep(0.2)  # status arrives once a second; there is no event for "two jumps happened"
+        jumped_at = time.monotonic()
+        time.sleep(1.5)
+    finally:
+        replay.stop()
+        planner.stop()
+        for sub in subs:
+            sub.undeclare()
+    assert any(int(s.get("clock_epoch", 0)) >= 2 for s in statuses), "the planner saw the clock jump back twice"
+    assert "jumped back" in planner.text()
+    assert any(t > jumped_at for t in commands), "and kept commanding after it"
+    assert planner.proc.returncode == 0

@@ -21,6 +21,7 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
     mission = Mission(tmp_path, "--timeout", "400")
     try:
         mission.wait_moving()
+        mission.wait_sim(8.0)  # the planner has saved its map (every 5 s) and has something to restore
         report = []
         for host, settle in (("planner", 12.0), ("eye/left", 8.0), ("lowlevel", 12.0)):
             t = mission.kill(host)

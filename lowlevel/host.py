@@ -65,7 +65,7 @@ class LowLevel(Host):
         group.add_argument("--initial-pose", type=float_tuple(3, "--initial-pose"), metavar="X,Y,YAW",
                            help="known start pose in map (default: position from GPS, heading from the GPS track)")
         group.add_argument("--state-file", type=Path, metavar="FILE",
-                           help="keep the last pose here (about once a second) and start from it when the file "
+                           help="keep the last pose here (ten times a second) and start from it when the file "
                                 "exists, e.g. after a crash; it wins over --initial-pose")
         parser.add_argument("--rate", type=float, default=50.0, help="drive command and pose rate, Hz (default 50)")
 
@@ -138,7 +138,8 @@ class LowLevel(Host):
 
     def _save_state(self) -> None:
         now = time.monotonic()
-        if self.args.state_file is None or now - self._last_state_save < 1.0 or not self.core.pose.initialised:
+        # Ten times a second: a restart then begins within 8 cm of where the robot was at 0.8 m/s.
+        if self.args.state_file is None or now - self._last_state_save < 0.1 or not self.core.pose.initialised:
             return
         self._last_state_save = now
         try:

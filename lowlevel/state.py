@@ -1,6 +1,6 @@
 """The low-level host's last pose on disk, so a restarted host carries on.
 
-Written atomically about once a second while the pose is known. A host
+Written atomically ten times a second (wall time) while the pose is known. A host
 started with ``--state-file`` that finds a recent file begins from that pose
 instead of ``--initial-pose``: after a crash the supervisor restarts it within
 a second or two, the vehicle has stopped meanwhile (its CAN watchdog), so the

@@ -254,7 +254,7 @@ def test_bad_lowlevel_arguments_are_clear(router):
 
 
 def test_a_restarted_host_starts_from_the_pose_it_saved(router, client, tmp_path, host_process):
-    """--state-file: the pose is saved about once a second and a new host starts from it."""
+    """--state-file: the pose is saved ten times a second and a new host starts from it."""
     from lowlevel.state import load_state
 
     state = tmp_path / "lowlevel.json"

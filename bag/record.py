@@ -32,6 +32,7 @@ class Recorder(Host):
     """Writes every sample it hears to an MCAP file."""
 
     name = "recorder"
+    prog = "lagr record"
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -129,17 +130,7 @@ class Recorder(Host):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = Recorder.build_parser()
-    parser.prog = "lagr record"
-    args = parser.parse_args(argv)
-    from lagr.host import EXIT_USAGE, configure_logging, run_host
-
-    configure_logging(args.log_level)
-    try:
-        recorder = Recorder(args)
-    except HostError as exc:
-        parser.exit(EXIT_USAGE, f"lagr record: error: {exc}\n")
-    return run_host(recorder)
+    return Recorder.main(argv)
 
 
 if __name__ == "__main__":

@@ -40,6 +40,7 @@ class Replay(Host):
     """Publishes a recording with its original timing."""
 
     name = "replay"
+    prog = "lagr replay"
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -118,17 +119,7 @@ class Replay(Host):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = Replay.build_parser()
-    parser.prog = "lagr replay"
-    args = parser.parse_args(argv)
-    from lagr.host import EXIT_USAGE, configure_logging, run_host
-
-    configure_logging(args.log_level)
-    try:
-        replay = Replay(args)
-    except HostError as exc:
-        parser.exit(EXIT_USAGE, f"lagr replay: error: {exc}\n")
-    return run_host(replay)
+    return Replay.main(argv)
 
 
 if __name__ == "__main__":

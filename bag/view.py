@@ -27,6 +27,7 @@ class Viewer(Host):
     """Forwards the robot's traffic to Foxglove."""
 
     name = "viewer"
+    prog = "lagr view"
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -94,17 +95,7 @@ class Viewer(Host):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = Viewer.build_parser()
-    parser.prog = "lagr view"
-    args = parser.parse_args(argv)
-    from lagr.host import EXIT_USAGE, configure_logging, run_host
-
-    configure_logging(args.log_level)
-    try:
-        viewer = Viewer(args)
-    except HostError as exc:
-        parser.exit(EXIT_USAGE, f"lagr view: error: {exc}\n")
-    return run_host(viewer)
+    return Viewer.main(argv)
 
 
 if __name__ == "__main__":

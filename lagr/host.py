@@ -80,6 +80,7 @@ class Host:
     description = ""
     default_mode = "client"
     clock_source = False  # the simulator publishes the clock rather than following it
+    prog: str | None = None  # the command's name in messages (default: python -m PACKAGE)
 
     def __init__(self, args: argparse.Namespace) -> None:
         self.args = args
@@ -266,7 +267,7 @@ class Host:
     @classmethod
     def build_parser(cls) -> argparse.ArgumentParser:
         parser = argparse.ArgumentParser(
-            prog=f"python -m {cls.__module__.split('.')[0]}",
+            prog=cls.prog or f"python -m {cls.__module__.split('.')[0]}",
             description=cls.description or cls.__doc__,
         )
         add_common_arguments(parser, cls.default_mode)

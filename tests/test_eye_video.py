@@ -24,7 +24,7 @@ from sim_bridge.world import obstacle_distance, parse_world
 from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
-WORLD = world_yaml("tree", ["{kind: tree, x: 4.0, y: 2.0, radius: 0.25, height: 4.0}"])
+WORLD = world_yaml("tree", ["{kind: tree, x: 3.0, y: 1.2, radius: 0.25, height: 4.0}"])  # within precise stereo range
 EXAMPLE = str(resources.files("eye") / "calibration_example.yaml")
 
 

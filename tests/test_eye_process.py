@@ -17,8 +17,9 @@ from tests.helpers.driver import Commander
 from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
-WORLD = world_yaml("two_trees", ["{kind: tree, x: 4.0, y: 2.0, radius: 0.25, height: 4.0}",
-                                "{kind: tree, x: 4.5, y: -2.0, radius: 0.3, height: 4.0}"])
+# both within the range where stereo places obstacles precisely (eye.terrain.obstacle_range, 3.8 m)
+WORLD = world_yaml("two_trees", ["{kind: tree, x: 3.0, y: 1.2, radius: 0.25, height: 4.0}",
+                                "{kind: tree, x: 3.2, y: -1.4, radius: 0.3, height: 4.0}"])
 
 
 @pytest.fixture

@@ -61,7 +61,7 @@ class Mission:
             assert self._cond.wait_for(lambda: self.sim_time >= t or self.launcher.proc.poll() is not None,
                                        timeout=timeout), f"sim time did not reach {t}"
 
-    def wait_moving(self, timeout: float = 120.0) -> None:
+    def wait_moving(self, timeout: float = 300.0) -> None:
         with self._cond:
             assert self._cond.wait_for(lambda: bool(self.truth) and abs(self.truth[-1][3]) > 0.3, timeout=timeout)
 

@@ -19,7 +19,7 @@ STOP_WITHIN_S = 0.5
 @pytest.mark.timeout(900)
 @pytest.mark.xfail(reason="issue 10, open: each kill is survived (vehicle stops in < 0.5 s, the host restarts, "
                           "map and pose are restored), but after all three the mission has ended stuck 1.6 m from "
-                          "the goal in every run so far", strict=False)
+                          "the goal in every run so far (7 minutes; run with --runxfail)", strict=False, run=False)
 def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_mission_completes(tmp_path):
     mission = Mission(tmp_path, "--timeout", "400")
     try:

@@ -30,7 +30,9 @@ def test_cul_de_sac_with_feedback_reaches_the_goal(tmp_path):
 @pytest.mark.scenario
 @pytest.mark.timeout(960)
 @pytest.mark.xfail(reason="issue 9, open: our planner gives up on the opening by itself (docs/results.md), so "
-                          "without feedback the robot sometimes leaves by the open side (1 of 3 runs)", strict=False)
+                          "without feedback the robot sometimes leaves by the open side (1 of 3 runs; "
+                          "run with --runxfail)",
+                   strict=False, run=False)
 def test_cul_de_sac_planner_reactive_without_feedback_does_not(tmp_path):
     s = mission(tmp_path, "planner-reactive", "--timeout", "240", "--stuck-after", "60")
     assert s["outcome"] in ("stuck", "timeout"), s

@@ -84,7 +84,8 @@ def _garbage(typename: str, kind: str, rng: np.random.Generator) -> bytes:
         return rng.integers(0, 256, int(rng.integers(0, 3000)), dtype=np.uint8).tobytes()
     msg = messages.default(typename)
     if kind == "truncated":
-        _poison(msg, rng, "huge") if rng.random() < 0.3 else None
+        if rng.random() < 0.3:  # now and then cut a long message short, not only a default one
+            _poison(msg, rng, "huge")
         full = messages.encode(msg)
         return full[: int(rng.integers(0, max(1, len(full) - 1)))]
     if kind == "wrong_type":

@@ -91,6 +91,13 @@ class LowLevel(Host):
                     hazard=self._publish_hazard),
             datum=datum, initial_pose=initial_pose,
         )
+        if saved is not None and saved.filter is not None:
+            try:
+                # the vehicle may have rolled up to ~0.3 m between the last save and its watchdog stop
+                self.core.pose.restore(saved.filter, moved_m=0.3)
+                self.log.info("restored the pose filter (GPS bias %.2f, %.2f m)", *self.core.pose.x[4:6])
+            except (ValueError, KeyError, TypeError) as exc:
+                self.log.warning("state file's filter is unusable (%s); starting from its pose only", exc)
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
         if hasattr(self.bus, "add_listener"):  # the zenoh bus hands frames over as they arrive
             self.reader = None
@@ -143,7 +150,8 @@ class LowLevel(Host):
             return
         self._last_state_save = now
         try:
-            save_state(self.args.state_file, self.core.pose.pose, self.core.datum, self.clock.now())
+            save_state(self.args.state_file, self.core.pose.pose, self.core.datum, self.clock.now(),
+                       self.core.pose.snapshot())
         except OSError as exc:
             self._log_rarely("state_errors", "could not save the pose to %s: %s", self.args.state_file, exc)
             self.count("state_errors")

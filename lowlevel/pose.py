@@ -1,12 +1,15 @@
 """Pose from wheel odometry, IMU yaw rate and GPS: an extended Kalman filter.
 
-State ``[x, y, yaw, gyro_bias, wheel_yaw_scale, gps_bias_x, gps_bias_y]``
+State ``[x, y, yaw, gyro_bias, gps_bias_x, gps_bias_y]``
 in the ``map`` frame.
-Encoder travel and the bias-corrected gyro predict. While the wheels grip,
-the gyro reads ``scale · wheel_yaw_rate + bias``: turning one way and the
-other (and driving straight) separates the two, so the gyro bias is learnt
-although the tyres' slip in turns makes the wheels' yaw rate a few per cent
-off. GPS fixes correct position; a GPS receiver's error wanders slowly
+Encoder travel and the bias-corrected gyro predict. The gyro bias is learnt
+only while the robot stands or drives straight and has done so for a few
+samples: then the body is not turning and the gyro reads its bias. In a turn,
+and above all turning in place, the tyres skid and the wheels' yaw rate is
+tens of per cent off, and the body keeps turning for a moment after the
+wheels straighten; learning from those (as an earlier wheel-scale model did)
+walked the bias to four times its true value and the heading 0.3 rad off in
+half a minute. GPS fixes correct position; a GPS receiver's error wanders slowly
 (multipath, satellites changing), so the filter carries it as a first-order
 Gauss-Markov bias: odometry holds the short term, GPS the long term, and the
 crossover is the bias's time constant rather than a guess. A GPS fix is gated (Mahalanobis) so an outlier is dropped
@@ -33,9 +36,11 @@ def wrap(angle: float) -> float:
 
 @dataclass
 class PoseParams:
-    odom_noise_per_m: float = 0.01  # σ of travel error per metre
-    slip_noise_per_m: float = 0.5  # ... while the wheels are known to slip
-    heading_noise_per_rad: float = 0.01
+    # Odometry errors add up as random walks: their variance grows with the distance (angle)
+    # travelled, so σ grows with its square root, whatever the encoders' rate.
+    odom_noise_per_sqrt_m: float = 0.01  # σ of travel error after 1 m
+    slip_noise_per_sqrt_m: float = 0.5  # ... while the wheels are known to slip
+    heading_noise_per_sqrt_rad: float = 0.01
     gyro_noise: float = 0.003  # rad/s
     bias_walk: float = 2e-5  # rad/s per √s
     wheel_rate_noise: float = 0.02  # rad/s, wheel yaw rate as a bias observation
@@ -44,14 +49,17 @@ class PoseParams:
     gps_bias_tau_s: float = 60.0  # ... and its time constant
     gps_gate: float = 16.0  # squared Mahalanobis distance (4σ)
     align_distance_m: float = 3.0
+    calm_wheel_rate: float = 0.01  # rad/s: wheels this close to straight ...
+    calm_gyro_rate: float = 0.015  # ... and a gyro this close to its bias ...
+    calm_samples: int = 5  # ... for this many samples in a row: the body is not turning
 
 
 class PoseFilter:
     def __init__(self, params: PoseParams | None = None) -> None:
         self.params = params or PoseParams()
-        self.x = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
-        self.P = np.diag([1e6, 1e6, math.pi ** 2, 0.01 ** 2, 0.1 ** 2, 0.0, 0.0])
-        self.P[5, 5] = self.P[6, 6] = self.params.gps_bias_sigma ** 2
+        self.x = np.zeros(6)
+        self.P = np.diag([1e6, 1e6, math.pi ** 2, 0.01 ** 2, 0.0, 0.0])
+        self.P[4, 4] = self.P[5, 5] = self.params.gps_bias_sigma ** 2
         self.n = len(self.x)
         self.initialised = False
         self.heading_known = False
@@ -61,6 +69,7 @@ class PoseFilter:
         self.omega = 0.0
         self._align_from: tuple[np.ndarray, np.ndarray, float] | None = None
         self._turned = 0.0
+        self._calm = 0
 
     # --- set-up ----------------------------------------------------------------
 
@@ -71,6 +80,25 @@ class PoseFilter:
         self.P[3:, :3] = 0.0
         self.initialised = True
         self.heading_known = True
+
+    def snapshot(self) -> dict:
+        """The whole filter (state, covariance, heading alignment) as plain lists, for a state file."""
+        return {"x": self.x.tolist(), "P": self.P.tolist(), "heading_known": self.heading_known}
+
+    def restore(self, snapshot: dict, moved_m: float = 0.0) -> None:
+        """Carry on from :meth:`snapshot`; ``moved_m`` is how far the robot may have gone unseen
+        since (it widens the position's uncertainty so GPS pulls it back). ValueError if unusable."""
+        x = np.asarray(snapshot["x"], dtype=float)
+        P = np.asarray(snapshot["P"], dtype=float)
+        if x.shape != (self.n,) or P.shape != (self.n, self.n) or not (np.isfinite(x).all() and np.isfinite(P).all()):
+            raise ValueError("filter snapshot has the wrong shape or non-finite values")
+        if not np.allclose(P, P.T, atol=1e-9) or (np.diag(P) < 0).any():
+            raise ValueError("filter snapshot's covariance is not a covariance")
+        self.x, self.P = x.copy(), P.copy()
+        self.P[0, 0] += moved_m ** 2
+        self.P[1, 1] += moved_m ** 2
+        self.initialised = True
+        self.heading_known = bool(snapshot.get("heading_known", True))
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -87,26 +115,25 @@ class PoseFilter:
         if dt <= 0:
             return
         p = self.params
-        x, y, yaw, bias, scale, gbx, gby = self.x
+        x, y, yaw, bias, gbx, gby = self.x
         rate = gyro_rate - bias
         mid = yaw + 0.5 * rate * dt
         decay = math.exp(-dt / p.gps_bias_tau_s)
-        self.x = np.array([x + distance * math.cos(mid), y + distance * math.sin(mid), yaw + rate * dt, bias, scale,
+        self.x = np.array([x + distance * math.cos(mid), y + distance * math.sin(mid), yaw + rate * dt, bias,
                            gbx * decay, gby * decay])
         self._turned += abs(rate * dt)
         F = np.eye(self.n)
-        F[5, 5] = F[6, 6] = decay
+        F[4, 4] = F[5, 5] = decay
         F[0, 2] = -distance * math.sin(mid)
         F[1, 2] = distance * math.cos(mid)
         F[2, 3] = -dt
         F[0, 3] = 0.5 * distance * math.sin(mid) * dt
         F[1, 3] = -0.5 * distance * math.cos(mid) * dt
-        q_travel = ((p.slip_noise_per_m if slipping else p.odom_noise_per_m) * abs(distance)) ** 2 + 1e-8
+        q_travel = (p.slip_noise_per_sqrt_m if slipping else p.odom_noise_per_sqrt_m) ** 2 * abs(distance) + 1e-8
         Q = np.diag([
             q_travel, q_travel,
-            (p.gyro_noise * dt) ** 2 + (p.heading_noise_per_rad * abs(rate * dt)) ** 2,
+            (p.gyro_noise * dt) ** 2 + p.heading_noise_per_sqrt_rad ** 2 * abs(rate * dt),
             p.bias_walk ** 2 * dt,
-            (1e-4) ** 2 * dt,
             p.gps_bias_sigma ** 2 * (1 - decay ** 2),
             p.gps_bias_sigma ** 2 * (1 - decay ** 2),
         ])
@@ -127,11 +154,18 @@ class PoseFilter:
         self.P = 0.5 * (self.P + self.P.T)
         return True
 
-    def observe_wheel_yaw_rate(self, gyro_rate: float, wheel_rate: float) -> None:
-        """While the wheels grip, the gyro reads scale · wheel yaw rate + bias."""
-        H = np.array([[0.0, 0.0, 0.0, 1.0, wheel_rate, 0.0, 0.0]])
-        R = np.array([[self.params.wheel_rate_noise ** 2]])
-        self._update(np.array([gyro_rate]), np.array([self.x[3] + self.x[4] * wheel_rate]), H, R, gate=None)
+    def observe_wheel_yaw_rate(self, gyro_rate: float, wheel_rate: float) -> bool:
+        """A gyro sample with the wheels' yaw rate: when the robot has stood or driven straight for
+        a few samples, the gyro reads its bias (see the module docstring). False when not used."""
+        p = self.params
+        calm = abs(wheel_rate) <= p.calm_wheel_rate and abs(gyro_rate - self.x[3]) <= p.calm_gyro_rate
+        self._calm = self._calm + 1 if calm else 0
+        if self._calm < p.calm_samples:
+            return False
+        H = np.zeros((1, self.n))
+        H[0, 3] = 1.0
+        R = np.array([[p.wheel_rate_noise ** 2]])
+        return self._update(np.array([gyro_rate - wheel_rate]), np.array([self.x[3]]), H, R, gate=None)
 
     def observe_gps(self, gx: float, gy: float) -> bool:
         """A GPS fix in map coordinates; False if it was gated out."""
@@ -144,10 +178,10 @@ class PoseFilter:
         if not self.heading_known:
             self._try_align(np.array([gx, gy]))
         H = np.zeros((2, self.n))
-        H[0, 0] = H[1, 1] = H[0, 5] = H[1, 6] = 1.0  # the receiver reads position + its bias
+        H[0, 0] = H[1, 1] = H[0, 4] = H[1, 5] = 1.0  # the receiver reads position + its bias
         R = np.eye(2) * self.params.gps_sigma ** 2
         gate = self.params.gps_gate if self.heading_known else None
-        ok = self._update(np.array([gx, gy]), self.x[:2] + self.x[5:7], H, R, gate=gate)
+        ok = self._update(np.array([gx, gy]), self.x[:2] + self.x[4:6], H, R, gate=gate)
         if ok:
             self.gps_used += 1
         else:

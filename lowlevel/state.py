@@ -5,6 +5,10 @@ started with ``--state-file`` that finds a recent file begins from that pose
 instead of ``--initial-pose``: after a crash the supervisor restarts it within
 a second or two, the vehicle has stopped meanwhile (its CAN watchdog), so the
 saved pose is still where the robot is.
+
+The file holds the whole pose filter, not just the pose: a restart that
+forgot the learnt GPS bias and gyro bias would meet the next GPS fixes as
+news and let them drag the pose by the bias (up to a metre or two).
 """
 
 from __future__ import annotations
@@ -21,12 +25,14 @@ class SavedState:
     pose: tuple[float, float, float]
     datum: tuple[float, float] | None
     time_s: float
+    filter: dict | None = None  # PoseFilter.snapshot(), when the file has it
 
 
 def save_state(path: Path, pose: tuple[float, float, float], datum: tuple[float, float] | None,
-               time_s: float) -> None:
+               time_s: float, filter_snapshot: dict | None = None) -> None:
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps({"pose": list(pose), "datum": list(datum) if datum else None, "time_s": time_s}))
+    tmp.write_text(json.dumps({"pose": list(pose), "datum": list(datum) if datum else None, "time_s": time_s,
+                               "filter": filter_snapshot}))
     os.replace(tmp, path)  # a crash mid-write leaves the previous state
 
 
@@ -37,8 +43,11 @@ def load_state(path: Path) -> SavedState | None:
         pose = tuple(float(v) for v in data["pose"])
         datum = tuple(float(v) for v in data["datum"]) if data.get("datum") else None
         time_s = float(data.get("time_s", 0.0))
+        snapshot = data.get("filter")
+        if snapshot is not None and not isinstance(snapshot, dict):
+            snapshot = None
     except (OSError, ValueError, KeyError, TypeError):
         return None
     if len(pose) != 3 or not all(math.isfinite(v) for v in pose) or (datum is not None and len(datum) != 2):
         return None
-    return SavedState(pose, datum, time_s)  # type: ignore[arg-type]
+    return SavedState(pose, datum, time_s, snapshot)  # type: ignore[arg-type]

@@ -66,6 +66,7 @@ class Decision:
     omega: float
     plan_index: int  # action nearest the plan direction, -1 without a plan
     plan_vetoed: bool
+    reversing: bool = False  # every action vetoed and no turn safe: backing straight out
 
 
 @dataclass
@@ -74,6 +75,8 @@ class DriveParams:
     turn_gain: float = 2.5  # aggressive: the robot turns to the direction, then drives
     max_yaw_rate: float = 1.5
     drive_within_rad: float = math.radians(40.0)
+    reverse_speed: float = 0.25  # backing out of a dead end: slow, the cameras look ahead
+    reverse_clear_m: float = 0.5  # ... only while this much room behind is free
 
 
 class Arbiter:
@@ -101,15 +104,26 @@ class Arbiter:
             v, omega = self._turn_then_drive(heading_error)
             return Decision(index, votes, vetoes, total, vetoed, v, omega, plan_index, plan_vetoed)
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
-        safe = np.ones(len(ACTIONS), bool)
+        safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
         for veto in self._rotation_veto:
-            points = ctx.stereo if veto.source == "stereo" else ctx.colour
-            safe &= ~veto.rotation_blocked(points)
+            safe &= ~veto.rotation_blocked(self._points(ctx, veto))
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
             _, omega = self._turn_then_drive(float(ACTIONS[index]))
             return Decision(index, votes, vetoes, total, vetoed, 0.0, omega, plan_index, plan_vetoed)
+        # Wedged: obstacles beside the body block every turn and the way ahead is shut. The way
+        # it came in is behind it; back straight out while that stays clear (the map remembers
+        # what the cameras saw there), until a turn is safe again.
+        d = self.drive
+        if self._rotation_veto and not any(v.reverse_blocked(self._points(ctx, v), d.reverse_clear_m)
+                                           for v in self._rotation_veto):
+            return Decision(-1, votes, vetoes, total, vetoed, -d.reverse_speed, 0.0, plan_index, plan_vetoed,
+                            reversing=True)
         return Decision(-1, votes, vetoes, total, vetoed, 0.0, 0.0, plan_index, plan_vetoed)
+
+    @staticmethod
+    def _points(ctx: Context, veto: Veto) -> np.ndarray:
+        return ctx.stereo if veto.source == "stereo" else ctx.colour
 
     def _turn_then_drive(self, heading_error: float) -> tuple[float, float]:
         d = self.drive

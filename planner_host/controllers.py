@@ -133,6 +133,13 @@ class _Footprint:
     def blocked(self, points: np.ndarray) -> np.ndarray:
         return self.rotation_blocked(points) | self.translation_blocked(points)
 
+    def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
+        """Does backing straight up by ``distance`` (no turn) sweep the footprint into a point?"""
+        if len(points) == 0:
+            return False
+        x, y = points[:, 0], points[:, 1]
+        return bool(((x <= self.front) & (x >= -self.rear - distance) & (np.abs(y) <= self.half)).any())
+
 
 class Veto:
     """Vetoes every action whose rotation then 1 m of travel sweeps the pessimistic footprint into an obstacle.
@@ -150,6 +157,7 @@ class Veto:
         self.margin, self.travel = margin_m, travel_m
         self.with_margin = _Footprint(margin_m, travel_m)
         self.bare = _Footprint(0.0, travel_m)
+        self.backing = _Footprint(margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
 
     def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
@@ -172,6 +180,16 @@ class Veto:
             near = points[close]
             veto |= self.bare.rotation_blocked(near) | self._deeper(near)
         return np.zeros(len(ACTIONS)), veto
+
+    def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
+        """Would backing straight up by ``distance`` bring the body within half its margin of a point?
+
+        Points already that close (or inside the body) do not block: backing away from them is the way out.
+        """
+        if len(points) == 0:
+            return False
+        points = points[~self.backing.inside(points[:, 0], points[:, 1])]
+        return self.backing.reverse_blocked(points, distance)
 
     def _deeper(self, near: np.ndarray, step: float = 0.1) -> np.ndarray:
         """For each action: would its first ``step`` of travel bring the body closer to a point?"""

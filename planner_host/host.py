@@ -247,6 +247,8 @@ class PlannerHost(Host):
         decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction))
         if self.mode in PLANNING_MODES and self.path is None:
             decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
+        if decision.reversing:
+            self.count("reversing_cycles")
         self.last_decision = decision
         self._command(now, decision.v, decision.omega)
         self._publish_votes(now, decision, plan_direction)

@@ -59,7 +59,9 @@ def test_the_arbiter_never_picks_a_vetoed_action(points, plan):
     if decision.index >= 0 and decision.v > 0:
         assert not decision.vetoed[decision.index]
     if decision.vetoed.all():
-        assert decision.v == 0.0
+        assert decision.v <= 0.0, "never forward into a veto"
+        if decision.v < 0:
+            assert decision.reversing and decision.omega == 0.0, "backing out is straight"
 
 
 def test_votes_follow_the_plan_and_avoid_obstacles():
@@ -150,3 +152,28 @@ def test_a_robot_already_inside_its_margin_may_back_out_but_not_go_deeper():
     assert vetoed[np.argmin(np.abs(ACTIONS))], "not past it, closer than the margin"
     away = (ACTIONS > math.radians(-60)) & (ACTIONS < math.radians(-10))  # turning right, short of sweeping
     assert not vetoed[away].all(), "turning away and leaving is allowed"  # the tail into the trunk
+
+
+def _corridor(behind_closed: bool) -> np.ndarray:
+    """A dead-end corridor just wider than the body with margin; its end 0.3 m ahead of the bumper."""
+    xs = np.arange(-2.0, robot.FRONT_M + 0.3, 0.05)
+    walls = [np.column_stack([xs, np.full_like(xs, side * 0.47)]) for side in (-1, 1)]
+    ys = np.arange(-0.47, 0.48, 0.05)
+    walls.append(np.column_stack([np.full_like(ys, robot.FRONT_M + 0.3), ys]))
+    if behind_closed:
+        walls.append(np.column_stack([np.full_like(ys, -robot.REAR_M - 0.3), ys]))
+    return np.vstack(walls)
+
+
+def test_a_robot_wedged_at_a_dead_end_backs_straight_out_the_way_it_came():
+    arbiter = Arbiter("feedback")
+    d = arbiter.decide(ctx(stereo=_corridor(behind_closed=False), plan=0.0, goal=0.0))
+    assert d.vetoed.all(), "every turn sweeps a wall, every way ahead is shut"
+    assert d.reversing and d.v < 0 and d.omega == 0.0
+
+
+def test_a_robot_boxed_in_on_every_side_stands_still():
+    arbiter = Arbiter("feedback")
+    d = arbiter.decide(ctx(stereo=_corridor(behind_closed=True), plan=0.0, goal=0.0))
+    assert d.vetoed.all()
+    assert not d.reversing and d.v == 0.0 and d.omega == 0.0

@@ -210,6 +210,40 @@ def test_pose_filter_aligns_heading_from_the_gps_track():
     assert abs(f.pose[2] - true_yaw) < 0.1
 
 
+def _drive_with_biased_gps(f: PoseFilter, steps: int, start: int = 0, bias=(0.8, -0.6)) -> None:
+    """Straight east at 1 m/s, GPS at 5 Hz reading the true position plus a steady bias."""
+    for i in range(start, start + steps):
+        f.predict(0.02, 0.0, 0.02)
+        if i % 10 == 0:
+            f.observe_gps(0.02 * (i + 1) + bias[0], bias[1])
+
+
+def test_a_restored_pose_filter_carries_on_exactly_and_keeps_its_learnt_gps_bias():
+    original = PoseFilter()
+    original.set_pose(0.0, 0.0, 0.0)
+    _drive_with_biased_gps(original, 1500)  # 30 s: the offset is learnt as GPS bias, not as position
+    assert math.hypot(*(original.x[4:6] - (0.8, -0.6))) < 0.3
+    restored = PoseFilter()
+    restored.restore(original.snapshot())
+    for f in (original, restored):
+        _drive_with_biased_gps(f, 500, start=1500)
+    assert restored.pose == pytest.approx(original.pose, abs=1e-9)
+    assert restored.x[4:6] == pytest.approx(original.x[4:6], abs=1e-9)
+
+
+@pytest.mark.parametrize("snapshot", [
+    {"x": [0.0] * 3, "P": [[0.0] * 7] * 7},
+    {"x": [0.0] * 7, "P": [[float("nan")] * 7] * 7},
+    {"x": [0.0] * 7, "P": [[-1.0 if i == j else 0.0 for j in range(7)] for i in range(7)]},
+    {"x": [0.0] * 7},
+])
+def test_a_broken_filter_snapshot_is_refused(snapshot):
+    f = PoseFilter()
+    with pytest.raises((ValueError, KeyError)):
+        f.restore(snapshot)
+    assert not f.initialised
+
+
 def test_hazard_points():
     detector = HazardDetector()
     hits = detector.bumper(True, (1.0, 2.0, math.pi / 2), 10.0)

@@ -270,6 +270,7 @@ def test_a_restarted_host_starts_from_the_pose_it_saved(router, client, tmp_path
     odom = OdomRecorder(client())
     second = host_process("lowlevel", "--state-file", str(state), "--initial-pose", "0,0,0")
     assert "restored the pose (3.00, 4.00, 0.50)" in second.text()
+    assert saved.filter is not None and second.wait_for_line("restored the pose filter", 10)
     for _ in range(50):
         if odom.items:
             break

@@ -139,6 +139,7 @@ class FeedbackParams:
     radius_m: float = 0.1  # small, as the paper says: many cycles cover an obstruction
     max_rate_hz: float = 2.0
     lookahead_m: float = 2.0
+    min_ahead_m: float = 0.5  # nearer plan points lie where the robot stands (drivable to the planner anyway)
 
 
 class Feedback:
@@ -154,12 +155,18 @@ class Feedback:
         """Where to mark the map, or None (no conflict, rate limit, nothing to mark)."""
         if not decision.plan_vetoed or path is None or len(path) < 2:
             return None
+        if decision.vetoed.all():
+            # Wedged: every direction is vetoed, the plan's among them. That says where the robot
+            # stands, not where the plan runs into an obstruction, and marking it would wall the
+            # robot in with points of its own making.
+            return None
         if now - self._last < 1.0 / self.params.max_rate_hz:
             return None
         x, y, _ = pose
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
         ahead = path[along <= self.params.lookahead_m]
-        if len(ahead) < 2 or len(stereo_map) == 0:
+        ahead = ahead[np.hypot(ahead[:, 0] - x, ahead[:, 1] - y) >= self.params.min_ahead_m]
+        if len(ahead) == 0 or len(stereo_map) == 0:
             return None
         # the obstruction: the plan point ahead that passes closest to a sensed obstacle,
         # i.e. where the optimistic plan squeezes through what the real body cannot

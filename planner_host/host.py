@@ -235,6 +235,15 @@ class PlannerHost(Host):
                     self.planner.set_goal(*goal, pose[:2])
                 self.path = self.planner.plan(pose[:2])
                 self.counts["replans"] += 1
+            if self.path is None and self.feedback is not None and self.mapper.feedback.any():
+                # Feedback points say "the real robot cannot drive the plan here"; when they leave
+                # no way at all they have walled the robot in, which no obstruction does: forget them.
+                self.log.warning("no path with %d feedback cells in the map: forgetting them",
+                                 int(self.mapper.feedback.sum()))
+                self.count("feedback_cleared")
+                self._changed(*self.mapper.clear_feedback(), now)
+                with self.lock:
+                    self.path = self.planner.plan(pose[:2])
             if self.path is None:
                 if not self.no_path:
                     self.log.warning("no path to the goal (%.1f, %.1f) exists in the map", *goal)

@@ -87,6 +87,13 @@ class Mapper:
             self.feedback[iy, ix] = True
             return self._recompute(ix, iy)
 
+    def clear_feedback(self) -> tuple[np.ndarray, np.ndarray]:
+        """Forget every feedback point (the cells whose cost changed)."""
+        with self.lock:
+            iy, ix = np.nonzero(self.feedback)
+            self.feedback[:] = False
+            return self._recompute(ix, iy)
+
     # --- the combined cost ----------------------------------------------------------
 
     def _recompute(self, ix: np.ndarray, iy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

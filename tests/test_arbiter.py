@@ -177,3 +177,31 @@ def test_a_robot_boxed_in_on_every_side_stands_still():
     d = arbiter.decide(ctx(stereo=_corridor(behind_closed=True), plan=0.0, goal=0.0))
     assert d.vetoed.all()
     assert not d.reversing and d.v == 0.0 and d.omega == 0.0
+
+
+def test_a_wedged_robot_marks_no_feedback_and_never_right_under_itself():
+    feedback = Feedback()
+    path = np.column_stack([np.linspace(0.0, 3.0, 31), np.zeros(31)])
+    walls = _corridor(behind_closed=False)  # robot frame = map frame here (pose at the origin)
+    wedged = Arbiter("feedback").decide(ctx(stereo=walls, plan=0.0, goal=0.0))
+    assert wedged.vetoed.all() and wedged.plan_vetoed
+    assert feedback.point(0.0, wedged, (0.0, 0.0, 0.0), path, walls) is None, "the wedge is not the plan's fault"
+    # a plan vetoed with other ways open: the point goes ahead, never within half a metre of the robot
+    log = np.column_stack([np.full(9, 0.6), np.linspace(-0.2, 0.2, 9)])
+    blocked = Arbiter("feedback").decide(ctx(stereo=log, plan=0.0, goal=0.0))
+    assert blocked.plan_vetoed and not blocked.vetoed.all()
+    point = feedback.point(1.0, blocked, (0.0, 0.0, 0.0), path, log)
+    assert point is not None and math.hypot(*point) >= feedback.params.min_ahead_m
+
+
+def test_forgetting_feedback_points_that_wall_the_robot_in_opens_the_way_again():
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    planner = GridPlanner(grid, mapper.cost)
+    planner.set_goal(8.0, 0.0, (0.0, 0.0))
+    for a in np.linspace(0, 2 * math.pi, 40, endpoint=False):  # a ring of points 0.7 m round the robot
+        planner.update(*mapper.add_feedback(0.7 * math.cos(a), 0.7 * math.sin(a), 0.1))
+    assert planner.plan((0.0, 0.0)) is None
+    planner.update(*mapper.clear_feedback())
+    assert not mapper.feedback.any()
+    assert planner.plan((0.0, 0.0)) is not None

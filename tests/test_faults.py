@@ -15,25 +15,29 @@ from tests.helpers.mission import Mission
 STOP_WITHIN_S = 0.5
 
 
+def _report(rows: list[tuple[str, float, float | None, float]]) -> str:
+    lines = ["fault | at (sim s) | vehicle stopped after (s) | host's output back after (s)", "---|---|---|---"]
+    lines += [f"kill -9 {h} | {t:.1f} | {'-' if d is None else f'{d:.2f}'} | {r:.1f}" for h, t, d, r in rows]
+    return "\n".join(lines)
+
+
 @pytest.mark.scenario
-@pytest.mark.timeout(900)
-@pytest.mark.xfail(reason="issue 10, open: each kill is survived (vehicle stops in < 0.5 s, the host restarts, "
-                          "map and pose are restored), but after all three the mission has ended stuck 1.6 m from "
-                          "the goal in every run so far (7 minutes; run with --runxfail)", strict=False, run=False)
+@pytest.mark.timeout(1200)
 def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_mission_completes(tmp_path):
     mission = Mission(tmp_path, "--timeout", "400")
     try:
         mission.wait_moving()
         mission.wait_sim(8.0)  # the planner has saved its map (every 5 s) and has something to restore
         report = []
-        for host, settle in (("planner", 12.0), ("eye/left", 8.0), ("lowlevel", 12.0)):
+        for host, settle in (("planner", 10.0), ("eye/left", 6.0), ("eye/right", 6.0), ("lowlevel", 10.0)):
             t = mission.kill(host)
-            restarted = mission.launcher.wait_for_line(f"{host} restarted", 60)
-            assert restarted
+            assert mission.launcher.wait_for_line(f"{host} restarted", 60)
             mission.wait_sim(t + 1.5)
-            delay = mission.stop_delay(t, planner_commands=host == "planner") if host != "eye/left" else 0.0
-            report.append((host, t, delay))
-            if host != "eye/left":
+            # a dead eye does not stop the vehicle: the planner drives on its map, vetoes and all
+            delay = None if host.startswith("eye") else mission.stop_delay(t, planner_commands=host == "planner")
+            recovered = mission.recovered_after(host, t)
+            report.append((host, t, delay, recovered))
+            if delay is not None:
                 assert delay <= STOP_WITHIN_S, f"after {host} died the vehicle took {delay:.2f} s to stop"
             mission.wait_sim(mission.sim_time + settle)
             if mission.launcher.proc.poll() is not None:
@@ -42,13 +46,14 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
     finally:
         mission.close()
     text = mission.launcher.text()
-    print("\n".join(f"{h}: killed at {t:.1f} s, vehicle stopped {d:.2f} s after its last command"
-                    for h, t, d in report))
+    print("\n" + _report(report))
+    print(f"outcome {summary['outcome']} after {summary['sim_time_s']} s sim, collisions {summary['collisions']}")
+    assert len(report) == 4, "the mission ended before every host had been killed"
     assert "restored the map" in text, "the planner came back with its map"
-    assert "restored the pose" in text, "the low-level host came back with its pose"
+    assert "restored the pose filter" in text, "the low-level host came back with its pose"
     assert summary["outcome"] == "goal", summary
     assert summary["collisions"] == 0
-    assert all(summary["restarts"].get(h, 0) >= 1 for h in ("planner", "eye/left", "lowlevel"))
+    assert all(summary["restarts"].get(h, 0) >= 1 for h in ("planner", "eye/left", "eye/right", "lowlevel"))
 
 
 @pytest.mark.scenario
@@ -78,10 +83,12 @@ def test_the_router_restarts_every_host_reconnects_and_the_mission_resumes(tmp_p
         t = mission.kill("router")
         mission.launcher.wait_for_line("router restarted", 60)
         mission.wait_sim(t + 5.0)  # the launcher's own session reconnected too: truth flows again
+        back = {host: mission.recovered_after(host, t) for host in ("planner", "lowlevel", "eye/left")}
         summary = mission.finish()
     finally:
         mission.close()
-    print(f"router killed at {t:.1f} s sim")
+    print(f"router killed at {t:.1f} s sim; outputs heard again after " +
+          ", ".join(f"{h} {s:.1f} s" for h, s in back.items()))
     assert summary["outcome"] == "goal", summary
     assert summary["collisions"] == 0
     assert set(summary["restarts"]) == {"router"}, "no host had to be restarted: they reconnected by themselves"

@@ -28,11 +28,36 @@ class Mission:
         self.session = open_client(self.router)
         self.truth: list[tuple[float, float, float, float, int]] = []  # (t, x, y, v, collisions)
         self.commands: list[float] = []  # sim stamps of the planner's commands
+        self.heard: dict[str, list[float]] = {host: [] for host in self.OUTPUTS}  # sim times of each host's output
         self._cond = threading.Condition()
         self._subs = [
             self.session.declare_subscriber(KEYS.truth("state"), self._on_truth),
             self.session.declare_subscriber(KEYS.cmd(), self._on_cmd),
+            *[self.session.declare_subscriber(key, self._heard_from(host)) for host, key in self.OUTPUTS.items()],
         ]
+
+    # what shows that a host works: its main output
+    OUTPUTS = {"planner": KEYS.cmd(), "eye/left": KEYS.terrain("left"), "eye/right": KEYS.terrain("right"),
+               "lowlevel": KEYS.odom()}
+
+    def _heard_from(self, host: str):
+        def on_sample(_sample) -> None:
+            with self._cond:
+                self.heard[host].append(self.sim_time)
+        return on_sample
+
+    def recovered_after(self, host: str, t: float, timeout: float = 120.0) -> float:
+        """Sim seconds from ``t`` (the fault) until ``host``'s output flows again: its first
+        sample after ``t`` that ends a silence of more than a second (a dead host's gap)."""
+        def resumed() -> float | None:
+            times = self.heard[host]
+            return next((b for a, b in zip(times, times[1:], strict=False) if b > t and b - a > 1.0), None)
+
+        with self._cond:
+            assert self._cond.wait_for(lambda: resumed() is not None or self.launcher.proc.poll() is not None,
+                                       timeout=timeout), f"{host} was not heard from again"
+            back = resumed()
+            return float("inf") if back is None else back - t
 
     def _on_truth(self, sample) -> None:
         try:

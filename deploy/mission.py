@@ -33,6 +33,7 @@ from sim_bridge.world import World, footprint_clearance
 OUTCOMES = ("goal", "collision", "stuck", "timeout")
 SILENT_AFTER_S = 3.0
 COUNTERS = ("in", "out", "dropped", "malformed", "rejected", "handler_errors")
+POSE_ERROR_PERIOD_S = 0.2
 CLEARANCE_PERIOD_S = 0.1
 
 
@@ -63,6 +64,7 @@ class MissionState:
     feedback_points: list[tuple[float, float]] = field(default_factory=list)
     trajectory: list[tuple[float, float, float]] = field(default_factory=list)  # (t, x, y)
     last_plan: list[tuple[float, float]] = field(default_factory=list)
+    pose_errors: list[float] = field(default_factory=list)  # |low-level pose − truth|, m, 5 a second
     planner_state: str = "starting"
     outcome: str | None = None
 
@@ -97,7 +99,9 @@ class MissionMonitor:
             session.declare_subscriber(keys.feedback(), self._decoded("lagr_msgs/msg/FeedbackPoint",
                                                                        self._on_feedback)),
             session.declare_subscriber(keys.status_all(), self._on_status),
+            session.declare_subscriber(keys.odom(), self._decoded("nav_msgs/msg/Odometry", self._on_odom)),
         ]
+        self._last_pose_error_t = -math.inf
 
     # --- inputs ------------------------------------------------------------
 
@@ -149,6 +153,18 @@ class MissionMonitor:
                 self._finish("stuck")
             elif t >= r.timeout_s:
                 self._finish("timeout")
+
+    def _on_odom(self, m) -> None:
+        """How far the robot's own pose estimate is from the truth (what its map is drawn with)."""
+        s = self.state
+        t = messages.seconds(m.header.stamp)
+        if t < self._last_pose_error_t:  # the clock went back (a replay restarted)
+            self._last_pose_error_t = -math.inf
+        if math.isnan(s.x) or t - self._last_pose_error_t < POSE_ERROR_PERIOD_S or abs(t - s.sim_time_s) > 0.05:
+            return
+        self._last_pose_error_t = t
+        p = m.pose.pose.position
+        s.pose_errors.append(math.hypot(p.x - s.x, p.y - s.y))
 
     def _on_path(self, m) -> None:
         self.state.last_plan = [(p.pose.position.x, p.pose.position.y) for p in m.poses]
@@ -220,6 +236,8 @@ class MissionMonitor:
                 "min_clearance_m": None if math.isinf(s.min_clearance_m) else round(s.min_clearance_m, 3),
                 "goal_distance_m": None if math.isinf(s.goal_distance_m) else round(s.goal_distance_m, 3),
                 "real_time_factor": round(self.mean_real_time_factor(), 3),
+                "pose_error_m": None if not s.pose_errors else {
+                    "median": round(float(np.median(s.pose_errors)), 3), "max": round(max(s.pose_errors), 3)},
                 "host_counters": {h: dict(c) for h, c in sorted(self.host_counters.items())},
             }
 

@@ -8,9 +8,9 @@ from collections import defaultdict
 from pathlib import Path
 
 COLUMNS = ("world", "mode", "runs", "goal_pct", "collision_runs", "stuck_runs", "timeout_runs",
-           "median_time_to_goal_s", "median_path_length_m", "median_feedback_points", "median_min_clearance_m")
+           "median_time_to_goal_s", "median_path_length_m", "median_feedback_points", "median_min_clearance_m", "max_pose_error_m")
 HEADERS = ("world", "mode", "runs", "goal reached", "collisions", "stuck", "timeout", "median time to goal",
-           "median path length", "median feedback points", "median min clearance")
+           "median path length", "median feedback points", "median min clearance", "worst pose error")
 
 
 def _median(values: list[float]) -> float | None:
@@ -35,6 +35,8 @@ def rows(summaries: list[dict]) -> list[dict]:
             "median_path_length_m": _median([r["path_length_m"] for r in runs]),
             "median_feedback_points": _median([r["feedback_points"] for r in runs]),
             "median_min_clearance_m": _median(clearances),
+            # the localisation the maps were drawn with: a bad one explains odd runs
+            "max_pose_error_m": max((r["pose_error_m"]["max"] for r in runs if r.get("pose_error_m")), default=None),
         })
     return out
 
@@ -50,7 +52,7 @@ def markdown(table: list[dict]) -> str:
         cells[3] += " %"
         for i in (7,):
             cells[i] = cells[i] + (" s" if row[COLUMNS[i]] is not None else "")
-        for i in (8, 10):
+        for i in (8, 10, 11):
             cells[i] = cells[i] + (" m" if row[COLUMNS[i]] is not None else "")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

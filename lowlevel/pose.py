@@ -44,7 +44,9 @@ class PoseParams:
     gyro_noise: float = 0.003  # rad/s
     bias_walk: float = 2e-5  # rad/s per √s
     wheel_rate_noise: float = 0.02  # rad/s, wheel yaw rate as a bias observation
-    gps_sigma: float = 0.3  # m, white part of the GPS error
+    # m, the white part of the GPS error, taken at 1 m though receivers say 0.3: a map drawn with
+    # the pose wants it smooth, and fixes weighed as they come pulled it 0.3-0.5 m within seconds
+    gps_sigma: float = 1.0
     gps_bias_sigma: float = 0.5  # m, slowly wandering part ...
     gps_bias_tau_s: float = 60.0  # ... and its time constant
     gps_gate: float = 16.0  # squared Mahalanobis distance (4σ)

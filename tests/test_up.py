@@ -54,6 +54,7 @@ def test_lagr_up_open_field_reaches_the_goal_in_lockstep(tmp_path):
     assert summary["collisions"] == 0 and summary["min_clearance_m"] > 0
     assert 24.0 <= summary["path_length_m"] <= 40.0, "a plausible drive to a goal 25 m away"
     assert summary["world"] == "open_field" and summary["mode"] == "feedback" and summary["seed"] == 0
+    assert 0.0 <= summary["pose_error_m"]["median"] <= summary["pose_error_m"]["max"] < 1.0, "the pose tracks truth"
     assert figure_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "run" / "map.npz").exists(), "the planner saved its map into the run directory"
     out = result.stdout

@@ -8,7 +8,8 @@ from collections import defaultdict
 from pathlib import Path
 
 COLUMNS = ("world", "mode", "runs", "goal_pct", "collision_runs", "stuck_runs", "timeout_runs",
-           "median_time_to_goal_s", "median_path_length_m", "median_feedback_points", "median_min_clearance_m", "max_pose_error_m")
+           "median_time_to_goal_s", "median_path_length_m", "median_feedback_points", "median_min_clearance_m",
+           "max_pose_error_m")
 HEADERS = ("world", "mode", "runs", "goal reached", "collisions", "stuck", "timeout", "median time to goal",
            "median path length", "median feedback points", "median min clearance", "worst pose error")
 

@@ -111,14 +111,23 @@ class EyeProcessor:
         on_ground = (denom < -1e-6) & (t > 0) & (np.hypot(ground_xy[:, 0], ground_xy[:, 1]) < p.colour_range)
         grid_w = len(range(0, cal.width, p.step))
         index = (pix[:, 0] // p.step) * grid_w + pix[:, 1] // p.step
-        # Pixels with stereo sit at their measured point; the ground plane places only those
-        # beyond stereo's reach (nearer ones without stereo are usually the parts of obstacles
-        # it could not match, and the plane would throw them far behind the obstacle).
+        # Pixels with precise stereo sit at their measured point; the ground plane places those
+        # beyond stereo's range (nearer ones without stereo are usually the parts of obstacles it
+        # could not match, and the plane would throw them far behind the obstacle). Between the
+        # precise reach and the range, stereo's depth is too loose to place a pixel: one it finds
+        # on the ground goes where its ray meets the ground plane, one standing up goes nowhere
+        # (its far-obstacle cell says enough) — placed at its loose depth, a log's pixels smeared
+        # half a metre behind the log and closed the passage there with "obstacle colour".
         ground_dist = np.hypot(ground_xy[:, 0], ground_xy[:, 1])
         beyond = on_ground & (ground_dist > p.terrain.max_range)
         where_base = np.where(beyond[:, None], ground_xy, np.nan).astype(np.float32)
         solid = h < p.terrain.max_height  # sky pixels matched on noise land above the cameras: no place
-        where_base[index[solid]] = pts_base[solid, :2]
+        exact = solid & precise
+        where_base[index[exact]] = pts_base[exact, :2]
+        loose = solid & ~precise
+        loose_ground = loose & (h < p.terrain.ground_height) & on_ground[index]
+        where_base[index[loose & ~loose_ground]] = np.nan
+        where_base[index[loose_ground]] = ground_xy[index[loose_ground]]
         seen = np.isfinite(where_base[:, 0])
         where_map = where_base @ base_to_map[:2, :2].T.astype(np.float32) + base_to_map[:2, 3].astype(np.float32)
 

@@ -26,7 +26,10 @@ FAR_COST = 120  # a far, imprecise obstacle: dear to plan through, not forbidden
 
 @dataclass
 class MapperParams:
-    colour_lethal: float = 0.8  # colour cost from which a confident cell is not driven on
+    # Colour cost from which a cell is a colour obstacle to the controllers (veto-colour,
+    # avoid-colour). To the planner colour only makes a cell dearer: a log's pixels seen
+    # from afar land half a metre off, and as lethal cells they closed passages that were open.
+    colour_lethal: float = 0.8
     colour_min_confidence: float = 0.3
     hazard_radius: float = 0.2
     terrain_min_confidence: float = 0.2
@@ -103,8 +106,7 @@ class Mapper:
             return ix, iy
         terrain = self.terrain[iy, ix]
         colour = self.colour[iy, ix]
-        lethal_colour = (colour != 255) & (colour >= int(self.params.colour_lethal * 254))
-        lethal = (terrain == T_OBSTACLE) | self.hazard[iy, ix] | self.feedback[iy, ix] | lethal_colour
+        lethal = (terrain == T_OBSTACLE) | self.hazard[iy, ix] | self.feedback[iy, ix]
         known = (terrain != T_UNKNOWN) | (colour != 255)
         soft = np.where(colour == 255, 0, colour).astype(np.int32) * 200 // 254
         soft = np.where(terrain == T_GROUND, soft // 2, soft)  # stereo saw flat ground: trust colour less

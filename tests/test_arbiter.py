@@ -205,3 +205,26 @@ def test_forgetting_feedback_points_that_wall_the_robot_in_opens_the_way_again()
     planner.update(*mapper.clear_feedback())
     assert not mapper.feedback.any()
     assert planner.plan((0.0, 0.0)) is not None
+
+
+def test_colour_alone_makes_cells_dear_to_the_planner_but_never_impassable():
+    """A wall of confident 'obstacle colour' with a way round 6 m long: the planner goes through
+    it (colour is a cost), and a wall just as dear but only 1 m of detour away is avoided."""
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    ys = np.arange(-9.5, 9.5, 0.1)
+    planner = GridPlanner(grid, mapper.cost)
+    planner.update(*mapper.add_colour(np.full(len(ys), 3.0), ys, np.full(len(ys), 0.95), np.ones(len(ys))))
+    assert (mapper.cost[mapper.cost != 255] < 254).all(), "no colour cell is lethal"
+    planner.set_goal(8.0, 0.0, (0.0, 0.0))
+    path = planner.plan((0.0, 0.0))
+    assert path is not None and np.abs(path[:, 1]).max() < 1.0, "straight through the dear cells"
+    mapper2 = Mapper(grid)
+    short = np.arange(-0.5, 0.5, 0.1)
+    planner2 = GridPlanner(grid, mapper2.cost)
+    planner2.update(*mapper2.add_colour(np.full(len(short), 3.0), short, np.full(len(short), 0.95),
+                                        np.ones(len(short))))
+    planner2.set_goal(8.0, 0.0, (0.0, 0.0))
+    around = planner2.plan((0.0, 0.0))
+    ix, iy = grid.index(around[:, 0], around[:, 1])
+    assert (mapper2.colour[iy, ix] == 255).all(), "round a short dear wall, over no coloured cell"

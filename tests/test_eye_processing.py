@@ -145,3 +145,4 @@ def test_colour_model_learns_mud_from_slipping_and_sees_a_distant_patch():
     auc = _roc_auc(cost[ground], positive)
     print(f"distant mud AUC {auc:.3f} over {ground.sum()} ground pixels")
     assert auc >= 0.9
+

@@ -2,10 +2,14 @@
 # and pine trees whose open side (west, behind the robot) is the only safe way
 # out. The closed east end has one opening, 0.80 m between the log ends: the
 # planner's 0.60 m circle passes it with 0.20 m of slack, but the real body
-# plus the default 0.15 m safety margin (0.90 m) does not, and right behind it
-# the passage kinks north and east again through 0.85 m corridors, where the
-# real 0.90 x 0.60 m body cannot turn (turning in place sweeps 0.81 m).
-# A planner-only robot drives in and crashes; veto controllers refuse it.
+# plus the default 0.15 m safety margin (0.90 m) does not. Right behind it a
+# log blocks the way on, so the way through turns at once, north or south,
+# into 1.2 m passages: the planner's circle makes that turn hugging the log
+# end, but the real body turns about its front axle and its 0.75 m tail
+# swings into the logs of the opening. A planner-only robot drives in and
+# crashes; veto controllers refuse it. (The passages were 0.85 m at first:
+# narrower than the stereo map can keep open at 0.1 m cells, so the planner
+# saw them closed and never tried the opening; see docs/results.md.)
 name: cul_de_sac
 description: U-shaped enclosure with a kinked, too-narrow opening toward the goal
 gps_origin: {lat: 33.7756, lon: -84.3963}
@@ -34,10 +38,10 @@ obstacles:
   - {kind: log, from: [6.0, -0.6], to: [6.0, -3.0], radius: 0.2}
   - {kind: tree, x: 6.2, y: 1.6, radius: 0.2, height: 3.5}
   - {kind: tree, x: 6.2, y: -1.6, radius: 0.2, height: 3.5}
-  # the kink behind the opening: a blocking log, then a cap to the north
-  - {kind: log, from: [7.25, -2.0], to: [7.25, 0.9], radius: 0.2}
-  - {kind: log, from: [6.2, 2.15], to: [8.6, 2.15], radius: 0.2}
-  - {kind: tree, x: 7.3, y: -2.2, radius: 0.2, height: 3.0}
-  - {kind: bush, x: 8.6, y: 2.4, radius: 0.4, height: 0.9}
+  # behind the opening: a blocking log 1.2 m on, a cap 1.2 m north of its end
+  - {kind: log, from: [7.6, -2.0], to: [7.6, 1.0], radius: 0.2}
+  - {kind: log, from: [6.2, 2.6], to: [9.0, 2.6], radius: 0.2}
+  - {kind: tree, x: 7.6, y: -2.2, radius: 0.2, height: 3.0}
+  - {kind: bush, x: 9.0, y: 2.85, radius: 0.4, height: 0.9}
 zones:
   - {kind: dirt, polygon: [[-2.5, -1.0], [5.5, -1.0], [5.5, 1.0], [-2.5, 1.0]]}

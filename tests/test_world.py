@@ -69,12 +69,14 @@ def test_cul_de_sac_opening_fits_the_circle_but_not_the_body():
     pessimistic = robot.WIDTH_M + 2 * robot.DEFAULT_SAFETY_MARGIN_M
     assert opening >= optimistic + 0.15, "the planner's circle must pass with clear slack at 0.1 m cells"
     assert opening < pessimistic, "the veto controllers' footprint must not fit"
-    # Right behind the opening the passage is blocked straight ahead ...
-    assert world.distance_to_obstacles(7.25, 0.0) < 0
-    # ... and the kinked corridor is narrower than turning in place needs.
-    corridor = _hgap(world, 0.7, 6.0, 7.2)  # between the east wall and the blocking log
-    assert corridor == pytest.approx(0.85, abs=0.02)
+    # Right behind the opening the way on is blocked straight ahead ...
+    assert world.distance_to_obstacles(7.6, 0.0) < 0
+    # ... and turns at once into passages the map can keep open (1.2 m: 0.6 m of slack for the
+    # planner's circle, six cells) but in which the body cannot turn round (1.62 m needed).
+    corridor = _hgap(world, 0.5, 6.0, 7.6)  # between the east wall and the blocking log
+    assert corridor == pytest.approx(1.2, abs=0.02)
     assert corridor < 2 * robot.CIRCUMSCRIBED_RADIUS_M
+    assert _gap(world, 7.6, 1.0, 2.6) == pytest.approx(1.2, abs=0.05)  # past the log's end, under the cap
     # The open side (west) is wide open.
     assert _gap(world, -3.5, -5, 5) > 9.5
 

@@ -11,7 +11,7 @@
 # narrower than the stereo map can keep open at 0.1 m cells, so the planner
 # saw them closed and never tried the opening; see docs/results.md.)
 name: cul_de_sac
-description: U-shaped enclosure with a kinked, too-narrow opening toward the goal
+description: U-shaped enclosure with one too-narrow opening toward the goal
 gps_origin: {lat: 33.7756, lon: -84.3963}
 bounds: {xmin: -10, ymin: -10, xmax: 22, ymax: 10}
 start: {x: 0.0, y: 0.0, yaw: 0.0}

@@ -5,6 +5,11 @@ drive-wheel width as diameter, so lethal cells are grown by 0.30 m. The
 *pessimistic* baseline grows them by the circle that circumscribes the
 body about the turning axis (0.81 m) — the choice the paper argues against.
 Unknown cells are free; colour costs make a cell dearer, not impassable.
+Cells within half a metre beyond the inflation are dearer the nearer they
+are (up to 3 times): where there is room the plan keeps its distance from
+obstacles instead of grazing them at exactly the circle's radius, which the
+long real body, turning about its front axle, cannot do round a corner; a
+narrow gap stays passable, only dearer.
 Changed cells from the mapper are re-inflated in a window around them and
 only the planner costs that really changed are handed to D* Lite, which
 repairs its search; the robot's motion moves the search's start.
@@ -28,14 +33,17 @@ PESSIMISTIC = robot.CIRCUMSCRIBED_RADIUS_M
 
 class GridPlanner:
     def __init__(self, grid: GridSpec, map_cost: np.ndarray, inflation_m: float = OPTIMISTIC,
-                 soft_weight: float = 3.0) -> None:
+                 soft_weight: float = 3.0, clearance_m: float = 0.5, clearance_weight: float = 2.0) -> None:
         self.grid = grid
         self.map_cost = map_cost  # the mapper's combined cost, shared (read only here)
         self.inflation_m = inflation_m
         self.soft_weight = soft_weight
+        self.clearance_weight = clearance_weight
         r = int(math.floor(inflation_m / grid.resolution + 1e-9))
         self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
         self._r = r
+        self._clearance = int(round(clearance_m / grid.resolution))  # cells of dearer ground beyond r
+        self._reach = r + self._clearance  # how far a lethal cell changes planner costs
         self.cost = self._planner_cost(map_cost)
         self.dstar: DStarLite | None = None
         self.goal: tuple[int, int] | None = None
@@ -47,6 +55,11 @@ class GridPlanner:
         blocked = cv2.dilate(lethal, self._kernel) > 0 if self._r > 0 else lethal > 0
         soft = np.where(window == UNKNOWN, 0, np.minimum(window, 253)).astype(np.float64)
         cost = 1.0 + self.soft_weight * soft / 253.0
+        if self._clearance > 0 and self.clearance_weight > 0 and lethal.any():
+            # distance (cells) to the nearest lethal cell: 1 - lethal is zero there
+            distance = cv2.distanceTransform(1 - lethal, cv2.DIST_L2, 5)
+            near = np.clip((self._reach - distance) / self._clearance, 0.0, 1.0)
+            cost += self.clearance_weight * near
         cost[blocked] = np.inf
         return cost
 
@@ -66,7 +79,7 @@ class GridPlanner:
         """The mapper changed these cells; repair the planner costs around them. Returns cells changed."""
         if len(ix) == 0:
             return 0
-        n, r = self.grid.cells, self._r + 1
+        n, r = self.grid.cells, self._reach + 1
         x0, x1 = max(0, int(ix.min()) - r), min(n, int(ix.max()) + r + 1)
         y0, y1 = max(0, int(iy.min()) - r), min(n, int(iy.max()) + r + 1)
         # inflate with a margin so cells at the window's edge see lethal cells just outside it

@@ -228,3 +228,34 @@ def test_colour_alone_makes_cells_dear_to_the_planner_but_never_impassable():
     around = planner2.plan((0.0, 0.0))
     ix, iy = grid.index(around[:, 0], around[:, 1])
     assert (mapper2.colour[iy, ix] == 255).all(), "round a short dear wall, over no coloured cell"
+
+
+def test_repaired_planner_costs_equal_costs_computed_afresh():
+    """Inflation and the dearer ground near obstacles reach 0.8 m: the window repaired after each
+    map change must give the costs a planner built on the final map has."""
+    rng = np.random.default_rng(3)
+    grid = GridSpec.centred(12.0)
+    mapper = Mapper(grid)
+    planner = GridPlanner(grid, mapper.cost)
+    for _ in range(30):
+        x, y = rng.uniform(-5, 5, 2)
+        n = int(rng.integers(1, 20))
+        xs, ys = x + rng.normal(0, 0.3, n), y + rng.normal(0, 0.3, n)
+        kind = rng.integers(0, 2, n)  # ground or obstacle
+        planner.update(*mapper.add_terrain(xs, ys, kind, np.full(n, 0.4), np.ones(n)))
+    fresh = GridPlanner(grid, mapper.cost)
+    same = (planner.cost == fresh.cost) | (np.isinf(planner.cost) & np.isinf(fresh.cost))
+    assert same.all() or np.allclose(planner.cost[~same], fresh.cost[~same], atol=1e-5)
+
+
+def test_the_plan_keeps_its_distance_from_a_corner_where_there_is_room():
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    ys = np.arange(-9.5, 0.0, 0.05)  # a wall from the south up to y = 0, in the way at x = 3
+    mapper.add_terrain(np.full(len(ys), 3.0), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
+    planner = GridPlanner(grid, mapper.cost)
+    planner.set_goal(6.0, -2.0, (0.0, -2.0))
+    path = planner.plan((0.0, -2.0))
+    assert path is not None
+    d = np.hypot(path[:, 0] - 3.0, path[:, 1] - 0.0).min()
+    assert d >= 0.5, f"the plan rounds the wall's end {d:.2f} m from it, not grazing it at 0.3 m"

@@ -15,9 +15,11 @@ from tests.helpers.mission import Mission
 STOP_WITHIN_S = 0.5
 
 
-def _report(rows: list[tuple[str, float, float | None, float]]) -> str:
-    lines = ["fault | at (sim s) | vehicle stopped after (s) | host's output back after (s)", "---|---|---|---"]
-    lines += [f"kill -9 {h} | {t:.1f} | {'-' if d is None else f'{d:.2f}'} | {r:.1f}" for h, t, d, r in rows]
+def _report(rows: list[tuple[str, float, float, float | None, float]]) -> str:
+    lines = ["fault | at (sim s) | speed then (m/s) | vehicle stopped after (s) | host's output back after (s)",
+             "---|---|---|---|---"]
+    lines += [f"kill -9 {h} | {t:.1f} | {v:.2f} | {'-' if d is None else f'{d:.2f}'} | {r:.1f}"
+              for h, t, v, d, r in rows]
     return "\n".join(lines)
 
 
@@ -30,13 +32,15 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
         mission.wait_sim(8.0)  # the planner has saved its map (every 5 s) and has something to restore
         report = []
         for host, settle in (("planner", 10.0), ("eye/left", 6.0), ("eye/right", 6.0), ("lowlevel", 10.0)):
+            mission.wait_moving(0.6)  # kill it while the robot drives: stopping then means something
+            speed = mission.truth[-1][3]
             t = mission.kill(host)
             assert mission.launcher.wait_for_line(f"{host} restarted", 60)
             mission.wait_sim(t + 1.5)
             # a dead eye does not stop the vehicle: the planner drives on its map, vetoes and all
             delay = None if host.startswith("eye") else mission.stop_delay(t, planner_commands=host == "planner")
             recovered = mission.recovered_after(host, t)
-            report.append((host, t, delay, recovered))
+            report.append((host, t, speed, delay, recovered))
             if delay is not None:
                 assert delay <= STOP_WITHIN_S, f"after {host} died the vehicle took {delay:.2f} s to stop"
             mission.wait_sim(mission.sim_time + settle)

@@ -86,9 +86,11 @@ class Mission:
             assert self._cond.wait_for(lambda: self.sim_time >= t or self.launcher.proc.poll() is not None,
                                        timeout=timeout), f"sim time did not reach {t}"
 
-    def wait_moving(self, timeout: float = 300.0) -> None:
+    def wait_moving(self, speed: float = 0.3, timeout: float = 300.0) -> None:
+        """Until the robot drives faster than ``speed`` (or the mission is over)."""
         with self._cond:
-            assert self._cond.wait_for(lambda: bool(self.truth) and abs(self.truth[-1][3]) > 0.3, timeout=timeout)
+            assert self._cond.wait_for(lambda: (bool(self.truth) and abs(self.truth[-1][3]) > speed)
+                                       or self.launcher.proc.poll() is not None, timeout=timeout)
 
     def pid(self, host: str) -> int:
         found = re.findall(rf"launcher \| {re.escape(host)} (?:started|restarted) .*?pid (\d+)", self.launcher.text())

@@ -69,14 +69,16 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
     lat, lon = w.gps_origin
     x, y, yaw = w.start
     gx, gy = w.goal
-    planner = ["--goal", f"{gx:g},{gy:g}", "--control", o.mode, "--map-size", f"{map_size_for(w):g}",
+    b = w.bounds
+    planner = [f"--goal={gx:g},{gy:g}", "--control", o.mode, "--map-size", f"{map_size_for(w):g}",
+               f"--area={b.xmin:g},{b.ymin:g},{b.xmax:g},{b.ymax:g}",  # "=": the values may start with "-"
                "--map-file", str(o.map_file), *o.planner_args]
     specs = [
         HostSpec("sim", python_module("sim_bridge", *_common(o, "sim"), "--world", str(o.world_path),
                                       "--seed", str(o.seed), *timing)),
         # The pose file is fresh for the mission and lets a restarted low-level host carry on.
-        HostSpec("lowlevel", python_module("lowlevel", *_common(o, "lowlevel"), "--datum", f"{lat:.9f},{lon:.9f}",
-                                           "--initial-pose", f"{x:g},{y:g},{yaw:g}",
+        HostSpec("lowlevel", python_module("lowlevel", *_common(o, "lowlevel"), f"--datum={lat:.9f},{lon:.9f}",
+                                           f"--initial-pose={x:g},{y:g},{yaw:g}",
                                            "--state-file", str(o.map_file.with_name("lowlevel-state.json")))),
         HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), "--pair", "left")),
         HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), "--pair", "right")),

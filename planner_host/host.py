@@ -57,6 +57,17 @@ def point(text: str) -> tuple[float, float]:
     return x, y
 
 
+def area(text: str) -> tuple[float, float, float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(math.isfinite(v) for v in values) or not (
+            values[0] < values[2] and values[1] < values[3]):
+        raise argparse.ArgumentTypeError(f"expected XMIN,YMIN,XMAX,YMAX in metres with min < max, got {text!r}")
+    return values  # type: ignore[return-value]
+
+
 class PlannerHost(Host):
     """The LAGR planning computer: mapper, planner, arbiter and feedback."""
 
@@ -71,6 +82,8 @@ class PlannerHost(Host):
                             help="side of the square global map around the origin, metres (default 200)")
         parser.add_argument("--map-file", metavar="FILE",
                             help="where the map is saved and restored (default ~/.cache/lagr/<ns>/map.npz)")
+        parser.add_argument("--area", type=area, metavar="XMIN,YMIN,XMAX,YMAX",
+                            help="operating area in map: no plan leaves it (default: the whole map)")
         parser.add_argument("--fresh-map", action="store_true", help="do not restore a saved map")
         parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
         parser.add_argument("--rate", type=float, default=10.0, help="arbiter rate, Hz (default 10)")
@@ -98,7 +111,7 @@ class PlannerHost(Host):
             else:
                 self.log.warning("could not restore %s (other grid or damaged); starting a fresh map", self.map_file)
         inflation = PESSIMISTIC if self.mode == "pessimistic" else OPTIMISTIC
-        self.planner = GridPlanner(self.grid, self.mapper.cost, inflation)
+        self.planner = GridPlanner(self.grid, self.mapper.cost, inflation, area=args.area)
         self.arbiter = Arbiter(self.mode, settings=self._controller_settings())
         self.arbiter.drive.max_speed = args.max_speed
         self.feedback = Feedback() if self.mode == "feedback" else None

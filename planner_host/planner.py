@@ -33,7 +33,8 @@ PESSIMISTIC = robot.CIRCUMSCRIBED_RADIUS_M
 
 class GridPlanner:
     def __init__(self, grid: GridSpec, map_cost: np.ndarray, inflation_m: float = OPTIMISTIC,
-                 soft_weight: float = 3.0, clearance_m: float = 0.5, clearance_weight: float = 2.0) -> None:
+                 soft_weight: float = 3.0, clearance_m: float = 0.5, clearance_weight: float = 2.0,
+                 area: tuple[float, float, float, float] | None = None) -> None:
         self.grid = grid
         self.map_cost = map_cost  # the mapper's combined cost, shared (read only here)
         self.inflation_m = inflation_m
@@ -44,13 +45,21 @@ class GridPlanner:
         self._r = r
         self._clearance = int(round(clearance_m / grid.resolution))  # cells of dearer ground beyond r
         self._reach = r + self._clearance  # how far a lethal cell changes planner costs
-        self.cost = self._planner_cost(map_cost)
+        # The operating area (xmin, ymin, xmax, ymax): no plan leaves it, as a course's fence or
+        # a survey boundary; None plans anywhere on the map.
+        self._area = None
+        if area is not None:
+            ix0, iy0 = grid.index(area[0], area[1])
+            ix1, iy1 = grid.index(area[2], area[3])
+            self._area = (int(ix0), int(iy0), int(ix1), int(iy1))
+        self.cost = self._planner_cost(map_cost, 0, 0)
         self.dstar: DStarLite | None = None
         self.goal: tuple[int, int] | None = None
         self.last_path: np.ndarray | None = None
         self.fresh_searches = 0
 
-    def _planner_cost(self, window: np.ndarray) -> np.ndarray:
+    def _planner_cost(self, window: np.ndarray, x0: int, y0: int) -> np.ndarray:
+        """Planner costs of a window of the map whose first cell is (x0, y0)."""
         lethal = (window == LETHAL).astype(np.uint8)
         blocked = cv2.dilate(lethal, self._kernel) > 0 if self._r > 0 else lethal > 0
         soft = np.where(window == UNKNOWN, 0, np.minimum(window, 253)).astype(np.float64)
@@ -61,6 +70,12 @@ class GridPlanner:
             near = np.clip((self._reach - distance) / self._clearance, 0.0, 1.0)
             cost += self.clearance_weight * near
         cost[blocked] = np.inf
+        if self._area is not None:
+            ix0, iy0, ix1, iy1 = self._area
+            cols = np.arange(x0, x0 + window.shape[1])
+            rows = np.arange(y0, y0 + window.shape[0])
+            cost[(rows < iy0) | (rows > iy1), :] = np.inf
+            cost[:, (cols < ix0) | (cols > ix1)] = np.inf
         return cost
 
     def set_goal(self, x: float, y: float, robot_xy: tuple[float, float]) -> None:
@@ -84,7 +99,7 @@ class GridPlanner:
         y0, y1 = max(0, int(iy.min()) - r), min(n, int(iy.max()) + r + 1)
         # inflate with a margin so cells at the window's edge see lethal cells just outside it
         ex0, ex1, ey0, ey1 = max(0, x0 - r), min(n, x1 + r), max(0, y0 - r), min(n, y1 + r)
-        fresh = self._planner_cost(self.map_cost[ey0:ey1, ex0:ex1])[y0 - ey0:y1 - ey0, x0 - ex0:x1 - ex0]
+        fresh = self._planner_cost(self.map_cost[ey0:ey1, ex0:ex1], ex0, ey0)[y0 - ey0:y1 - ey0, x0 - ex0:x1 - ex0]
         old = self.cost[y0:y1, x0:x1]
         diff = ~((fresh == old) | (np.isinf(fresh) & np.isinf(old)))
         dy, dx = np.nonzero(diff)

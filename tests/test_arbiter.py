@@ -259,3 +259,19 @@ def test_the_plan_keeps_its_distance_from_a_corner_where_there_is_room():
     assert path is not None
     d = np.hypot(path[:, 0] - 3.0, path[:, 1] - 0.0).min()
     assert d >= 0.5, f"the plan rounds the wall's end {d:.2f} m from it, not grazing it at 0.3 m"
+
+
+def test_no_plan_leaves_the_operating_area():
+    """A wall with a body-sized gap that ends inside the map: round its end is a way, unless the
+    operating area (the world's bounds) ends first."""
+    grid = GridSpec.centred(30.0)
+    mapper = Mapper(grid)
+    ys = np.concatenate([np.arange(0.55, 8.0, 0.05), -np.arange(0.55, 8.0, 0.05)])
+    mapper.add_terrain(np.full(len(ys), 3.0), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
+    for area, expect in ((None, True), ((-5.0, -7.5, 12.0, 7.5), False)):
+        planner = GridPlanner(grid, mapper.cost, robot.CIRCUMSCRIBED_RADIUS_M, area=area)
+        planner.set_goal(8.0, 0.0, (0.0, 0.0))
+        path = planner.plan((0.0, 0.0))
+        assert (path is not None) == expect, area
+        if path is not None:
+            assert np.abs(path[:, 1]).max() > 8.0, "round the wall's end"

@@ -25,7 +25,9 @@ class CommandLimits:
     max_speed: float = robot.TOP_SPEED_MPS
     max_yaw_rate: float = robot.MAX_YAW_RATE_RPS
     max_accel: float = 1.5  # m/s², per wheel
-    watchdog_s: float = 0.15  # no fresh command for this long -> zero (one and a half planner cycles)
+    # no fresh command for this long -> zero: a planner cycle (0.1 s) and 20 ms of lateness. At 0.15 s
+    # the vehicle, killed at 0.7 m/s, stood 0.51 s after the planner's last command, over the 0.5 s asked.
+    watchdog_s: float = 0.12
     max_age_s: float = 0.5  # a command stamped longer ago than this is stale
     max_future_s: float = 0.5  # ... or this far ahead of our clock
 

@@ -106,11 +106,11 @@ def test_bad_commands_are_rejected_and_counted(buses, v, omega, stamp, kind):
         CommandShaper().accept(v, omega, stamp, 100.0)
 
 
-def test_watchdog_zeroes_after_150ms():
+def test_watchdog_zeroes_after_120ms():
     shaper = CommandShaper(CommandLimits(max_accel=100.0))
     shaper.accept(1.0, 0.0, 10.0, 10.0)
-    assert shaper.step(10.14, 0.02)[0] == pytest.approx(1.0)
-    left, right, enable = shaper.step(10.16, 0.02)
+    assert shaper.step(10.11, 0.02)[0] == pytest.approx(1.0)
+    left, right, enable = shaper.step(10.13, 0.02)
     assert (left, right, enable) == (0.0, 0.0, False)
     assert shaper.watchdog_trips == 1
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import signal
 import sys
@@ -48,6 +49,19 @@ EXIT_UNREACHABLE = 3
 EXIT_FAILED = 4
 
 STATUS_PERIOD_S = 1.0
+
+
+def float_tuple(count: int, what: str):
+    """An argparse type: ``count`` finite comma-separated numbers, named ``what`` in its error."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}") from None
+        if len(values) != count or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
+        return values
+    return parse
 
 
 class HostError(RuntimeError):

@@ -26,23 +26,11 @@ import can
 import numpy as np
 
 from lagr import messages
-from lagr.host import Host, HostError
+from lagr.host import Host, HostError, float_tuple
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
 from lowlevel.state import load_state, save_state
-
-
-def float_tuple(count: int, what: str):
-    def parse(text: str) -> tuple[float, ...]:
-        try:
-            values = tuple(float(v) for v in text.split(","))
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}") from None
-        if len(values) != count or not all(math.isfinite(v) for v in values):
-            raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
-        return values
-    return parse
 
 
 def quaternion_z(yaw: float):

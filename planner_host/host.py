@@ -33,7 +33,7 @@ import yaml
 import zenoh
 
 from lagr import messages
-from lagr.host import Host, HostError
+from lagr.host import Host, HostError, float_tuple
 from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers_for
 from planner_host.controllers import ACTIONS, Context
 from planner_host.dstar import warm_up
@@ -58,14 +58,10 @@ def point(text: str) -> tuple[float, float]:
 
 
 def area(text: str) -> tuple[float, float, float, float]:
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 4 or not all(math.isfinite(v) for v in values) or not (
-            values[0] < values[2] and values[1] < values[3]):
-        raise argparse.ArgumentTypeError(f"expected XMIN,YMIN,XMAX,YMAX in metres with min < max, got {text!r}")
-    return values  # type: ignore[return-value]
+    xmin, ymin, xmax, ymax = float_tuple(4, "--area")(text)
+    if not (xmin < xmax and ymin < ymax):
+        raise argparse.ArgumentTypeError(f"--area must be XMIN,YMIN,XMAX,YMAX with min < max, got {text!r}")
+    return xmin, ymin, xmax, ymax
 
 
 class PlannerHost(Host):

@@ -20,8 +20,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import can
+import numpy as np
 
-from lagr import can_db, geo
+from lagr import can_db, geo, robot
 from lowlevel.commands import CommandRejected, CommandShaper
 from lowlevel.hazards import HazardDetector
 from lowlevel.pose import PoseFilter, wheel_yaw_rate
@@ -55,6 +56,10 @@ class VehicleState:
 
 
 MODE_NAMES = {v: k for k, v in can_db.MODES.items()}
+# How far a robot dropped by its host may go and turn before its CAN watchdog stops it: at
+# 0.8 m/s and 1.2 rad/s, the watchdog's 0.5 s at worst and the stop itself.
+UNSEEN_MOVE_M = 0.3
+UNSEEN_TURN_RAD = 0.4
 
 
 class LowLevelCore:
@@ -79,6 +84,7 @@ class LowLevelCore:
         self.sent = 0
         self.lock = threading.RLock()
         self._ticks: tuple[int, int] | None = None
+        self._unseen = False  # the first encoder frame after resume() spans the time we were down
         self._last_encoder_time: float | None = None
         self._last_send: float | None = None
 
@@ -125,8 +131,14 @@ class LowLevelCore:
         dr = (ticks[1] - self._ticks[1]) / can_db.ENCODER_TICKS_PER_M
         dt = self._encoder_period(stamp)
         self._ticks = ticks
+        unseen, self._unseen = self._unseen, False
         if max(abs(dl), abs(dr)) > 1.0:
             self.errors["encoder_jump"] += 1
+            if unseen:  # the counts restarted too (a power cycle): nothing tells how the robot moved
+                self.pose.P[:3, :3] += np.diag([UNSEEN_MOVE_M ** 2, UNSEEN_MOVE_M ** 2, UNSEEN_TURN_RAD ** 2])
+            return
+        if unseen:
+            self.pose.dead_reckon_unseen((dl + dr) / 2.0, (dr - dl) / robot.WHEEL_SEPARATION_M)
             return
         gyro = self.state.gyro[2]
         wheel_rate = wheel_yaw_rate(*self.state.wheel_speeds)
@@ -136,6 +148,24 @@ class LowLevelCore:
         gripping = not self.state.bumper and max(self.state.currents) < self.hazards.params.current_low_a
         if gripping and grip == 1.0:
             self.pose.observe_wheel_yaw_rate(gyro, wheel_rate)
+
+    def saved_state(self) -> tuple[tuple[float, float, float], dict, tuple[int, int] | None]:
+        """Pose, filter snapshot and the encoder counts they go with, taken together: what a
+        restarted host needs to carry on (see :meth:`resume`)."""
+        with self.lock:
+            return self.pose.pose, self.pose.snapshot(), self._ticks
+
+    def resume(self, snapshot: dict, ticks: tuple[int, int] | None) -> None:
+        """Carry on from :meth:`saved_state` of a host that died. With its encoder counts the
+        first frame tells how far the robot went and turned while nobody listened (it coasts
+        and turns until its CAN watchdog stops it); without them the pose is widened by as much
+        as that could be. ValueError if the snapshot is unusable."""
+        with self.lock:
+            if ticks is None:
+                self.pose.restore(snapshot, moved_m=UNSEEN_MOVE_M, turned_rad=UNSEEN_TURN_RAD)
+                return
+            self.pose.restore(snapshot)
+            self._ticks, self._unseen, self._last_encoder_time = (int(ticks[0]), int(ticks[1])), True, None
 
     def _encoder_period(self, stamp: float) -> float:
         """Time since the last encoder frame: its stamps where they are plausible, else the DBC cycle.
@@ -221,6 +251,7 @@ class LowLevelCore:
             self._last_send = None
             self._last_encoder_time = None
             self._ticks = None
+            self._unseen = False
             self.hazards = HazardDetector(self.hazards.params)
 
     def status(self) -> dict[str, str]:

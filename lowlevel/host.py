@@ -81,9 +81,9 @@ class LowLevel(Host):
         )
         if saved is not None and saved.filter is not None:
             try:
-                # the vehicle may have rolled up to ~0.3 m between the last save and its watchdog stop
-                self.core.pose.restore(saved.filter, moved_m=0.3)
-                self.log.info("restored the pose filter (GPS bias %.2f, %.2f m)", *self.core.pose.x[4:6])
+                self.core.resume(saved.filter, saved.ticks)
+                self.log.info("restored the pose filter (GPS bias %.2f, %.2f m; %s)", *self.core.pose.x[4:6],
+                              "the encoders will tell how it moved since" if saved.ticks else "no encoder counts")
             except (ValueError, KeyError, TypeError) as exc:
                 self.log.warning("state file's filter is unusable (%s); starting from its pose only", exc)
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
@@ -137,9 +137,9 @@ class LowLevel(Host):
         if self.args.state_file is None or now - self._last_state_save < 0.1 or not self.core.pose.initialised:
             return
         self._last_state_save = now
+        pose, snapshot, ticks = self.core.saved_state()
         try:
-            save_state(self.args.state_file, self.core.pose.pose, self.core.datum, self.clock.now(),
-                       self.core.pose.snapshot())
+            save_state(self.args.state_file, pose, self.core.datum, self.clock.now(), snapshot, ticks)
         except OSError as exc:
             self._log_rarely("state_errors", "could not save the pose to %s: %s", self.args.state_file, exc)
             self.count("state_errors")

@@ -54,6 +54,9 @@ class PoseParams:
     calm_wheel_rate: float = 0.01  # rad/s: wheels this close to straight ...
     calm_gyro_rate: float = 0.015  # ... and a gyro this close to its bias ...
     calm_samples: int = 5  # ... for this many samples in a row: the body is not turning
+    # A skid-steered body turns by only part of what its wheels' difference says: the heading
+    # change over an unwatched stretch (a restart), from the wheels alone, is this uncertain.
+    unseen_turn_sigma: float = 0.5  # fraction of the wheels' turn
 
 
 class PoseFilter:
@@ -87,9 +90,10 @@ class PoseFilter:
         """The whole filter (state, covariance, heading alignment) as plain lists, for a state file."""
         return {"x": self.x.tolist(), "P": self.P.tolist(), "heading_known": self.heading_known}
 
-    def restore(self, snapshot: dict, moved_m: float = 0.0) -> None:
-        """Carry on from :meth:`snapshot`; ``moved_m`` is how far the robot may have gone unseen
-        since (it widens the position's uncertainty so GPS pulls it back). ValueError if unusable."""
+    def restore(self, snapshot: dict, moved_m: float = 0.0, turned_rad: float = 0.0) -> None:
+        """Carry on from :meth:`snapshot`; ``moved_m`` and ``turned_rad`` are how far the robot
+        may have gone and turned unseen since, when nothing can tell (they widen the pose's
+        uncertainty so GPS pulls it back). ValueError if unusable."""
         x = np.asarray(snapshot["x"], dtype=float)
         P = np.asarray(snapshot["P"], dtype=float)
         if x.shape != (self.n,) or P.shape != (self.n, self.n) or not (np.isfinite(x).all() and np.isfinite(P).all()):
@@ -99,6 +103,7 @@ class PoseFilter:
         self.x, self.P = x.copy(), P.copy()
         self.P[0, 0] += moved_m ** 2
         self.P[1, 1] += moved_m ** 2
+        self.P[2, 2] += turned_rad ** 2
         self.initialised = True
         self.heading_known = bool(snapshot.get("heading_known", True))
 
@@ -142,6 +147,22 @@ class PoseFilter:
         self.P = F @ self.P @ F.T + Q
         self.v = distance / dt
         self.omega = rate
+
+    def dead_reckon_unseen(self, distance: float, wheel_turn: float) -> None:
+        """Carry the pose over a stretch nobody watched (the host was down): ``distance`` of
+        travel and ``wheel_turn``, the heading change the wheels' difference says, from the
+        encoders' counts before and after. The gyro was not heard, so the turn is as uncertain
+        as a skid-steered body's wheels make it."""
+        p = self.params
+        x, y, yaw = self.x[:3]
+        mid = yaw + 0.5 * wheel_turn
+        self.x[:3] = (x + distance * math.cos(mid), y + distance * math.sin(mid), yaw + wheel_turn)
+        F = np.eye(self.n)
+        F[0, 2] = -distance * math.sin(mid)
+        F[1, 2] = distance * math.cos(mid)
+        q_travel = p.slip_noise_per_sqrt_m ** 2 * abs(distance) + 1e-6  # it may have slipped, unseen
+        q_turn = (p.unseen_turn_sigma * wheel_turn) ** 2 + (p.gyro_noise * 10) ** 2
+        self.P = F @ self.P @ F.T + np.diag([q_travel, q_travel, q_turn, 0.0, 0.0, 0.0])
 
     # --- corrections -------------------------------------------------------------
 

@@ -1,7 +1,9 @@
 """The mapper: global 0.1 m grids built only from what the robot senses.
 
-Layers (paper §III-B): stereo terrain and colour traversability, where the
-newest information overwrites the old; a hazard layer of bumper hits,
+Layers (paper §III-B): stereo terrain, where each cell weighs its obstacle
+looks against its ground looks (see ``MapperParams.evidence_limit`` for why
+this differs from the paper's newest-wins cells), and colour traversability,
+where the newest information overwrites the old; a hazard layer of bumper hits,
 motor-current spikes and wheel slip, kept; and the feedback layer of points
 the controllers put in (§IV), kept. They combine into one planning cost per
 cell (0 free … 253, 254 lethal, 255 unknown), and the cells whose cost
@@ -21,6 +23,7 @@ from planner_host.gridmap import GridSpec
 
 UNKNOWN, LETHAL = 255, 254
 T_UNKNOWN, T_GROUND, T_OBSTACLE, T_FAR = 0, 1, 2, 3
+LAYERS = ("terrain", "height", "evidence", "colour", "hazard", "feedback", "cost")
 FAR_COST = 120  # a far, imprecise obstacle: dear to plan through, not forbidden
 
 
@@ -33,6 +36,13 @@ class MapperParams:
     colour_min_confidence: float = 0.3
     hazard_radius: float = 0.2
     terrain_min_confidence: float = 0.2
+    # A stereo cell is an obstacle while its obstacle looks outnumber its ground looks, each
+    # count saturating at this many (0: the paper's newest look wins). Newest-wins let a
+    # single stray look at a log's end -- a depth-edge pixel, the pose's drift between looks --
+    # grow the log by a cell, and a 0.80 m opening watched for a minute closed on the map
+    # (docs/results.md). Three looks is under half a second of both eyes: a real obstacle
+    # still marks its cells at once, and a cell seen as ground often flips after a few.
+    evidence_limit: int = 3
 
 
 class Mapper:
@@ -42,6 +52,7 @@ class Mapper:
         n = grid.cells
         self.terrain = np.zeros((n, n), np.uint8)  # T_* kinds
         self.height = np.zeros((n, n), np.float32)
+        self.evidence = np.zeros((n, n), np.int8)  # obstacle looks minus ground looks, saturated
         self.colour = np.full((n, n), 255, np.uint8)  # 0..254 = cost 0..1, 255 unknown
         self.hazard = np.zeros((n, n), bool)
         self.feedback = np.zeros((n, n), bool)
@@ -62,13 +73,34 @@ class Mapper:
         with self.lock:
             ix, iy = ix[keep], iy[keep]
             kind = np.asarray(kind)[keep]
+            height = np.asarray(height, np.float32)[keep]
             new = np.array([T_GROUND, T_OBSTACLE, T_FAR], np.uint8)[np.clip(kind, 0, 2).astype(np.int64)]
+            near = new != T_FAR
+            self._weigh(ix[near], iy[near], new[near])
             # A far look does not overrule what a near look found (an obstacle placed to a cell).
-            settled = (new == T_FAR) & (self.terrain[iy, ix] == T_OBSTACLE)
-            ix, iy, new = ix[~settled], iy[~settled], new[~settled]
-            self.terrain[iy, ix] = new
-            self.height[iy, ix] = np.asarray(height, np.float32)[keep][~settled]
+            far = ~near & (self.terrain[iy, ix] != T_OBSTACLE)
+            self.terrain[iy[far], ix[far]] = T_FAR
+            self.height[iy[near | far], ix[near | far]] = height[near | far]
             return self._recompute(ix, iy)
+
+    def _weigh(self, ix: np.ndarray, iy: np.ndarray, looks: np.ndarray) -> None:
+        """Count near looks (ground or obstacle) into the evidence and set those cells' kind."""
+        limit = self.params.evidence_limit
+        if limit <= 0:  # newest wins
+            self.terrain[iy, ix] = looks
+            return
+        flat = iy.astype(np.int64) * self.grid.cells + ix
+        cells, which = np.unique(flat, return_inverse=True)
+        votes = np.zeros(len(cells), np.int16)
+        np.add.at(votes, which.ravel(), np.where(looks == T_OBSTACLE, 1, -1).astype(np.int16))
+        evidence = self.evidence.ravel()
+        total = np.clip(evidence[cells].astype(np.int16) + votes, -limit, limit)
+        evidence[cells] = total
+        # a tie (as many obstacle as ground looks) goes to the newest look, as in the paper
+        newest = np.zeros(len(cells), np.uint8)
+        newest[which.ravel()] = looks  # the last write of a repeated cell wins
+        kind = np.where(total > 0, T_OBSTACLE, np.where(total < 0, T_GROUND, newest))
+        self.terrain.ravel()[cells] = kind
 
     def add_colour(self, x, y, cost, confidence) -> tuple[np.ndarray, np.ndarray]:
         ix, iy, keep = self._cells(x, y)
@@ -142,8 +174,7 @@ class Mapper:
 
     def save(self, path: Path) -> None:
         with self.lock:
-            layers = {name: getattr(self, name).copy() for name in ("terrain", "height", "colour", "hazard",
-                                                                    "feedback", "cost")}
+            layers = {name: getattr(self, name).copy() for name in LAYERS}
         tmp = path.with_suffix(".tmp.npz")
         np.savez_compressed(tmp, grid=np.array([self.grid.resolution, self.grid.size_m, self.grid.origin_x,
                                                 self.grid.origin_y]), **layers)
@@ -159,6 +190,9 @@ class Mapper:
         if spec != (self.grid.resolution, self.grid.size_m, self.grid.origin_x, self.grid.origin_y):
             return False
         with self.lock:
-            for name in ("terrain", "height", "colour", "hazard", "feedback", "cost"):
-                getattr(self, name)[...] = data[name]
+            for name in LAYERS:
+                if name in data:
+                    getattr(self, name)[...] = data[name]
+            if "evidence" not in data:  # a map saved before the evidence layer: one look each
+                self.evidence[...] = np.select([self.terrain == T_OBSTACLE, self.terrain == T_GROUND], [1, -1], 0)
         return True

@@ -9,7 +9,7 @@ import uuid
 import can
 import pytest
 
-from lagr import can_db
+from lagr import can_db, robot
 from lowlevel.commands import CommandLimits, CommandRejected, CommandShaper
 from lowlevel.core import LowLevelCore
 from lowlevel.hazards import BUMPER, WHEEL_SLIP, HazardDetector
@@ -258,3 +258,40 @@ def test_hazard_points():
         if i % 2 == 0:
             slips += detector.gps(0.03 * i, 0.0, (0.03 * i, 0.0, 0.0), t)
     assert slips and slips[0].kind == WHEEL_SLIP
+
+
+def _encoders(left_m: float, right_m: float) -> can.Message:
+    return can_db.encode("ENCODERS", {"LeftTicks": round(left_m * can_db.ENCODER_TICKS_PER_M),
+                                      "RightTicks": round(right_m * can_db.ENCODER_TICKS_PER_M)})
+
+
+def test_a_resumed_host_learns_from_the_encoders_how_the_robot_moved_and_turned_while_it_was_down(buses):
+    host_bus, _ = buses
+    before = LowLevelCore(host_bus, FakeTime(), initial_pose=(1.0, 2.0, 0.0))
+    before.on_frame(_encoders(10.0, 10.0))
+    _pose, snapshot, ticks = before.saved_state()
+    assert ticks == (20000, 20000)
+    # down: the vehicle coasts 0.3 m and turns left (right wheel 0.1 m further) before it stops
+    after = LowLevelCore(host_bus, FakeTime())
+    after.resume(snapshot, ticks)
+    after.on_frame(_encoders(10.25, 10.35))
+    x, y, yaw = after.pose.pose
+    turn = 0.1 / robot.WHEEL_SEPARATION_M
+    assert yaw == pytest.approx(turn, abs=1e-6)
+    assert (x, y) == pytest.approx((1.0 + 0.3 * math.cos(turn / 2), 2.0 + 0.3 * math.sin(turn / 2)), abs=1e-3)
+    assert math.sqrt(after.pose.P[2, 2]) > 0.4 * turn, "the wheels' turn over an unseen stretch is uncertain"
+    after.on_frame(_encoders(10.27, 10.37))
+    assert after.pose.pose[0] > x, "then it carries on from the frames as usual"
+
+
+def test_a_resumed_host_without_counts_or_with_counts_that_restarted_widens_the_pose_instead(buses):
+    host_bus, _ = buses
+    before = LowLevelCore(host_bus, FakeTime(), initial_pose=(1.0, 2.0, 0.0))
+    before.on_frame(_encoders(10.0, 10.0))
+    _pose, snapshot, ticks = before.saved_state()
+    for resumed_ticks, first_frame in ((None, _encoders(0.0, 0.0)), (ticks, _encoders(0.0, 0.0))):
+        after = LowLevelCore(host_bus, FakeTime())
+        after.resume(snapshot, resumed_ticks)
+        after.on_frame(first_frame)  # the vehicle's counts began again at zero
+        assert after.pose.pose == pytest.approx((1.0, 2.0, 0.0), abs=1e-9)
+        assert math.sqrt(after.pose.P[0, 0]) >= 0.3 and math.sqrt(after.pose.P[2, 2]) >= 0.4

@@ -1,0 +1,99 @@
+"""The mapper's stereo cells weigh obstacle looks against ground looks: a stray
+look does not move a settled cell, a persistent one does, and the weighing
+survives a save and a restart."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner_host.gridmap import GridSpec
+from planner_host.mapper import LETHAL, T_FAR, T_GROUND, T_OBSTACLE, Mapper, MapperParams
+
+GROUND, OBSTACLE, FAR = 0, 1, 2  # TerrainPatch kinds
+
+
+def _mapper(**params) -> Mapper:
+    return Mapper(GridSpec(resolution=0.1, size_m=10.0, origin_x=-5.0, origin_y=-5.0), MapperParams(**params))
+
+
+def _look(mapper: Mapper, kind: int, x: float = 1.0, y: float = 1.0, pixels: int = 1):
+    return mapper.add_terrain(np.full(pixels, x), np.full(pixels, y), np.full(pixels, kind),
+                              np.full(pixels, 0.4), np.ones(pixels))
+
+
+def _kind(mapper: Mapper, x: float = 1.0, y: float = 1.0) -> int:
+    ix, iy = mapper.grid.index(x, y)
+    return int(mapper.terrain[iy, ix])
+
+
+def test_one_obstacle_look_marks_an_unseen_cell_lethal():
+    mapper = _mapper()
+    ix, iy = _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_OBSTACLE
+    assert mapper.cost[iy[0], ix[0]] == LETHAL
+
+
+def test_a_stray_obstacle_look_does_not_close_a_cell_seen_as_ground_and_a_persistent_one_does():
+    mapper = _mapper()
+    for _ in range(5):
+        _look(mapper, GROUND)
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_GROUND, "one stray look against three (saturated) ground looks"
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_GROUND, "two against three"
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_OBSTACLE, "three against three: the tie goes to the newest look, as in the paper"
+
+
+def test_evidence_saturates_so_an_old_obstacle_can_still_be_cleared():
+    mapper = _mapper()
+    for _ in range(20):
+        _look(mapper, OBSTACLE)
+    for _ in range(3):
+        _look(mapper, GROUND)
+    assert _kind(mapper) == T_GROUND, "the tie after three ground looks goes to the newest, ground"
+    assert mapper.cost[mapper.grid.index(1.0, 1.0)[::-1]] < LETHAL
+
+
+def test_many_pixels_in_one_patch_count_as_many_looks():
+    mapper = _mapper()
+    _look(mapper, GROUND, pixels=3)
+    _look(mapper, OBSTACLE, pixels=2)
+    assert _kind(mapper) == T_GROUND
+
+
+def test_limit_zero_is_the_papers_newest_wins():
+    mapper = _mapper(evidence_limit=0)
+    for _ in range(5):
+        _look(mapper, GROUND)
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_OBSTACLE
+
+
+def test_a_far_look_does_not_overrule_a_near_obstacle_but_marks_ground_far():
+    mapper = _mapper()
+    _look(mapper, OBSTACLE)
+    _look(mapper, FAR)
+    assert _kind(mapper) == T_OBSTACLE
+    _look(mapper, GROUND, x=2.0)
+    _look(mapper, FAR, x=2.0)
+    assert _kind(mapper, x=2.0) == T_FAR
+
+
+def test_the_evidence_survives_save_and_load_and_an_old_map_gets_one_look_per_cell(tmp_path):
+    mapper = _mapper()
+    for _ in range(5):
+        _look(mapper, GROUND)
+    mapper.save(tmp_path / "map.npz")
+    restored = _mapper()
+    assert restored.load(tmp_path / "map.npz")
+    _look(restored, OBSTACLE)
+    assert _kind(restored) == T_GROUND, "the restored cell still has its three ground looks"
+
+    data = dict(np.load(tmp_path / "map.npz"))
+    del data["evidence"]
+    np.savez_compressed(tmp_path / "old.npz", **data)
+    old = _mapper()
+    assert old.load(tmp_path / "old.npz")
+    _look(old, OBSTACLE)
+    assert _kind(old) == T_OBSTACLE, "a map without evidence: its ground cell was one look, the tie goes newest"

@@ -60,6 +60,7 @@ MODE_NAMES = {v: k for k, v in can_db.MODES.items()}
 # 0.8 m/s and 1.2 rad/s, the watchdog's 0.5 s at worst and the stop itself.
 UNSEEN_MOVE_M = 0.3
 UNSEEN_TURN_RAD = 0.4
+RESUME_WAIT_S = 0.5  # at most this long without odometry after a resume, for the first encoder frame
 
 
 class LowLevelCore:
@@ -85,6 +86,7 @@ class LowLevelCore:
         self.lock = threading.RLock()
         self._ticks: tuple[int, int] | None = None
         self._unseen = False  # the first encoder frame after resume() spans the time we were down
+        self._resumed_at = -math.inf
         self._last_encoder_time: float | None = None
         self._last_send: float | None = None
 
@@ -166,6 +168,7 @@ class LowLevelCore:
                 return
             self.pose.restore(snapshot)
             self._ticks, self._unseen, self._last_encoder_time = (int(ticks[0]), int(ticks[1])), True, None
+            self._resumed_at = self.now()
 
     def _encoder_period(self, stamp: float) -> float:
         """Time since the last encoder frame: its stamps where they are plausible, else the DBC cycle.
@@ -241,7 +244,10 @@ class LowLevelCore:
         """The 50 Hz cycle: a drive frame and the pose."""
         self.send_drive()
         with self.lock:
-            if self.pose.initialised:
+            # after resume() the pose is the one from before the outage until the first encoder
+            # frame brings it up to date: hold it back a moment rather than publish a stale pose
+            waiting = self._unseen and self.now() - self._resumed_at < RESUME_WAIT_S
+            if self.pose.initialised and not waiting:
                 self.out.odom(self.now(), self.pose)
 
     def reset_time(self) -> None:

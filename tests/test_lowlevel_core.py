@@ -11,7 +11,7 @@ import pytest
 
 from lagr import can_db, robot
 from lowlevel.commands import CommandLimits, CommandRejected, CommandShaper
-from lowlevel.core import LowLevelCore
+from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import BUMPER, WHEEL_SLIP, HazardDetector
 from lowlevel.pose import PoseFilter
 
@@ -295,3 +295,25 @@ def test_a_resumed_host_without_counts_or_with_counts_that_restarted_widens_the_
         after.on_frame(first_frame)  # the vehicle's counts began again at zero
         assert after.pose.pose == pytest.approx((1.0, 2.0, 0.0), abs=1e-9)
         assert math.sqrt(after.pose.P[0, 0]) >= 0.3 and math.sqrt(after.pose.P[2, 2]) >= 0.4
+
+
+def test_a_resumed_host_holds_its_odometry_back_until_the_encoders_bring_the_pose_up_to_date(buses):
+    host_bus, _ = buses
+    clock = FakeTime()
+    before = LowLevelCore(host_bus, clock, initial_pose=(1.0, 2.0, 0.0))
+    before.on_frame(_encoders(10.0, 10.0))
+    _pose, snapshot, ticks = before.saved_state()
+    published = []
+    after = LowLevelCore(host_bus, clock, Outputs(odom=lambda t, pose: published.append(pose.pose)))
+    after.resume(snapshot, ticks)
+    after.tick()
+    assert published == [], "the pose from before the outage is not news"
+    after.on_frame(_encoders(10.3, 10.3))
+    after.tick()
+    assert published and published[-1][0] == pytest.approx(1.3, abs=1e-3)
+    silent = LowLevelCore(host_bus, clock, Outputs(odom=lambda t, pose: published.append(pose.pose)))
+    silent.resume(snapshot, ticks)
+    clock.t += 0.6
+    published.clear()
+    silent.tick()
+    assert published, "a vehicle that sends no encoder frames does not silence the pose for good"

@@ -25,9 +25,6 @@ def _report(rows: list[tuple[str, float, float, float | None, float]]) -> str:
 
 @pytest.mark.scenario
 @pytest.mark.timeout(1200)
-@pytest.mark.xfail(reason="issue 10, open: every kill is survived (stop < 0.5 s, restart, map and pose filter "
-                          "restored, no collision), but the mission reached the goal in 2 of 3 runs; the third "
-                          "ended stuck after all four kills", strict=False)
 def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_mission_completes(tmp_path):
     mission = Mission(tmp_path, "--timeout", "400")
     try:

@@ -91,8 +91,8 @@ def mission_figure(path: Path, world: World, trajectory: np.ndarray, plan: list[
     ax.plot(*world.goal, "*", ms=16, mfc="gold", mec="black", label="goal", zorder=5)
     handles, _ = ax.get_legend_handles_labels()
     handles += [Patch(color=LAYER_COLOURS[k], label=label) for k, label in
-                (("stereo", "stereo obstacle"), ("far", "far stereo obstacle"), ("colour", "colour obstacle"),
-                 ("hazard", "hazard"),
+                (("stereo", "stereo obstacle"), ("far", "far or unconfirmed stereo obstacle"),
+                 ("colour", "colour obstacle"), ("hazard", "hazard"),
                  ("feedback", "feedback point"), ("ground", "seen ground"))]
     ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9)
     ax.set_xlim(b.xmin, b.xmax)

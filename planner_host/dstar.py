@@ -85,33 +85,22 @@ def _new_heap(cells: int, capacity: int | None = None):
 
 
 @njit(cache=True)
-def _less(heap, a, b):
-    k1, k2 = heap[0], heap[1]
-    return k1[a] < k1[b] or (k1[a] == k1[b] and k2[a] < k2[b])
-
-
-@njit(cache=True)
-def _swap(heap, a, b):
-    k1, k2, idx = heap[0], heap[1], heap[2]
-    k1[a], k1[b] = k1[b], k1[a]
-    k2[a], k2[b] = k2[b], k2[a]
-    idx[a], idx[b] = idx[b], idx[a]
-
-
-@njit(cache=True)
 def _sift_down(heap, i, size):
+    k1, k2, idx = heap[0], heap[1], heap[2]
+    a, b, u = k1[i], k2[i], idx[i]
     while True:
-        left = 2 * i + 1
-        if left >= size:
-            return
-        child = left
-        if left + 1 < size and _less(heap, left + 1, left):
-            child = left + 1
-        if _less(heap, child, i):
-            _swap(heap, child, i)
+        child = 2 * i + 1
+        if child >= size:
+            break
+        r = child + 1
+        if r < size and (k1[r] < k1[child] or (k1[r] == k1[child] and k2[r] < k2[child])):
+            child = r
+        if k1[child] < a or (k1[child] == a and k2[child] < b):
+            k1[i], k2[i], idx[i] = k1[child], k2[child], idx[child]
             i = child
         else:
-            return
+            break
+    k1[i], k2[i], idx[i] = a, b, u
 
 
 @njit(cache=True)
@@ -137,15 +126,15 @@ def _hpush(heap, a, b, u, g, rhs, sx, sy, km, w):
     if size[0] == len(k1):
         _compact(heap, g, rhs, sx, sy, km, w)
     i = size[0]
-    k1[i], k2[i], idx[i] = a, b, u
     size[0] = i + 1
     while i > 0:
         parent = (i - 1) // 2
-        if _less(heap, i, parent):
-            _swap(heap, i, parent)
+        if a < k1[parent] or (a == k1[parent] and b < k2[parent]):
+            k1[i], k2[i], idx[i] = k1[parent], k2[parent], idx[parent]
             i = parent
         else:
             break
+    k1[i], k2[i], idx[i] = a, b, u
 
 
 @njit(cache=True)
@@ -253,6 +242,106 @@ def _compute(cost, g, rhs, heap, goal, start, km, h, w, limit):
 
 
 @njit(cache=True)
+def _first_search_steps(cost, g, rhs, keys, cells, size, bound, goal, sx, sy, h, w):
+    """The loop of :func:`_first_search` on its own queue (``keys``, ``cells``, ``size``),
+    until it is done or the queue may not have room for one more expansion. Returns the
+    queue's size, the bound, the expansions and whether it is done. (Growing the queue in
+    here, reassigning its arrays inside the loop, made the whole loop twice as slow.)"""
+    expanded = 0
+    while size > 0:
+        if size + 8 > len(keys):
+            return size, bound, expanded, False
+        f = keys[0]
+        if f > bound:
+            break
+        u = cells[0]
+        size -= 1
+        if size > 0:  # pop: sift the last entry down from the root
+            lf, lu = keys[size], cells[size]
+            i = 0
+            while True:
+                child = 2 * i + 1
+                if child >= size:
+                    break
+                if child + 1 < size and keys[child + 1] < keys[child]:
+                    child += 1
+                if keys[child] < lf:
+                    keys[i], cells[i] = keys[child], cells[child]
+                    i = child
+                else:
+                    break
+            keys[i], cells[i] = lf, lu
+        if g[u] < INF:
+            continue  # expanded already (a consistent heuristic never reopens a cell): a stale entry
+        gu = rhs[u]
+        g[u] = gu
+        expanded += 1
+        ux = u % w
+        uy = u // w
+        if ux == sx and uy == sy:
+            bound = f + KEY_QUANTUM  # f-ties at the start's key are expanded too, as D* Lite would
+        for k in range(8):
+            c = _edge(cost, ux, uy, k, h, w)
+            if c < INF:
+                vx = ux + _DX[k]
+                vy = uy + _DY[k]
+                v = vy * w + vx
+                if v != goal and c + gu < rhs[v]:
+                    rhs[v] = c + gu
+                    fv = rhs[v] + _octile(vx, vy, sx, sy)
+                    i = size
+                    size += 1
+                    while i > 0:  # push: sift up from a hole at the end
+                        parent = (i - 1) // 2
+                        if fv < keys[parent]:
+                            keys[i], cells[i] = keys[parent], cells[parent]
+                            i = parent
+                        else:
+                            break
+                    keys[i], cells[i] = fv, v
+    return size, bound, expanded, True
+
+
+@njit(cache=True)
+def _first_search(cost, g, rhs, heap, goal, start, km, h, w):
+    """The first search from scratch, as a plain backward A* (one key, no stale-key tests).
+
+    It leaves exactly the state D* Lite's own first search would: every expanded cell
+    consistent (g = rhs, exact), every cell it reached but did not expand with its best
+    rhs so far and g = inf, in the D* Lite queue with its key — so repairs carry on from
+    it. It expands every cell whose f is at most the start's (D* Lite expands those with
+    a smaller key), so a repair right after has none of them left to do. On a fresh grid,
+    where every step is an expansion, this is about twice as fast as the general loop.
+    """
+    sx = start % w
+    sy = start // w
+    keys = np.empty(4096, np.float64)
+    cells = np.empty(4096, np.int64)
+    keys[0] = _octile(goal % w, goal // w, sx, sy)
+    cells[0] = goal
+    size, bound, expanded, done = 1, INF, 0, False
+    while not done:
+        size, bound, steps, done = _first_search_steps(cost, g, rhs, keys, cells, size, bound, goal, sx, sy, h, w)
+        expanded += steps
+        if not done:
+            grown_keys = np.empty(2 * len(keys), np.float64)
+            grown_cells = np.empty(2 * len(cells), np.int64)
+            grown_keys[:size] = keys[:size]
+            grown_cells[:size] = cells[:size]
+            keys, cells = grown_keys, grown_cells
+    # what is left to expand goes to the D* Lite queue, once each, with its D* Lite key
+    heap[3][0] = 0
+    queued = np.zeros(len(g), np.bool_)
+    for j in range(size):
+        u = cells[j]
+        if g[u] != rhs[u] and not queued[u]:
+            queued[u] = True
+            a, b = _key(g, rhs, u, sx, sy, km, w)
+            _hpush(heap, a, b, u, g, rhs, sx, sy, km, w)
+    return expanded
+
+
+@njit(cache=True)
 def _extract(cost, g, rhs, start, goal, h, w, max_len):
     path = np.empty(max_len, dtype=np.int64)
     n = 0
@@ -302,6 +391,7 @@ class DStarLite:
         k1, k2 = _key(self.g, self.rhs, self.goal, sx, sy, 0.0, self.w)
         _hpush(self.heap, k1, k2, self.goal, self.g, self.rhs, sx, sy, 0.0, self.w)
         self.expanded = 0
+        self.searched = False  # no search yet: the first one is a plain A* (_first_search)
 
     def _index(self, cell: tuple[int, int]) -> int:
         x, y = cell
@@ -310,9 +400,15 @@ class DStarLite:
         return y * self.w + x
 
     def plan(self, limit: int = 1 << 62) -> np.ndarray:
-        """Repair the search and return the path as an N×2 array of (x, y) cells; empty if none."""
-        self.expanded = _compute(self.cost, self.g, self.rhs, self.heap, self.goal, self.start, self.km, self.h,
-                                 self.w, limit)
+        """Repair the search and return the path as an N×2 array of (x, y) cells; empty if none.
+        ``limit`` bounds a repair's expansions (the first search is not bounded)."""
+        if not self.searched:
+            self.searched = True
+            self.expanded = _first_search(self.cost, self.g, self.rhs, self.heap, self.goal, self.start, self.km,
+                                          self.h, self.w)
+        else:
+            self.expanded = _compute(self.cost, self.g, self.rhs, self.heap, self.goal, self.start, self.km,
+                                     self.h, self.w, limit)
         if self.g[self.start] == INF and self.rhs[self.start] == INF:
             return np.zeros((0, 2), dtype=np.int64)
         longest = 4 * (self.h + self.w) + self.h * self.w // 8 + 16

@@ -36,13 +36,17 @@ class MapperParams:
     colour_min_confidence: float = 0.3
     hazard_radius: float = 0.2
     terrain_min_confidence: float = 0.2
-    # A stereo cell is an obstacle while its obstacle looks outnumber its ground looks, each
-    # count saturating at this many (0: the paper's newest look wins). Newest-wins let a
-    # single stray look at a log's end -- a depth-edge pixel, the pose's drift between looks --
-    # grow the log by a cell, and a 0.80 m opening watched for a minute closed on the map
-    # (docs/results.md). Three looks is under half a second of both eyes: a real obstacle
-    # still marks its cells at once, and a cell seen as ground often flips after a few.
+    # Stereo cells weigh their looks: the difference of obstacle and ground looks, saturating
+    # at ``evidence_limit`` (0: the paper's newest look wins). A cell is an obstacle from
+    # ``evidence_confirm`` more obstacle than ground looks, and stays one until its ground
+    # looks outnumber them; with fewer it is an unconfirmed obstacle (T_FAR: the controllers
+    # keep clear of it, to the planner it is dear, not forbidden). Newest-wins let one stray
+    # look -- a depth-edge pixel, the pose's drift between looks -- grow a log by a cell or
+    # drop an obstacle cell into a 1.2 m corridor, and the cul-de-sac's 0.80 m opening and
+    # the corridor behind it closed on the map (docs/results.md). Two looks is an eighth to
+    # a quarter of a second of the two eyes.
     evidence_limit: int = 3
+    evidence_confirm: int = 2
 
 
 class Mapper:
@@ -96,10 +100,17 @@ class Mapper:
         evidence = self.evidence.ravel()
         total = np.clip(evidence[cells].astype(np.int16) + votes, -limit, limit)
         evidence[cells] = total
-        # a tie (as many obstacle as ground looks) goes to the newest look, as in the paper
         newest = np.zeros(len(cells), np.uint8)
         newest[which.ravel()] = looks  # the last write of a repeated cell wins
-        kind = np.where(total > 0, T_OBSTACLE, np.where(total < 0, T_GROUND, newest))
+        before = self.terrain.ravel()[cells]
+        # A tie changes nothing: a cell flips only when the other kind outnumbers it (a cell
+        # with no near kind yet takes the newest look). A cell short of confirmation is an
+        # unconfirmed obstacle, which the controllers keep clear of and the planner only
+        # finds dear -- like a far one.
+        near_kind = (before == T_GROUND) | (before == T_OBSTACLE)
+        tie = np.where(near_kind, before, np.where(newest == T_OBSTACLE, T_FAR, T_GROUND))
+        kind = np.select([total >= self.params.evidence_confirm, (total > 0) & (before == T_OBSTACLE), total > 0,
+                          total < 0], [T_OBSTACLE, T_OBSTACLE, T_FAR, T_GROUND], tie).astype(np.uint8)
         self.terrain.ravel()[cells] = kind
 
     def add_colour(self, x, y, cost, confidence) -> tuple[np.ndarray, np.ndarray]:

@@ -26,9 +26,12 @@ def _kind(mapper: Mapper, x: float = 1.0, y: float = 1.0) -> int:
     return int(mapper.terrain[iy, ix])
 
 
-def test_one_obstacle_look_marks_an_unseen_cell_lethal():
+def test_one_obstacle_look_is_an_unconfirmed_obstacle_and_a_second_makes_it_lethal():
     mapper = _mapper()
     ix, iy = _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_FAR, "unconfirmed: the controllers keep clear, the planner finds it dear"
+    assert 0 < mapper.cost[iy[0], ix[0]] < LETHAL
+    _look(mapper, OBSTACLE)
     assert _kind(mapper) == T_OBSTACLE
     assert mapper.cost[iy[0], ix[0]] == LETHAL
 
@@ -42,16 +45,42 @@ def test_a_stray_obstacle_look_does_not_close_a_cell_seen_as_ground_and_a_persis
     _look(mapper, OBSTACLE)
     assert _kind(mapper) == T_GROUND, "two against three"
     _look(mapper, OBSTACLE)
-    assert _kind(mapper) == T_OBSTACLE, "three against three: the tie goes to the newest look, as in the paper"
+    assert _kind(mapper) == T_GROUND, "three against three: a tie changes nothing"
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_FAR, "four against three: outnumbered, but not yet confirmed"
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_OBSTACLE
+
+
+def test_one_ground_look_then_one_obstacle_look_stays_ground_and_the_other_way_round_stays_obstacle():
+    mapper = _mapper()
+    _look(mapper, GROUND)
+    _look(mapper, OBSTACLE)
+    assert _kind(mapper) == T_GROUND, "a stray look at a cell seen once as ground does not close it"
+    for _ in range(2):
+        _look(mapper, OBSTACLE, x=2.0)
+    _look(mapper, GROUND, x=2.0)
+    assert _kind(mapper, x=2.0) == T_OBSTACLE, "a confirmed obstacle stays one until outnumbered"
+    _look(mapper, GROUND, x=2.0)
+    assert _kind(mapper, x=2.0) == T_OBSTACLE, "a tie changes nothing"
+    _look(mapper, GROUND, x=2.0)
+    assert _kind(mapper, x=2.0) == T_GROUND
+
+
+def test_a_tie_within_the_first_patch_still_marks_the_cell_seen():
+    mapper = _mapper()
+    mapper.add_terrain(np.array([1.0, 1.0]), np.array([1.0, 1.0]), np.array([GROUND, OBSTACLE]),
+                       np.full(2, 0.4), np.ones(2))
+    assert _kind(mapper) == T_FAR, "no kind before: the newest look, an unconfirmed obstacle"
 
 
 def test_evidence_saturates_so_an_old_obstacle_can_still_be_cleared():
     mapper = _mapper()
     for _ in range(20):
         _look(mapper, OBSTACLE)
-    for _ in range(3):
+    for _ in range(4):
         _look(mapper, GROUND)
-    assert _kind(mapper) == T_GROUND, "the tie after three ground looks goes to the newest, ground"
+    assert _kind(mapper) == T_GROUND, "four ground looks outnumber the three (saturated) obstacle looks"
     assert mapper.cost[mapper.grid.index(1.0, 1.0)[::-1]] < LETHAL
 
 
@@ -68,11 +97,13 @@ def test_limit_zero_is_the_papers_newest_wins():
         _look(mapper, GROUND)
     _look(mapper, OBSTACLE)
     assert _kind(mapper) == T_OBSTACLE
+    _look(mapper, GROUND)
+    assert _kind(mapper) == T_GROUND
 
 
 def test_a_far_look_does_not_overrule_a_near_obstacle_but_marks_ground_far():
     mapper = _mapper()
-    _look(mapper, OBSTACLE)
+    _look(mapper, OBSTACLE, pixels=2)
     _look(mapper, FAR)
     assert _kind(mapper) == T_OBSTACLE
     _look(mapper, GROUND, x=2.0)
@@ -96,4 +127,4 @@ def test_the_evidence_survives_save_and_load_and_an_old_map_gets_one_look_per_ce
     old = _mapper()
     assert old.load(tmp_path / "old.npz")
     _look(old, OBSTACLE)
-    assert _kind(old) == T_OBSTACLE, "a map without evidence: its ground cell was one look, the tie goes newest"
+    assert _kind(old) == T_GROUND, "a map without evidence: its ground cell was one look, a tie changes nothing"

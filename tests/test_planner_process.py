@@ -75,7 +75,8 @@ def test_map_restores_after_a_restart_and_is_served_on_request(router, client, t
     from planner_host.mapper import Mapper
 
     mapper = Mapper(GridSpec.centred(60.0))
-    mapper.add_terrain([3.0, 3.1], [0.0, 0.0], [1, 1], [0.5, 0.5], [1.0, 1.0])
+    for _ in range(2):  # two looks: a confirmed obstacle
+        mapper.add_terrain([3.0, 3.1], [0.0, 0.0], [1, 1], [0.5, 0.5], [1.0, 1.0])
     path = tmp_path / "map.npz"
     mapper.save(path)
     child = host_process("planner_host", "--map-file", str(path), "--map-size", "60")

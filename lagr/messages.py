@@ -12,6 +12,7 @@ Decoding never raises anything but :class:`DecodeError`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from functools import cache
 from importlib import resources
 from typing import Any
@@ -174,30 +175,44 @@ _NUMPY_DTYPES = {
 }
 
 
-def _default_field(desc: tuple) -> Any:
+def _default_maker(desc: tuple) -> Callable[[], Any]:
+    """A function that makes a field's zero value afresh (arrays and messages are mutable)."""
     kind, detail = desc
     if kind == Nodetype.NAME:
-        return default(detail)
+        return lambda: default(detail)
     if kind == Nodetype.BASE:
-        return _BASE_DEFAULTS.get(detail[0], 0)
+        value = _BASE_DEFAULTS.get(detail[0], 0)  # immutable: shared
+        return lambda: value
     inner, length = detail
     if inner[0] == Nodetype.BASE and inner[1][0] != "string":
-        return np.zeros(length if kind == Nodetype.ARRAY else 0, dtype=_NUMPY_DTYPES[inner[1][0]])
+        dtype, n = _NUMPY_DTYPES[inner[1][0]], length if kind == Nodetype.ARRAY else 0
+        return lambda: np.zeros(n, dtype=dtype)
     if kind == Nodetype.ARRAY:
-        return [_default_field(inner) for _ in range(length)]
-    return []
+        make = _default_maker(inner)
+        return lambda: [make() for _ in range(length)]
+    return list
+
+
+@cache
+def _field_makers(typename: str) -> tuple[tuple[tuple[str, Callable[[], Any]], ...], frozenset[str]]:
+    _, fielddefs = typestore().fielddefs[typename]
+    makers = tuple((name, _default_maker(desc)) for name, desc in fielddefs)
+    return makers, frozenset(name for name, _ in makers)
 
 
 def default(typename: str, **fields: Any) -> Any:
-    """A message of ``typename`` with zero values, overridden by ``fields``."""
+    """A message of ``typename`` with zero values, overridden by ``fields``.
+
+    Hosts build hundreds a second (the low-level host's CAN frames, odometry and
+    IMU): the field makers are worked out once per type, and a field given is not
+    made at all.
+    """
     cls = msg_class(typename)
-    _, fielddefs = typestore().fielddefs[typename]
-    values = {name: _default_field(desc) for name, desc in fielddefs}
-    unknown = set(fields) - set(values)
+    makers, names = _field_makers(typename)
+    unknown = fields.keys() - names
     if unknown:
         raise TypeError(f"{typename} has no field(s) {sorted(unknown)}")
-    values.update(fields)
-    return cls(**values)
+    return cls(**{name: fields[name] if name in fields else make() for name, make in makers})
 
 
 def time_msg(t: float) -> Any:

@@ -20,7 +20,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import can
-import numpy as np
 
 from lagr import can_db, geo, robot
 from lowlevel.commands import CommandRejected, CommandShaper
@@ -137,7 +136,7 @@ class LowLevelCore:
         if max(abs(dl), abs(dr)) > 1.0:
             self.errors["encoder_jump"] += 1
             if unseen:  # the counts restarted too (a power cycle): nothing tells how the robot moved
-                self.pose.P[:3, :3] += np.diag([UNSEEN_MOVE_M ** 2, UNSEEN_MOVE_M ** 2, UNSEEN_TURN_RAD ** 2])
+                self.pose.widen(UNSEEN_MOVE_M, UNSEEN_TURN_RAD)
             return
         if unseen:
             self.pose.dead_reckon_unseen((dl + dr) / 2.0, (dr - dl) / robot.WHEEL_SEPARATION_M)

@@ -101,11 +101,15 @@ class PoseFilter:
         if not np.allclose(P, P.T, atol=1e-9) or (np.diag(P) < 0).any():
             raise ValueError("filter snapshot's covariance is not a covariance")
         self.x, self.P = x.copy(), P.copy()
+        self.widen(moved_m, turned_rad)
+        self.initialised = True
+        self.heading_known = bool(snapshot.get("heading_known", True))
+
+    def widen(self, moved_m: float, turned_rad: float) -> None:
+        """The robot may have moved and turned this much unseen: widen the pose's uncertainty."""
         self.P[0, 0] += moved_m ** 2
         self.P[1, 1] += moved_m ** 2
         self.P[2, 2] += turned_rad ** 2
-        self.initialised = True
-        self.heading_known = bool(snapshot.get("heading_known", True))
 
     @property
     def pose(self) -> tuple[float, float, float]:

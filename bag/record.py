@@ -6,7 +6,10 @@ thread encodes nothing (the payloads already are CDR) and appends to the
 file, closing the chunk in progress at least once a second so a killed
 recorder loses at most the last second. Ctrl-C (SIGINT/SIGTERM) writes the
 summary and index. ``log_time`` is the host clock: wall time, or sim time
-with ``--clock sim``.
+with ``--clock sim`` -- where a clock sample itself is logged at the time it
+carries: the recorder's clock follows the clock on another subscription, whose
+callbacks may run ahead of this one's, and under load the clock channel was
+logged up to 0.2 s late, in bursts.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from lagr import messages
 from lagr.host import Host, HostError
 
 FLUSH_PERIOD_S = 1.0
+CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 
 
 class Recorder(Host):
@@ -72,8 +76,20 @@ class Recorder(Host):
         key = str(sample.key_expr)
         if self.filter.exclude and not self.filter(key):
             return
-        self.queue.put((key, str(sample.encoding), sample.payload.to_bytes(), self.now_ns()))
+        payload = sample.payload.to_bytes()
+        self.queue.put((key, str(sample.encoding), payload, self._log_time_ns(key, payload)))
         self.received += 1
+
+    def _log_time_ns(self, key: str, payload: bytes) -> int:
+        now = self.now_ns()
+        if self.args.clock == "sim" and key == self.keys.clock():
+            try:
+                carried = int(round(messages.seconds(messages.decode(payload, CLOCK_TYPE).clock) * 1e9))
+            except messages.DecodeError:
+                return now  # garbage on the clock key is logged like anything else
+            if 0 <= carried and abs(carried - now) < 10 * 10**9:  # and an absurd clock is not believed
+                return carried
+        return now
 
     def now_ns(self) -> int:
         return int(round(self.clock.now() * 1e9)) if self.args.clock == "sim" else time.time_ns()

@@ -29,10 +29,6 @@ def test_cul_de_sac_with_feedback_reaches_the_goal(tmp_path):
 
 @pytest.mark.scenario
 @pytest.mark.timeout(960)
-@pytest.mark.xfail(reason="issue 9, open: loitering at the opening, the stereo map grows the log ends by a cell "
-                          "or two and closes the gap to the planner's circle, so without feedback the robot "
-                          "sometimes leaves by the open side (2 of 3 runs; docs/results.md; run with --runxfail)",
-                   strict=False, run=False)
 def test_cul_de_sac_planner_reactive_without_feedback_does_not(tmp_path):
     s = mission(tmp_path, "planner-reactive", "--timeout", "240", "--stuck-after", "60")
     assert s["outcome"] in ("stuck", "timeout"), s

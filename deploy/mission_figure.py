@@ -35,8 +35,8 @@ LAYER_COLOURS = {
 
 
 def map_image(layers: dict[str, np.ndarray]) -> np.ndarray:
-    """RGB image (rows = y up) of the planner's layers."""
-    terrain = layers["terrain"]
+    """RGB image (rows = y up) of the planner's layers: its settled stereo cells, where the map has them."""
+    terrain = layers.get("settled", layers["terrain"])
     rgb = np.empty(terrain.shape + (3,), float)
     rgb[...] = LAYER_COLOURS["unknown"]
     rgb[terrain == T_GROUND] = LAYER_COLOURS["ground"]
@@ -55,6 +55,8 @@ def load_layers(map_file: Path) -> tuple[dict[str, np.ndarray], tuple[float, flo
         data = np.load(map_file)
         grid = tuple(float(v) for v in data["grid"])
         layers = {name: data[name] for name in ("terrain", "colour", "hazard", "feedback")}
+        if "settled" in data:
+            layers["settled"] = data["settled"]
     except (OSError, ValueError, KeyError):
         return None
     return layers, grid  # type: ignore[return-value]

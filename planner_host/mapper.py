@@ -1,9 +1,11 @@
 """The mapper: global 0.1 m grids built only from what the robot senses.
 
-Layers (paper §III-B): stereo terrain, where each cell weighs its obstacle
-looks against its ground looks (see ``MapperParams.evidence_limit`` for why
-this differs from the paper's newest-wins cells), and colour traversability,
-where the newest information overwrites the old; a hazard layer of bumper hits,
+Layers (paper §III-B): stereo terrain and colour traversability, where the
+newest information overwrites the old -- what the safety-minded controllers
+keep clear of --, and for the planner a settled stereo layer, where each cell
+weighs its obstacle looks against its ground looks (``MapperParams.
+evidence_limit`` says why this differs from the paper's newest-wins cells); a
+hazard layer of bumper hits,
 motor-current spikes and wheel slip, kept; and the feedback layer of points
 the controllers put in (§IV), kept. They combine into one planning cost per
 cell (0 free … 253, 254 lethal, 255 unknown), and the cells whose cost
@@ -23,7 +25,7 @@ from planner_host.gridmap import GridSpec
 
 UNKNOWN, LETHAL = 255, 254
 T_UNKNOWN, T_GROUND, T_OBSTACLE, T_FAR = 0, 1, 2, 3
-LAYERS = ("terrain", "height", "evidence", "colour", "hazard", "feedback", "cost")
+LAYERS = ("terrain", "height", "evidence", "settled", "colour", "hazard", "feedback", "cost")
 FAR_COST = 120  # a far, imprecise obstacle: dear to plan through, not forbidden
 
 
@@ -36,15 +38,16 @@ class MapperParams:
     colour_min_confidence: float = 0.3
     hazard_radius: float = 0.2
     terrain_min_confidence: float = 0.2
-    # Stereo cells weigh their looks: the difference of obstacle and ground looks, saturating
-    # at ``evidence_limit`` (0: the paper's newest look wins). A cell is an obstacle from
-    # ``evidence_confirm`` more obstacle than ground looks, and stays one until its ground
-    # looks outnumber them; with fewer it is an unconfirmed obstacle (T_FAR: the controllers
-    # keep clear of it, to the planner it is dear, not forbidden). Newest-wins let one stray
-    # look -- a depth-edge pixel, the pose's drift between looks -- grow a log by a cell or
-    # drop an obstacle cell into a 1.2 m corridor, and the cul-de-sac's 0.80 m opening and
-    # the corridor behind it closed on the map (docs/results.md). Two looks is an eighth to
-    # a quarter of a second of the two eyes.
+    # The planner's stereo cells (``settled``) weigh their looks: the difference of obstacle
+    # and ground looks, saturating at ``evidence_limit`` (0: the paper's newest look wins).
+    # A cell is an obstacle from ``evidence_confirm`` more obstacle than ground looks and
+    # stays one until its ground looks outnumber them; with fewer it is an unconfirmed
+    # obstacle, dear to plan through, not forbidden (like a far one). Newest-wins let one
+    # stray look -- a depth-edge pixel, the pose's drift between looks -- grow a log by a
+    # cell or drop an obstacle cell into a 1.2 m corridor, and the cul-de-sac's 0.80 m
+    # opening and the corridor behind it closed to the optimistic planner (docs/results.md).
+    # The controllers keep the newest look (``terrain``): weighed, a log end seen as ground
+    # from afar took five looks to become an obstacle, and the robot hit it.
     evidence_limit: int = 3
     evidence_confirm: int = 2
 
@@ -54,9 +57,10 @@ class Mapper:
         self.grid = grid
         self.params = params or MapperParams()
         n = grid.cells
-        self.terrain = np.zeros((n, n), np.uint8)  # T_* kinds
+        self.terrain = np.zeros((n, n), np.uint8)  # T_* kinds, the newest look: the controllers' stereo cells
         self.height = np.zeros((n, n), np.float32)
         self.evidence = np.zeros((n, n), np.int8)  # obstacle looks minus ground looks, saturated
+        self.settled = np.zeros((n, n), np.uint8)  # T_* kinds by the evidence: the planner's stereo cells
         self.colour = np.full((n, n), 255, np.uint8)  # 0..254 = cost 0..1, 255 unknown
         self.hazard = np.zeros((n, n), bool)
         self.feedback = np.zeros((n, n), bool)
@@ -83,15 +87,18 @@ class Mapper:
             self._weigh(ix[near], iy[near], new[near])
             # A far look does not overrule what a near look found (an obstacle placed to a cell).
             far = ~near & (self.terrain[iy, ix] != T_OBSTACLE)
+            self.terrain[iy[near], ix[near]] = new[near]
             self.terrain[iy[far], ix[far]] = T_FAR
+            far_settled = ~near & (self.settled[iy, ix] != T_OBSTACLE)
+            self.settled[iy[far_settled], ix[far_settled]] = T_FAR
             self.height[iy[near | far], ix[near | far]] = height[near | far]
             return self._recompute(ix, iy)
 
     def _weigh(self, ix: np.ndarray, iy: np.ndarray, looks: np.ndarray) -> None:
-        """Count near looks (ground or obstacle) into the evidence and set those cells' kind."""
+        """Count near looks (ground or obstacle) into the evidence and settle those cells' kind."""
         limit = self.params.evidence_limit
         if limit <= 0:  # newest wins
-            self.terrain[iy, ix] = looks
+            self.settled[iy, ix] = looks
             return
         flat = iy.astype(np.int64) * self.grid.cells + ix
         cells, which = np.unique(flat, return_inverse=True)
@@ -102,16 +109,15 @@ class Mapper:
         evidence[cells] = total
         newest = np.zeros(len(cells), np.uint8)
         newest[which.ravel()] = looks  # the last write of a repeated cell wins
-        before = self.terrain.ravel()[cells]
+        before = self.settled.ravel()[cells]
         # A tie changes nothing: a cell flips only when the other kind outnumbers it (a cell
         # with no near kind yet takes the newest look). A cell short of confirmation is an
-        # unconfirmed obstacle, which the controllers keep clear of and the planner only
-        # finds dear -- like a far one.
+        # unconfirmed obstacle, which the planner only finds dear -- like a far one.
         near_kind = (before == T_GROUND) | (before == T_OBSTACLE)
         tie = np.where(near_kind, before, np.where(newest == T_OBSTACLE, T_FAR, T_GROUND))
         kind = np.select([total >= self.params.evidence_confirm, (total > 0) & (before == T_OBSTACLE), total > 0,
                           total < 0], [T_OBSTACLE, T_OBSTACLE, T_FAR, T_GROUND], tie).astype(np.uint8)
-        self.terrain.ravel()[cells] = kind
+        self.settled.ravel()[cells] = kind
 
     def add_colour(self, x, y, cost, confidence) -> tuple[np.ndarray, np.ndarray]:
         ix, iy, keep = self._cells(x, y)
@@ -147,7 +153,7 @@ class Mapper:
         self.integrated += 1
         if len(ix) == 0:
             return ix, iy
-        terrain = self.terrain[iy, ix]
+        terrain = self.settled[iy, ix]
         colour = self.colour[iy, ix]
         lethal = (terrain == T_OBSTACLE) | self.hazard[iy, ix] | self.feedback[iy, ix]
         known = (terrain != T_UNKNOWN) | (colour != 255)
@@ -204,6 +210,8 @@ class Mapper:
             for name in LAYERS:
                 if name in data:
                     getattr(self, name)[...] = data[name]
-            if "evidence" not in data:  # a map saved before the evidence layer: one look each
-                self.evidence[...] = np.select([self.terrain == T_OBSTACLE, self.terrain == T_GROUND], [1, -1], 0)
+            if "settled" not in data:  # a map saved before the evidence layer: one confirmed look each
+                self.settled[...] = self.terrain
+                self.evidence[...] = np.select([self.terrain == T_OBSTACLE, self.terrain == T_GROUND],
+                                               [self.params.evidence_confirm, -1], 0)
         return True

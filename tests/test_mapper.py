@@ -1,6 +1,6 @@
-"""The mapper's stereo cells weigh obstacle looks against ground looks: a stray
+"""The planner's stereo cells weigh obstacle looks against ground looks: a stray
 look does not move a settled cell, a persistent one does, and the weighing
-survives a save and a restart."""
+survives a save and a restart. The controllers' cells keep the newest look."""
 
 from __future__ import annotations
 
@@ -22,8 +22,9 @@ def _look(mapper: Mapper, kind: int, x: float = 1.0, y: float = 1.0, pixels: int
 
 
 def _kind(mapper: Mapper, x: float = 1.0, y: float = 1.0) -> int:
+    """The planner's (settled) kind of a cell."""
     ix, iy = mapper.grid.index(x, y)
-    return int(mapper.terrain[iy, ix])
+    return int(mapper.settled[iy, ix])
 
 
 def test_one_obstacle_look_is_an_unconfirmed_obstacle_and_a_second_makes_it_lethal():
@@ -122,9 +123,21 @@ def test_the_evidence_survives_save_and_load_and_an_old_map_gets_one_look_per_ce
     assert _kind(restored) == T_GROUND, "the restored cell still has its three ground looks"
 
     data = dict(np.load(tmp_path / "map.npz"))
-    del data["evidence"]
+    del data["evidence"], data["settled"]  # as saved before the planner had its own stereo layer
     np.savez_compressed(tmp_path / "old.npz", **data)
     old = _mapper()
     assert old.load(tmp_path / "old.npz")
     _look(old, OBSTACLE)
     assert _kind(old) == T_GROUND, "a map without evidence: its ground cell was one look, a tie changes nothing"
+
+
+def test_the_controllers_cells_take_the_newest_look_at_once():
+    """Safety does not wait for evidence: a log end seen as ground from afar is an
+    obstacle to the controllers on the first look that sees it standing up."""
+    mapper = _mapper()
+    for _ in range(5):
+        _look(mapper, GROUND)
+    _look(mapper, OBSTACLE)
+    ix, iy = mapper.grid.index(1.0, 1.0)
+    assert mapper.terrain[iy, ix] == T_OBSTACLE
+    assert _kind(mapper) == T_GROUND, "while the planner still weighs it"

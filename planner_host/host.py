@@ -38,7 +38,7 @@ from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers
 from planner_host.controllers import ACTIONS, Context
 from planner_host.dstar import warm_up
 from planner_host.gridmap import GridSpec
-from planner_host.mapper import LETHAL, T_FAR, T_OBSTACLE, Mapper
+from planner_host.mapper import LETHAL, T_FAR, T_OBSTACLE, Mapper, MapperParams
 from planner_host.planner import OPTIMISTIC, PESSIMISTIC, GridPlanner
 
 PLANNING_MODES = ("planner-only", "planner-reactive", "feedback", "pessimistic")
@@ -55,6 +55,19 @@ def point(text: str) -> tuple[float, float]:
     if not (math.isfinite(x) and math.isfinite(y)):
         raise argparse.ArgumentTypeError(f"expected finite X,Y, got {text!r}")
     return x, y
+
+
+def evidence_limit(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 100:
+        raise argparse.ArgumentTypeError(f"--map-evidence must be a whole number of looks from 0 to 100, got {text!r}")
+    if 0 < value < MapperParams.evidence_confirm:
+        raise argparse.ArgumentTypeError(f"--map-evidence {value} is below the {MapperParams.evidence_confirm} looks "
+                                         "that confirm an obstacle; use 0 for newest-wins")
+    return value
 
 
 def area(text: str) -> tuple[float, float, float, float]:
@@ -80,6 +93,9 @@ class PlannerHost(Host):
                             help="where the map is saved and restored (default ~/.cache/lagr/<ns>/map.npz)")
         parser.add_argument("--area", type=area, metavar="XMIN,YMIN,XMAX,YMAX",
                             help="operating area in map: no plan leaves it (default: the whole map)")
+        parser.add_argument("--map-evidence", type=evidence_limit, default=MapperParams.evidence_limit, metavar="N",
+                            help="the planner's stereo cells weigh up to N looks (default %(default)s); 0 is the "
+                                 "paper's rule, the newest look wins (see docs/planner.md)")
         parser.add_argument("--fresh-map", action="store_true", help="do not restore a saved map")
         parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
         parser.add_argument("--rate", type=float, default=10.0, help="arbiter rate, Hz (default 10)")
@@ -97,7 +113,7 @@ class PlannerHost(Host):
         warm_up()  # before "started": in lock-step the simulator waits for us, free-running it would not
         self.log.info("planner kernels ready in %.1f s", time.monotonic() - t0)
         self.grid = GridSpec.centred(args.map_size)
-        self.mapper = Mapper(self.grid)
+        self.mapper = Mapper(self.grid, MapperParams(evidence_limit=args.map_evidence))
         self.map_file = Path(args.map_file) if args.map_file else \
             Path(os.path.expanduser(f"~/.cache/lagr/{self.keys.ns.replace('/', '_')}/map.npz"))
         if not args.fresh_map and self.map_file.exists():

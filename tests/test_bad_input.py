@@ -39,6 +39,7 @@ CASES = [
     ("planner-map-size", PY + ["planner_host", "--map-size", "5"], "--map-size", True),
     ("planner-goal", PY + ["planner_host", "--goal", "east"], "--goal", False),
     ("planner-area", PY + ["planner_host", "--area=5,0,-5,10"], "min < max", False),
+    ("planner-map-evidence", PY + ["planner_host", "--map-evidence", "lots"], "--map-evidence", False),
     ("planner-controllers", PY + ["planner_host", "--controllers", "{controllers.yaml}"], "margin_m", True),
     ("eye-pair", PY + ["eye", "--pair", "middle"], "invalid choice", False),
     ("eye-video-without-camera", PY + ["eye", "--pair", "left", "--source", "video"], "--video-left", True),

@@ -18,6 +18,7 @@ import zenoh
 
 from bench.figures import Figure, percentile
 from bench.sim import CLK_TCK, _cpu_ticks
+from bench.zenoh_floor import subscriber_cpu
 from deploy.processes import Child, python_module, router_process
 from lagr import can_db, messages
 from lagr.can_zenoh import ZenohBus
@@ -119,9 +120,13 @@ def _cpu_share(wall_s: float) -> float:
 def run(quick: bool = False) -> list[Figure]:
     latencies = _latency(60 if quick else 300)
     share = _cpu_share(3.0 if quick else 10.0)
+    # the floor: a Python process that only receives what the host hears (bench.zenoh_floor)
+    floor = subscriber_cpu(600.0, 3.0 if quick else 10.0)
     return [
         Figure("lowlevel.cmd_to_can_p50_ms", percentile(latencies, 0.5), "ms",
                note=f"Zenoh command -> DRIVE_CMD sent, n={len(latencies)}"),
         Figure("lowlevel.cmd_to_can_p99_ms", percentile(latencies, 0.99), "ms", "<= 2"),
-        Figure("lowlevel.cpu_share", share, "cores", "<= 0.05", note="against the simulator at real time"),
+        Figure("lowlevel.cpu_share", share, "cores", "<= 0.05", peer="bare subscriber", peer_value=floor,
+               note="against the simulator at real time; peer: a Python process that only receives 600 "
+                    "Zenoh samples/s, what the host hears (500 CAN frames, 100 clock ticks, ...)"),
     ]

@@ -1,0 +1,70 @@
+"""The floor under ``lowlevel.cpu_share``: the CPU of a Python process whose Zenoh
+subscriber receives N samples a second and does nothing with them but copy the
+payload. The low-level host hears about 600 a second on the simulator (500 CAN
+frames, one sample each as the wire contract has it, 100 clock ticks, commands and
+its own frames echoed).
+
+    python3 -m bench.zenoh_floor 600
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+from deploy.processes import router_process
+from lagr.session import open_client
+
+SUB = r'''
+import sys, time
+from lagr.session import open_client
+s = open_client(sys.argv[1]); n = [0]
+def cb(sample):
+    sample.payload.to_bytes(); n[0] += 1
+sub = s.declare_subscriber("bench/x", cb)
+print("ready", flush=True); time.sleep(30)
+'''
+
+
+def subscriber_cpu(rate: float, seconds: float = 10.0) -> float:
+    with router_process() as ep:
+        return _measure(ep, rate, seconds)
+
+
+def _measure(ep: str, rate: float, seconds: float) -> float:
+    p = subprocess.Popen([sys.executable, "-c", SUB, ep], stdout=subprocess.PIPE, text=True)
+    session = open_client(ep)
+    try:
+        p.stdout.readline()
+        pub = session.declare_publisher("bench/x")
+        payload = bytes(40)  # a CanFrame's CDR is about this size
+
+        def ticks() -> int:
+            with open(f"/proc/{p.pid}/stat") as f:
+                fields = f.read().split(")")[1].split()
+            return int(fields[11]) + int(fields[12])
+
+        period, nxt = 1.0 / rate, time.monotonic()
+
+        def send_for(duration: float) -> None:
+            nonlocal nxt
+            end = time.monotonic() + duration
+            while time.monotonic() < end:
+                pub.put(payload)
+                nxt += period
+                time.sleep(max(0.0, nxt - time.monotonic()))
+
+        send_for(2.0)  # settle
+        a, t0 = ticks(), time.monotonic()
+        send_for(seconds)
+        return (ticks() - a) / os.sysconf("SC_CLK_TCK") / (time.monotonic() - t0)
+    finally:
+        p.kill()
+        session.close()
+
+
+if __name__ == "__main__":
+    for rate in [float(v) for v in sys.argv[1:]] or [600.0]:
+        print(f"{rate:.0f} samples/s: subscriber CPU {subscriber_cpu(rate):.3f} cores")

@@ -286,7 +286,10 @@ def _first_search_steps(cost, g, rhs, keys, cells, size, bound, goal, sx, sy, h,
                 vx = ux + _DX[k]
                 vy = uy + _DY[k]
                 v = vy * w + vx
-                if v != goal and c + gu < rhs[v]:
+                # An expanded cell is closed, as in any A*: a way to it found later can only be
+                # shorter by rounding (the heuristic is consistent), and taking that would leave
+                # thousands of cells inconsistent by an ulp for the first repair to redo.
+                if v != goal and g[v] == INF and c + gu < rhs[v]:
                     rhs[v] = c + gu
                     fv = rhs[v] + _octile(vx, vy, sx, sy)
                     i = size
@@ -329,13 +332,11 @@ def _first_search(cost, g, rhs, heap, goal, start, km, h, w):
             grown_keys[:size] = keys[:size]
             grown_cells[:size] = cells[:size]
             keys, cells = grown_keys, grown_cells
-    # what is left to expand goes to the D* Lite queue, once each, with its D* Lite key
+    # Every inconsistent cell -- the frontier -- goes to the D* Lite queue, once, with its
+    # D* Lite key. A scan of the grid, a millisecond a million cells, next to the search's tens.
     heap[3][0] = 0
-    queued = np.zeros(len(g), np.bool_)
-    for j in range(size):
-        u = cells[j]
-        if g[u] != rhs[u] and not queued[u]:
-            queued[u] = True
+    for u in range(len(g)):
+        if g[u] != rhs[u]:
             a, b = _key(g, rhs, u, sx, sy, km, w)
             _hpush(heap, a, b, u, g, rhs, sx, sy, km, w)
     return expanded

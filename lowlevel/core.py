@@ -210,9 +210,15 @@ class LowLevelCore:
             log.info("map datum from the first GPS fix: %.7f, %.7f", lat, lon)
         gx, gy = geo.latlon_to_enu(lat, lon, *self.datum)
         now = self.now()
-        self.pose.observe_gps(gx, gy)
         for hazard in self.hazards.gps(gx, gy, self.pose.pose, now):
             self.out.hazard(hazard)
+        if self.hazards.unexplained_m > 0.0:
+            # Slip is found only after a window of it, its over-travel already in the pose: say
+            # the position is that unsure at every fix while it lasts, so the fixes move the
+            # position back rather than teach the filter a GPS bias. In mud, without this, a
+            # metre of spun travel stayed in the pose for two minutes.
+            self.pose.widen(self.hazards.unexplained_m, 0.0)
+        self.pose.observe_gps(gx, gy)
         self.out.gps(now, lat, lon, self.state.gps_status.get("Altitude", 0.0), self.state.gps_status)
 
     # --- commands to the vehicle -----------------------------------------------------

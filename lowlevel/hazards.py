@@ -63,6 +63,7 @@ class HazardDetector:
         self._yaw_mismatch = 0.0
         self.counts = {BUMPER: 0, MOTOR_CURRENT: 0, WHEEL_SLIP: 0}
         self.grip = 1.0  # robot motion over wheel travel in the last window (1 = no slip)
+        self.unexplained_m = 0.0  # wheel travel the robot did not make in the last window, while slipping
 
     @staticmethod
     def front_point(pose: tuple[float, float, float]) -> tuple[float, float]:
@@ -124,6 +125,7 @@ class HazardDetector:
         mismatch = abs(float(late[:, 4].mean() - early[:, 4].mean()))  # kept in the window for diagnosis
         slipping = travel >= p.slip_min_travel_m and moved < p.slip_ratio * travel - p.slip_margin_m
         self.grip = min(1.0, moved / travel) if slipping else 1.0
+        self.unexplained_m = max(0.0, travel - moved) if slipping else 0.0
         if slipping:
             ratio = 1.0 - moved / travel if travel > 0 else 1.0
             where = samples[:, 5:7].mean(axis=0)

@@ -317,3 +317,33 @@ def test_a_resumed_host_holds_its_odometry_back_until_the_encoders_bring_the_pos
     published.clear()
     silent.tick()
     assert published, "a vehicle that sends no encoder frames does not silence the pose for good"
+
+
+def test_after_a_slip_the_gps_fixes_move_the_pose_back_rather_than_learn_a_bias(buses):
+    """Mud: the wheels spin twice as far as the robot goes for 6 s. Slip is found only
+    after a 3 s window of it, its over-travel already in the pose; the fixes must then
+    pull the position back (in the mud world a metre of it stayed for two minutes)."""
+    from lagr import geo
+
+    host_bus, _ = buses
+    clock = FakeTime()
+    datum = (33.7756, -84.3963)
+    core = LowLevelCore(host_bus, clock, datum=datum, initial_pose=(0.0, 0.0, 0.0))
+    truth = wheels = 0.0
+    errors = []
+    for i in range(50 * 20):  # 20 s at 50 Hz; GPS at 5 Hz
+        slipping = 100 <= i < 400
+        truth += 0.02 * (0.3 if slipping else 0.5)
+        wheels += 0.02 * (1.0 if slipping else 0.5)
+        clock.t += 0.02
+        frame = _encoders(wheels, wheels)
+        frame.timestamp = clock.t
+        core.on_frame(frame)
+        if i % 10 == 0:
+            lat, lon = geo.enu_to_latlon(truth, 0.0, *datum)
+            core.on_frame(can_db.encode("GPS_POSITION", {"Latitude": lat, "Longitude": lon}))
+        errors.append(abs(core.pose.pose[0] - truth))
+    assert core.hazards.counts[WHEEL_SLIP] >= 1, "the slip was found"
+    # without the widening: 1.1 m at 4 s and 0.37 m left at the end, taken for GPS bias
+    assert max(errors[200:]) < 0.6, f"{max(errors[200:]):.2f} m off after the slip was found"
+    assert errors[-1] < 0.3, f"{errors[-1]:.2f} m off at the end"

@@ -94,8 +94,8 @@ class PlannerHost(Host):
         parser.add_argument("--area", type=area, metavar="XMIN,YMIN,XMAX,YMAX",
                             help="operating area in map: no plan leaves it (default: the whole map)")
         parser.add_argument("--map-evidence", type=evidence_limit, default=MapperParams.evidence_limit, metavar="N",
-                            help="the planner's stereo cells weigh up to N looks (default %(default)s); 0 is the "
-                                 "paper's rule, the newest look wins (see docs/planner.md)")
+                            help="the planner's stereo cells weigh up to N looks (e.g. 3); 0 (the default) is "
+                                 "the paper's rule, the newest look wins (see docs/planner.md)")
         parser.add_argument("--fresh-map", action="store_true", help="do not restore a saved map")
         parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
         parser.add_argument("--rate", type=float, default=10.0, help="arbiter rate, Hz (default 10)")

@@ -47,8 +47,11 @@ class MapperParams:
     # cell or drop an obstacle cell into a 1.2 m corridor, and the cul-de-sac's 0.80 m
     # opening and the corridor behind it closed to the optimistic planner (docs/results.md).
     # The controllers keep the newest look (``terrain``): weighed, a log end seen as ground
-    # from afar took five looks to become an obstacle, and the robot hit it.
-    evidence_limit: int = 3
+    # from afar took five looks to become an obstacle, and the robot hit it. The default is
+    # the paper's rule: with weighed cells (3) robots came round the U's corners closer and
+    # hit the corner trees three times in about twenty vetoing runs, none in Session 3's
+    # fifteen with newest-wins (docs/results.md); ``--map-evidence 3`` turns weighing on.
+    evidence_limit: int = 0
     evidence_confirm: int = 2
 
 

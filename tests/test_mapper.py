@@ -13,6 +13,7 @@ GROUND, OBSTACLE, FAR = 0, 1, 2  # TerrainPatch kinds
 
 
 def _mapper(**params) -> Mapper:
+    params = {"evidence_limit": 3, **params}  # weighing (the default is the paper's newest-wins)
     return Mapper(GridSpec(resolution=0.1, size_m=10.0, origin_x=-5.0, origin_y=-5.0), MapperParams(**params))
 
 

@@ -1,12 +1,10 @@
 """The mapper: global 0.1 m grids built only from what the robot senses.
 
 Layers (paper §III-B): stereo terrain and colour traversability, where the
-newest information overwrites the old -- what the safety-minded controllers
-keep clear of --, and for the planner a settled stereo layer, where each cell
-weighs its obstacle looks against its ground looks (``MapperParams.
-evidence_limit`` says why this differs from the paper's newest-wins cells); a
-hazard layer of bumper hits,
-motor-current spikes and wheel slip, kept; and the feedback layer of points
+newest information overwrites the old; the planner's stereo cells, which are
+the terrain layer itself unless ``MapperParams.evidence_limit`` has them weigh
+obstacle looks against ground looks (the controllers always keep the newest
+look); a hazard layer of bumper hits, motor-current spikes and wheel slip, kept; and the feedback layer of points
 the controllers put in (§IV), kept. They combine into one planning cost per
 cell (0 free … 253, 254 lethal, 255 unknown), and the cells whose cost
 changed are handed on to the planner — "the mapper passes on points which
@@ -63,7 +61,9 @@ class Mapper:
         self.terrain = np.zeros((n, n), np.uint8)  # T_* kinds, the newest look: the controllers' stereo cells
         self.height = np.zeros((n, n), np.float32)
         self.evidence = np.zeros((n, n), np.int8)  # obstacle looks minus ground looks, saturated
-        self.settled = np.zeros((n, n), np.uint8)  # T_* kinds by the evidence: the planner's stereo cells
+        # T_* kinds the planner plans on: weighed by the evidence, or (newest-wins) the terrain itself
+        self.weighing = self.params.evidence_limit > 0
+        self.settled = np.zeros((n, n), np.uint8) if self.weighing else self.terrain
         self.colour = np.full((n, n), 255, np.uint8)  # 0..254 = cost 0..1, 255 unknown
         self.hazard = np.zeros((n, n), bool)
         self.feedback = np.zeros((n, n), bool)
@@ -92,17 +92,17 @@ class Mapper:
             far = ~near & (self.terrain[iy, ix] != T_OBSTACLE)
             self.terrain[iy[near], ix[near]] = new[near]
             self.terrain[iy[far], ix[far]] = T_FAR
-            far_settled = ~near & (self.settled[iy, ix] != T_OBSTACLE)
-            self.settled[iy[far_settled], ix[far_settled]] = T_FAR
+            if self.weighing:
+                far_settled = ~near & (self.settled[iy, ix] != T_OBSTACLE)
+                self.settled[iy[far_settled], ix[far_settled]] = T_FAR
             self.height[iy[near | far], ix[near | far]] = height[near | far]
             return self._recompute(ix, iy)
 
     def _weigh(self, ix: np.ndarray, iy: np.ndarray, looks: np.ndarray) -> None:
         """Count near looks (ground or obstacle) into the evidence and settle those cells' kind."""
-        limit = self.params.evidence_limit
-        if limit <= 0:  # newest wins
-            self.settled[iy, ix] = looks
+        if not self.weighing:  # newest wins: the planner's cells are the terrain, written by the caller
             return
+        limit = self.params.evidence_limit
         flat = iy.astype(np.int64) * self.grid.cells + ix
         cells, which = np.unique(flat, return_inverse=True)
         votes = np.zeros(len(cells), np.int16)
@@ -194,11 +194,15 @@ class Mapper:
 
     def save(self, path: Path) -> None:
         with self.lock:
-            layers = {name: getattr(self, name).copy() for name in LAYERS}
+            layers = {name: getattr(self, name).copy() for name in self._layers()}
         tmp = path.with_suffix(".tmp.npz")
         np.savez_compressed(tmp, grid=np.array([self.grid.resolution, self.grid.size_m, self.grid.origin_x,
                                                 self.grid.origin_y]), **layers)
         tmp.replace(path)  # atomic: a crash mid-save leaves the previous map
+
+    def _layers(self) -> tuple[str, ...]:
+        """The layers a saved map holds: without weighing the planner's cells are the terrain's."""
+        return LAYERS if self.weighing else tuple(n for n in LAYERS if n not in ("evidence", "settled"))
 
     def load(self, path: Path) -> bool:
         """Restore layers saved by ``save`` for the same grid; False if there is nothing usable."""
@@ -210,10 +214,10 @@ class Mapper:
         if spec != (self.grid.resolution, self.grid.size_m, self.grid.origin_x, self.grid.origin_y):
             return False
         with self.lock:
-            for name in LAYERS:
+            for name in self._layers():
                 if name in data:
                     getattr(self, name)[...] = data[name]
-            if "settled" not in data:  # a map saved before the evidence layer: one confirmed look each
+            if self.weighing and "settled" not in data:  # a map saved newest-wins: one confirmed look each
                 self.settled[...] = self.terrain
                 self.evidence[...] = np.select([self.terrain == T_OBSTACLE, self.terrain == T_GROUND],
                                                [self.params.evidence_confirm, -1], 0)

@@ -101,6 +101,7 @@ def test_limit_zero_is_the_papers_newest_wins():
     assert _kind(mapper) == T_OBSTACLE
     _look(mapper, GROUND)
     assert _kind(mapper) == T_GROUND
+    assert mapper.settled is mapper.terrain, "newest-wins: the planner plans on the terrain layer itself"
 
 
 def test_a_far_look_does_not_overrule_a_near_obstacle_but_marks_ground_far():

@@ -31,6 +31,20 @@ OPTIMISTIC = robot.OPTIMISTIC_RADIUS_M
 PESSIMISTIC = robot.CIRCUMSCRIBED_RADIUS_M
 
 
+def circle_kernel(radius_cells: float) -> np.ndarray:
+    """Offsets whose centres lie strictly within ``radius_cells``: the lethal cells a circle reaches.
+
+    A circle whose centre is exactly its radius from an obstacle cell's centre touches it
+    and no more: with the cell's obstacle placed at its centre (unbiased, to half a cell),
+    that pose is free. Counting the touch as a hit closed a gap exactly one circle plus
+    two cells wide (the cul-de-sac's 0.80 m opening, its log tips on cell edges) to the
+    0.60 m circle, which a real 0.60 m body fits through.
+    """
+    r = int(math.ceil(radius_cells - 1e-9))
+    dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+    return ((dx * dx + dy * dy) < radius_cells * radius_cells - 1e-6).astype(np.uint8)
+
+
 class GridPlanner:
     def __init__(self, grid: GridSpec, map_cost: np.ndarray, inflation_m: float = OPTIMISTIC,
                  soft_weight: float = 3.0, clearance_m: float = 0.5, clearance_weight: float = 2.0,
@@ -41,7 +55,7 @@ class GridPlanner:
         self.soft_weight = soft_weight
         self.clearance_weight = clearance_weight
         r = int(math.floor(inflation_m / grid.resolution + 1e-9))
-        self._kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+        self._kernel = circle_kernel(inflation_m / grid.resolution)
         self._r = r
         self._clearance = int(round(clearance_m / grid.resolution))  # cells of dearer ground beyond r
         self._reach = r + self._clearance  # how far a lethal cell changes planner costs

@@ -129,6 +129,19 @@ def test_pessimistic_planner_finds_no_path_through_a_body_sized_gap():
         assert (planner.plan((0.0, 0.0)) is not None) == expect
 
 
+@pytest.mark.parametrize("edge, passable", [(0.35, True), (0.25, False)])
+def test_optimistic_circle_passes_where_it_only_touches_the_mapped_cells(edge, passable):
+    # the cul-de-sac's 0.80 m opening with its log tips mapped one cell in on each side:
+    # obstacle cell centres 0.70 m apart leave the 0.60 m circle touching both, not hitting
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    ys = np.concatenate([np.arange(edge, 9.9, 0.1), -np.arange(edge, 9.9, 0.1)])
+    mapper.add_terrain(np.full(len(ys), 3.05), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
+    planner = GridPlanner(grid, mapper.cost, robot.OPTIMISTIC_RADIUS_M)
+    planner.set_goal(8.0, 0.0, (0.0, 0.0))
+    assert (planner.plan((0.0, 0.0)) is not None) == passable
+
+
 def test_controller_weights_come_from_configuration():
     arbiter = Arbiter("feedback", settings={"follow-plan": {"weight": 2.5}, "veto-stereo": {"margin_m": 0.3}})
     follow = next(c for c in arbiter.controllers if c.name == "follow-plan")

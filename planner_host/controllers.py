@@ -63,12 +63,18 @@ class GoalHeading(FollowPlan):
 
 
 class Avoid:
-    """Negative votes: a sum of Gaussians, one per sensed obstacle, nearer ones stronger.
+    """Negative votes: per direction, the nearest sensed obstacle's, spread by a Gaussian in bearing.
+
+    Each obstacle cell within reach votes against the directions near its bearing, the nearer
+    the stronger; a direction takes the strongest of them, not their sum. A sum grew with the
+    number of cells: the walls of a cul-de-sac 2-4 m away, hundreds of cells, saturated every
+    direction they covered, stereo and colour together outweighed the plan, and the robot
+    turned in circles towards the one open side behind it.
 
     Its name says ``colour`` for the colour (traversability) obstacles: ``avoid-colour``.
     """
 
-    def __init__(self, source: str, weight: float = 0.6, sigma_deg: float = 12.0, reach_m: float = 4.0) -> None:
+    def __init__(self, source: str, weight: float = 1.0, sigma_deg: float = 12.0, reach_m: float = 4.0) -> None:
         self.source = source
         self.name = f"avoid-{source}"
         self.weight, self.sigma, self.reach = weight, math.radians(sigma_deg), reach_m
@@ -83,8 +89,7 @@ class Avoid:
                 bearing = np.arctan2(points[near, 1], points[near, 0])
                 strength = (1.0 - dist[near] / self.reach) ** 2
                 d = wrap(ACTIONS[:, None] - bearing[None, :])
-                votes = -self.weight * np.minimum(1.0, (np.exp(-0.5 * (d / self.sigma) ** 2) * strength).sum(1)
-                                                  / 3.0)
+                votes = -self.weight * (np.exp(-0.5 * (d / self.sigma) ** 2) * strength).max(1)
         return votes, np.zeros(len(ACTIONS), bool)
 
 

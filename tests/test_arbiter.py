@@ -73,6 +73,16 @@ def test_votes_follow_the_plan_and_avoid_obstacles():
     assert free.omega > 0
 
 
+def test_many_far_wall_cells_do_not_outvote_the_plan():
+    # inside a U (hundreds of stereo and colour cells 2.2-3.4 m away): the plan points ahead-left
+    # at the back wall's end; a sum of every cell's vote pushed the choice 35 deg off it
+    xs = np.arange(-2.0, 2.4, 0.05)
+    walls = [(x, 3.4) for x in xs] + [(x, -2.2) for x in xs] + [(2.4, y) for y in np.arange(-0.2, 3.4, 0.05)]
+    decision = Arbiter("planner-reactive").decide(ctx(stereo=walls, colour=walls, plan=math.radians(15)))
+    assert abs(ACTIONS[decision.index] - math.radians(15)) <= math.radians(10), \
+        f"chose {math.degrees(ACTIONS[decision.index]):.0f} deg against a plan at 15 deg"
+
+
 def test_modes_use_the_paper_s_controllers():
     assert [c.name for c in controllers_for("planner-only")] == ["follow-plan"]
     assert "goal-heading" in [c.name for c in controllers_for("reactive-only")]

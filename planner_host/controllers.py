@@ -34,6 +34,9 @@ class Context:
     colour: np.ndarray  # M×2 obstacle points (colour), robot frame
     plan_direction: float | None  # direction of the next waypoint, robot frame
     goal_direction: float | None
+    # seconds since the map last saw each stereo / colour point (None: just now)
+    stereo_age: np.ndarray | None = None
+    colour_age: np.ndarray | None = None
 
 
 def gaussian(centre: float, sigma: float) -> np.ndarray:
@@ -94,7 +97,10 @@ class Avoid:
 
 
 class _Footprint:
-    """The body's rectangle grown by a margin, and what turning and driving it sweeps."""
+    """The body's rectangle grown by a margin, and what turning and driving it sweeps.
+
+    ``extra`` (per point, or one for all) grows the margin further for some points.
+    """
 
     def __init__(self, margin_m: float, travel_m: float) -> None:
         self.front = robot.FRONT_M + margin_m
@@ -102,16 +108,19 @@ class _Footprint:
         self.half = robot.WIDTH_M / 2 + margin_m
         self.travel = travel_m
 
-    def inside(self, x: np.ndarray, y: np.ndarray, front: float | None = None) -> np.ndarray:
-        return (x <= (self.front if front is None else front)) & (x >= -self.rear) & (np.abs(y) <= self.half)
+    def inside(self, x: np.ndarray, y: np.ndarray, front: float | None = None, extra=0.0) -> np.ndarray:
+        front = (self.front if front is None else front) + extra
+        return (x <= front) & (x >= -(self.rear + extra)) & (np.abs(y) <= self.half + extra)
 
-    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
+    def rotation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
         """For each action: does turning in place to it hit an obstacle?"""
         blocked = np.zeros(len(ACTIONS), bool)
         if len(points) == 0:
             return blocked
-        radius = math.hypot(max(self.front, self.rear), self.half)
-        points = points[np.hypot(points[:, 0], points[:, 1]) <= radius]
+        extra = np.broadcast_to(np.asarray(extra, np.float64), (len(points),))
+        radius = np.hypot(max(self.front, self.rear) + extra, self.half + extra)
+        keep = np.hypot(points[:, 0], points[:, 1]) <= radius
+        points, extra = points[keep], extra[keep]
         if len(points) == 0:
             return blocked
         # hit[j]: the body, turned by sweep angle j, contains a point
@@ -119,7 +128,7 @@ class _Footprint:
         c, s = np.cos(sweep)[:, None], np.sin(sweep)[:, None]
         x = c * points[None, :, 0] + s * points[None, :, 1]  # points seen from the turned body
         y = -s * points[None, :, 0] + c * points[None, :, 1]
-        hit = self.inside(x, y).any(axis=1)
+        hit = self.inside(x, y, extra=extra[None, :]).any(axis=1)
         zero = int(np.argmin(np.abs(sweep)))
         for i, angle in enumerate(ACTIONS):
             j = int(np.argmin(np.abs(sweep - angle)))
@@ -127,16 +136,17 @@ class _Footprint:
             blocked[i] = hit[lo:hi + 1].any()
         return blocked
 
-    def translation_blocked(self, points: np.ndarray) -> np.ndarray:
+    def translation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
         if len(points) == 0:
             return np.zeros(len(ACTIONS), bool)
+        extra = np.broadcast_to(np.asarray(extra, np.float64), (len(points),))[None, :]
         c, s = np.cos(ACTIONS)[:, None], np.sin(ACTIONS)[:, None]
         x = c * points[None, :, 0] + s * points[None, :, 1]
         y = -s * points[None, :, 0] + c * points[None, :, 1]
-        return self.inside(x, y, self.front + self.travel).any(axis=1)
+        return self.inside(x, y, self.front + self.travel, extra).any(axis=1)
 
-    def blocked(self, points: np.ndarray) -> np.ndarray:
-        return self.rotation_blocked(points) | self.translation_blocked(points)
+    def blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        return self.rotation_blocked(points, extra) | self.translation_blocked(points, extra)
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
         """Does backing straight up by ``distance`` (no turn) sweep the footprint into a point?"""
@@ -156,10 +166,12 @@ class Veto:
     robot may only back out of its margin, never go deeper.
     """
 
-    def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0) -> None:
+    def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0,
+                 drift_m_per_s: float = 0.015, drift_max_m: float = 0.15) -> None:
         self.source = source
         self.name = f"veto-{source}"
         self.margin, self.travel = margin_m, travel_m
+        self.drift_rate, self.drift_max = drift_m_per_s, drift_max_m
         self.with_margin = _Footprint(margin_m, travel_m)
         self.bare = _Footprint(0.0, travel_m)
         self.backing = _Footprint(margin_m / 2, travel_m)
@@ -171,16 +183,31 @@ class Veto:
     def translation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.translation_blocked(points)
 
+    def drift(self, age: np.ndarray | None, n: int) -> np.ndarray:
+        """The extra margin of each point: how far the pose may have drifted since the map saw it."""
+        if age is None or len(age) != n:
+            return np.zeros(n)
+        return np.clip(self.drift_rate * np.nan_to_num(np.asarray(age, np.float64), nan=0.0), 0.0, self.drift_max)
+
     def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         points = ctx.stereo if self.source == "stereo" else ctx.colour
+        extra = self.drift(ctx.stereo_age if self.source == "stereo" else ctx.colour_age, len(points))
         if len(points):
             # A point inside the body itself cannot be there (a mapping error, or the marker of a
             # hazard the robot is standing on): it would veto every action, including moving away.
-            points = points[~self.bare.inside(points[:, 0], points[:, 1])]
+            body = self.bare.inside(points[:, 0], points[:, 1])
+            points, extra = points[~body], extra[~body]
         if len(points) == 0:
             return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
+        # A point the cameras saw long ago is where the pose was then: the pose has drifted
+        # since (0.16-0.27 m at 10-40 s, docs/planner.md), so its margin grows with its age.
         close = self.with_margin.inside(points[:, 0], points[:, 1])
-        veto = self.with_margin.blocked(points[~close])
+        within = self.with_margin.inside(points[:, 0], points[:, 1], extra=extra)
+        clear = ~within
+        veto = self.with_margin.blocked(points[clear], extra[clear])
+        aged = within & ~close  # within its grown margin only: the plain margin, and never closer
+        if aged.any():
+            veto |= self.with_margin.blocked(points[aged]) | self._deeper(points[aged])
         if close.any():
             near = points[close]
             veto |= self.bare.rotation_blocked(near) | self._deeper(near)

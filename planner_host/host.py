@@ -188,16 +188,16 @@ class PlannerHost(Host):
         if not (len(msg.y) == len(msg.kind) == len(msg.height) == len(msg.confidence) == n):
             self.count("malformed")
             return
-        self._changed(*self.mapper.add_terrain(msg.x, msg.y, msg.kind, msg.height, msg.confidence),
-                      messages.seconds(msg.header.stamp))
+        stamp = messages.seconds(msg.header.stamp)
+        self._changed(*self.mapper.add_terrain(msg.x, msg.y, msg.kind, msg.height, msg.confidence, stamp), stamp)
 
     def _on_colour(self, msg) -> None:
         n = len(msg.x)
         if not (len(msg.y) == len(msg.cost) == len(msg.confidence) == n):
             self.count("malformed")
             return
-        self._changed(*self.mapper.add_colour(msg.x, msg.y, msg.cost, msg.confidence),
-                      messages.seconds(msg.header.stamp))
+        stamp = messages.seconds(msg.header.stamp)
+        self._changed(*self.mapper.add_colour(msg.x, msg.y, msg.cost, msg.confidence, stamp), stamp)
 
     def _on_hazard(self, msg) -> None:
         if not (math.isfinite(msg.position.x) and math.isfinite(msg.position.y)):
@@ -277,8 +277,9 @@ class PlannerHost(Host):
                 self.no_path = False
                 plan_direction = self._direction_along(pose, self.path)
         goal_direction = math.remainder(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2], 2 * math.pi)
-        stereo, colour = self._local_obstacles(pose)
-        decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction))
+        (stereo, stereo_age), (colour, colour_age) = self._local_obstacles(pose, now)
+        decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction,
+                                               stereo_age, colour_age))
         if self.mode in PLANNING_MODES and self.path is None:
             decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
         if decision.reversing:
@@ -305,8 +306,8 @@ class PlannerHost(Host):
         target = path[nearest + int(np.searchsorted(along, LOOKAHEAD_M).clip(0, len(along) - 1))]
         return math.remainder(math.atan2(target[1] - pose[1], target[0] - pose[0]) - pose[2], 2 * math.pi)
 
-    def _local_obstacles(self, pose) -> tuple[np.ndarray, np.ndarray]:
-        """Stereo and colour obstacle cells near the robot, in the robot frame.
+    def _local_obstacles(self, pose, now: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Stereo and colour obstacle cells near the robot, in the robot frame, each with its age (s).
 
         Hazards are not among them: a slip is no shape to steer round, and what the
         bumper hit is in the stereo map; hazards reach the controllers through the plan.
@@ -316,19 +317,23 @@ class PlannerHost(Host):
         n = self.grid.cells
         x0, x1, y0, y1 = max(0, cx - r), min(n, cx + r + 1), max(0, cy - r), min(n, cy + r + 1)
         with self.mapper.lock:
-            terrain = self.mapper.terrain[y0:y1, x0:x1]
-            colour = self.mapper.colour[y0:y1, x0:x1]
+            terrain = self.mapper.terrain[y0:y1, x0:x1].copy()
+            colour = self.mapper.colour[y0:y1, x0:x1].copy()
+            terrain_seen = self.mapper.terrain_seen[y0:y1, x0:x1].copy()
+            colour_seen = self.mapper.colour_seen[y0:y1, x0:x1].copy()
         out = []
         colour_lethal = int(self.mapper.params.colour_lethal * 254)
         # far, imprecise obstacles count here: the controllers keep clear of what the planner may doubt
-        for mask in ((terrain == T_OBSTACLE) | (terrain == T_FAR), (colour != 255) & (colour >= colour_lethal)):
+        for mask, seen in (((terrain == T_OBSTACLE) | (terrain == T_FAR), terrain_seen),
+                           ((colour != 255) & (colour >= colour_lethal), colour_seen)):
             iy, ix = np.nonzero(mask)
             mx, my = self.grid.centre(ix + x0, iy + y0)
             dx, dy = mx - pose[0], my - pose[1]
             c, s = math.cos(pose[2]), math.sin(pose[2])
             local = np.stack([c * dx + s * dy, -s * dx + c * dy], -1)
-            out.append(local[np.hypot(local[:, 0], local[:, 1]) <= LOCAL_RADIUS_M])
-        return out[0], out[1]
+            keep = np.hypot(local[:, 0], local[:, 1]) <= LOCAL_RADIUS_M
+            out.append((local[keep], (now - seen[iy, ix].astype(np.float64))[keep]))
+        return out
 
     @staticmethod
     def _to_map(pose, local: np.ndarray) -> np.ndarray:

@@ -23,7 +23,8 @@ from planner_host.gridmap import GridSpec
 
 UNKNOWN, LETHAL = 255, 254
 T_UNKNOWN, T_GROUND, T_OBSTACLE, T_FAR = 0, 1, 2, 3
-LAYERS = ("terrain", "height", "evidence", "settled", "colour", "hazard", "feedback", "cost")
+LAYERS = ("terrain", "height", "evidence", "settled", "colour", "hazard", "feedback", "cost", "terrain_seen",
+          "colour_seen")
 FAR_COST = 120  # a far, imprecise obstacle: dear to plan through, not forbidden
 
 
@@ -65,6 +66,9 @@ class Mapper:
         self.weighing = self.params.evidence_limit > 0
         self.settled = np.zeros((n, n), np.uint8) if self.weighing else self.terrain
         self.colour = np.full((n, n), 255, np.uint8)  # 0..254 = cost 0..1, 255 unknown
+        # when (s) each cell's newest terrain / colour look was taken; -inf: not known (long ago)
+        self.terrain_seen = np.full((n, n), -np.inf, np.float32)
+        self.colour_seen = np.full((n, n), -np.inf, np.float32)
         self.hazard = np.zeros((n, n), bool)
         self.feedback = np.zeros((n, n), bool)
         self.cost = np.full((n, n), UNKNOWN, np.uint8)
@@ -78,7 +82,8 @@ class Mapper:
         keep = self.grid.inside(ix, iy) & np.isfinite(x) & np.isfinite(y)
         return ix, iy, keep
 
-    def add_terrain(self, x, y, kind, height, confidence) -> tuple[np.ndarray, np.ndarray]:
+    def add_terrain(self, x, y, kind, height, confidence, stamp: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Stereo looks (kind 0 ground, 1 obstacle, 2 far obstacle) taken at ``stamp``; the changed cells."""
         ix, iy, keep = self._cells(x, y)
         keep &= np.asarray(confidence) >= self.params.terrain_min_confidence
         with self.lock:
@@ -96,6 +101,8 @@ class Mapper:
                 far_settled = ~near & (self.settled[iy, ix] != T_OBSTACLE)
                 self.settled[iy[far_settled], ix[far_settled]] = T_FAR
             self.height[iy[near | far], ix[near | far]] = height[near | far]
+            if stamp is not None:
+                self.terrain_seen[iy[near | far], ix[near | far]] = stamp
             return self._recompute(ix, iy)
 
     def _weigh(self, ix: np.ndarray, iy: np.ndarray, looks: np.ndarray) -> None:
@@ -122,12 +129,14 @@ class Mapper:
                           total < 0], [T_OBSTACLE, T_OBSTACLE, T_FAR, T_GROUND], tie).astype(np.uint8)
         self.settled.ravel()[cells] = kind
 
-    def add_colour(self, x, y, cost, confidence) -> tuple[np.ndarray, np.ndarray]:
+    def add_colour(self, x, y, cost, confidence, stamp: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         ix, iy, keep = self._cells(x, y)
         keep &= (np.asarray(confidence) >= self.params.colour_min_confidence) & np.isfinite(cost)
         with self.lock:
             ix, iy = ix[keep], iy[keep]
             self.colour[iy, ix] = np.clip(np.asarray(cost)[keep] * 254, 0, 254).astype(np.uint8)
+            if stamp is not None:
+                self.colour_seen[iy, ix] = stamp
             return self._recompute(ix, iy)
 
     def add_hazard(self, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:

@@ -298,3 +298,21 @@ def test_no_plan_leaves_the_operating_area():
         assert (path is not None) == expect, area
         if path is not None:
             assert np.abs(path[:, 1]).max() > 8.0, "round the wall's end"
+
+
+def test_an_obstacle_seen_long_ago_gets_a_wider_margin_yet_the_robot_may_drive_on():
+    # a wall along the right side, 0.25 m from the body: outside the 0.15 m margin, but seen
+    # 20 s ago the pose may have drifted 0.3 m since (the margin grows by 0.015 m/s to 0.15 m)
+    half = robot.WIDTH_M / 2
+    wall = np.array([[x, -(half + 0.25)] for x in np.arange(-robot.REAR_M, 0.05, 0.05)])
+    veto = Veto("stereo")
+
+    def vetoed(age):
+        return veto.evaluate(Context((0.0, 0.0, 0.0), wall, np.zeros((0, 2)), None, None,
+                                     np.full(len(wall), age), None))[1]
+
+    fresh, old = vetoed(0.0), vetoed(20.0)
+    assert (old & ~fresh).any(), "an old wall vetoes turns a fresh one allows"
+    assert not (fresh & ~old).any()
+    assert not old[index_of(0)], "driving on along it stays open"
+    assert np.array_equal(fresh, veto.evaluate(ctx(stereo=wall))[1]), "no ages: as seen just now"

@@ -143,3 +143,19 @@ def test_the_controllers_cells_take_the_newest_look_at_once():
     ix, iy = mapper.grid.index(1.0, 1.0)
     assert mapper.terrain[iy, ix] == T_OBSTACLE
     assert _kind(mapper) == T_GROUND, "while the planner still weighs it"
+
+
+def test_each_cell_remembers_when_it_was_last_seen_across_a_restart(tmp_path):
+    mapper = _mapper(evidence_limit=0)
+    mapper.add_terrain(np.array([1.0]), np.array([1.0]), np.array([OBSTACLE]), np.array([0.4]), np.ones(1), 12.5)
+    mapper.add_colour(np.array([2.0]), np.array([2.0]), np.array([0.9]), np.ones(1), 13.0)
+    mapper.add_terrain(np.array([1.0]), np.array([1.0]), np.array([FAR]), np.array([0.4]), np.ones(1), 20.0)
+    t = mapper.grid.index(1.0, 1.0)
+    c = mapper.grid.index(2.0, 2.0)
+    assert mapper.terrain_seen[t[1], t[0]] == 12.5, "a far look does not place a near obstacle again"
+    assert mapper.colour_seen[c[1], c[0]] == 13.0
+    assert np.isneginf(mapper.terrain_seen[c[1], c[0]]), "never seen: as if long ago"
+    mapper.save(tmp_path / "map.npz")
+    restored = _mapper(evidence_limit=0)
+    assert restored.load(tmp_path / "map.npz")
+    assert restored.terrain_seen[t[1], t[0]] == 12.5

@@ -86,6 +86,19 @@ class Arbiter:
         self.drive = drive or DriveParams()
         self._rotation_veto = [c for c in self.controllers if isinstance(c, Veto)]
 
+    @staticmethod
+    def _plan_vetoed(plan_direction: float, vetoed: np.ndarray) -> bool:
+        """Is the plan's direction vetoed: both actions either side of it (or the one it hits)?
+
+        The plan's direction is continuous, the actions 5° apart. Through a gap that only the
+        straight line fits (`narrow_passage`: 1.10 m for the 0.90 m body plus margin) a plan
+        3° off the line rounded to the vetoed 5° action, while 0° was free and the robot took
+        it: the feedback still marked the gap and the robot never drove through.
+        """
+        step = ACTIONS[1] - ACTIONS[0]
+        beside = np.abs(wrap(ACTIONS - plan_direction)) < step - 1e-9
+        return bool(vetoed[beside].all()) if beside.any() else False
+
     @property
     def names(self) -> list[str]:
         return [c.name for c in self.controllers]
@@ -97,7 +110,7 @@ class Arbiter:
         total = votes.sum(axis=0)
         vetoed = vetoes.any(axis=0)
         plan_index = -1 if ctx.plan_direction is None else int(np.argmin(np.abs(wrap(ACTIONS - ctx.plan_direction))))
-        plan_vetoed = plan_index >= 0 and bool(vetoed[plan_index])
+        plan_vetoed = plan_index >= 0 and self._plan_vetoed(ctx.plan_direction, vetoed)
         if not vetoed.all():
             index = int(np.argmax(np.where(vetoed, -np.inf, total)))
             heading_error = float(ACTIONS[index])

@@ -316,3 +316,13 @@ def test_an_obstacle_seen_long_ago_gets_a_wider_margin_yet_the_robot_may_drive_o
     assert not (fresh & ~old).any()
     assert not old[index_of(0)], "driving on along it stays open"
     assert np.array_equal(fresh, veto.evaluate(ctx(stereo=wall))[1]), "no ages: as seen just now"
+
+
+def test_a_plan_between_a_free_and_a_vetoed_action_is_not_vetoed():
+    # a 1.10 m gap 0.8 m ahead: only the straight line fits the body plus margin. A plan 3 deg
+    # off it lies between the free 0 deg and the vetoed 5 deg action: drivable, no feedback
+    walls = np.array([(x, side * y) for x in np.arange(0.8, 1.25, 0.1) for y in (0.55, 0.65) for side in (1, -1)])
+    for plan_deg, expect in ((3.0, False), (-3.0, False), (0.0, False), (5.0, True)):
+        decision = Arbiter("feedback").decide(ctx(stereo=walls, plan=math.radians(plan_deg)))
+        assert decision.plan_vetoed is expect, plan_deg
+        assert ACTIONS[decision.index] == pytest.approx(0.0)

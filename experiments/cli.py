@@ -7,7 +7,9 @@ Every run is a full distributed ``lagr up`` (separate processes over Zenoh,
 lock-step) with its recording and summary in ``OUT/WORLD/MODE/seed-N/``. The
 results table (Markdown and CSV), one representative figure per mode and a
 vote plot at a vetoed moment are written to ``OUT``. Finished runs are not
-run again: rerun the same command to resume.
+run again: rerun the same command to resume. ``lagr experiment drift RUN.mcap...``
+measures, from recordings, how far the pose drifts against what the robot saw
+a while ago (experiments/pose_drift.py).
 """
 
 from __future__ import annotations
@@ -135,8 +137,13 @@ def positive_int(text: str) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["drift"]:
+        from experiments import pose_drift
+        return pose_drift.main(argv[1:])
     p = argparse.ArgumentParser(prog="lagr experiment", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="which", required=True, metavar="EXPERIMENT")
+    sub.add_parser("drift", help="pose drift against truth at given lags, from recordings (--help for more)")
     paper = sub.add_parser("paper", help="the paper's four modes on cul_de_sac")
     suite = sub.add_parser("suite", help="every mode and the pessimistic baseline on more worlds")
     for q in (paper, suite):

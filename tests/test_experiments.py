@@ -88,3 +88,32 @@ def test_experiment_rejects_unknown_modes_and_worlds():
     worse = subprocess.run(["lagr", "experiment", "suite", "--worlds", "atlantis", "--random-worlds", "0"],
                            capture_output=True, text=True, timeout=60)
     assert worse.returncode == 2 and "atlantis" in worse.stderr
+
+
+def test_pose_drift_is_the_change_of_the_pose_error_over_the_lag(tmp_path, capsys):
+    from experiments import pose_drift
+
+    keys = Keys()
+    recording = tmp_path / "run.mcap"
+    sink = McapSink(recording)
+    for i in range(300):  # 30 s at 10 Hz; the believed pose drifts 0.01 m/s east of the truth
+        t = i * 0.1
+        truth = messages.default("lagr_msgs/msg/SimTruth", header=messages.header(t, "map"), x=0.5 * t, y=1.0)
+        odom = messages.default("nav_msgs/msg/Odometry", header=messages.header(t, "map"))
+        odom.pose.pose.position.x, odom.pose.pose.position.y = 0.51 * t, 1.0
+        sink.write(keys.truth("state"), "lagr_msgs/msg/SimTruth", messages.encode(truth), int(t * 1e9))
+        sink.write(keys.odom(), "nav_msgs/msg/Odometry", messages.encode(odom), int(t * 1e9))
+    sink.close()
+    row = pose_drift.summarise(recording, [10.0, 40.0])
+    assert row["p95_10s"] == pytest.approx(0.10, abs=0.005)
+    assert row["max_error_m"] == pytest.approx(0.299, abs=0.005)
+    assert math.isnan(row["p95_40s"]), "the run is shorter than the lag"
+    assert pose_drift.main([str(recording), "--lags", "10"]) == 0
+    assert "| 0.10 |" in capsys.readouterr().out
+
+    empty = tmp_path / "empty.mcap"
+    McapSink(empty).close()
+    with pytest.raises(SystemExit) as exit_info:
+        pose_drift.main([str(empty)])
+    assert exit_info.value.code == 2
+    assert "needs <ns>/lowlevel/odom" in capsys.readouterr().err

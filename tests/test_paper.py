@@ -29,11 +29,6 @@ def test_cul_de_sac_with_feedback_reaches_the_goal(tmp_path):
 
 @pytest.mark.scenario
 @pytest.mark.timeout(960)
-@pytest.mark.xfail(reason="issue 9, open: loitering a metre from the opening the robot sees the log ends' rounded "
-                          "tips in the cells at +-0.35 m, the surface at 0.40 m lying on their edge, and the 0.80 m "
-                          "opening maps 0.60 m wide, closed to the planner's circle: without feedback the robot "
-                          "then leaves by the open side (docs/results.md; run with --runxfail)",
-                   strict=False, run=False)
 def test_cul_de_sac_planner_reactive_without_feedback_does_not(tmp_path):
     s = mission(tmp_path, "planner-reactive", "--timeout", "240", "--stuck-after", "60")
     assert s["outcome"] in ("stuck", "timeout"), s

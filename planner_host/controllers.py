@@ -185,7 +185,7 @@ class Veto:
 
     def drift(self, age: np.ndarray | None, n: int) -> np.ndarray:
         """The extra margin of each point: how far the pose may have drifted since the map saw it."""
-        if age is None or len(age) != n:
+        if age is None:
             return np.zeros(n)
         return np.clip(self.drift_rate * np.nan_to_num(np.asarray(age, np.float64), nan=0.0), 0.0, self.drift_max)
 
@@ -200,11 +200,10 @@ class Veto:
         if len(points) == 0:
             return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
         # A point the cameras saw long ago is where the pose was then: the pose has drifted
-        # since (0.16-0.27 m at 10-40 s, docs/planner.md), so its margin grows with its age.
+        # since (0.20-0.33 m at 10-40 s, docs/planner.md), so its margin grows with its age.
         close = self.with_margin.inside(points[:, 0], points[:, 1])
         within = self.with_margin.inside(points[:, 0], points[:, 1], extra=extra)
-        clear = ~within
-        veto = self.with_margin.blocked(points[clear], extra[clear])
+        veto = self.with_margin.blocked(points[~within], extra[~within])
         aged = within & ~close  # within its grown margin only: the plain margin, and never closer
         if aged.any():
             veto |= self.with_margin.blocked(points[aged]) | self._deeper(points[aged])

@@ -269,6 +269,18 @@ class PlannerHost(Host):
                 self._changed(*self.mapper.clear_feedback(), now)
                 with self.lock:
                     self.path = self.planner.plan(pose[:2])
+            if self.path is None and self.planner.dstar is not None:
+                # A hazard is the robot's own report of where it stood (a slip, a bump); a ring of
+                # them round it, grown by the planner's circle, can wall it in where it stands,
+                # which the ground there did not: when no way is left, forget those within reach.
+                reach = self.planner.inflation_m + OPTIMISTIC + self.grid.resolution
+                changed = self.mapper.clear_hazards_near(pose[0], pose[1], reach)
+                if len(changed[0]):
+                    self.log.warning("no path with hazards within %.2f m of the robot: forgetting them", reach)
+                    self.count("hazards_cleared")
+                    self._changed(*changed, now)
+                    with self.lock:
+                        self.path = self.planner.plan(pose[:2])
             if self.path is None:
                 if not self.no_path:
                     self.log.warning("no path to the goal (%.1f, %.1f) exists in the map", *goal)

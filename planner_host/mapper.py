@@ -151,6 +151,15 @@ class Mapper:
             self.feedback[iy, ix] = True
             return self._recompute(ix, iy)
 
+    def clear_hazards_near(self, x: float, y: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Forget the hazard cells within ``radius`` of (x, y) (the cells whose cost changed)."""
+        with self.lock:
+            ix, iy = self.grid.disk(x, y, radius)
+            keep = self.hazard[iy, ix]
+            ix, iy = ix[keep], iy[keep]
+            self.hazard[iy, ix] = False
+            return self._recompute(ix, iy)
+
     def clear_feedback(self) -> tuple[np.ndarray, np.ndarray]:
         """Forget every feedback point (the cells whose cost changed)."""
         with self.lock:

@@ -326,3 +326,25 @@ def test_a_plan_between_a_free_and_a_vetoed_action_is_not_vetoed():
         decision = Arbiter("feedback").decide(ctx(stereo=walls, plan=math.radians(plan_deg)))
         assert decision.plan_vetoed is expect, plan_deg
         assert ACTIONS[decision.index] == pytest.approx(0.0)
+
+
+def test_hazards_round_a_pessimistic_robot_wall_it_in_and_forgetting_those_near_it_frees_it():
+    """Slips reported along the robot's track in mud: grown by the 0.81 m circle they block every
+    cell round it, and the cells under it that the planner always leaves drivable do not reach
+    past them. Forgetting the hazards within reach of the robot (what the planning host does
+    when no way is left) opens the way; hazards further off stay."""
+    grid = GridSpec.centred(20.0)
+    mapper = Mapper(grid)
+    for x in np.arange(-0.4, 0.45, 0.2):
+        mapper.add_hazard(x, 0.0)
+    mapper.add_hazard(5.0, 3.0)
+    planner = GridPlanner(grid, mapper.cost, robot.CIRCUMSCRIBED_RADIUS_M)
+    planner.set_goal(8.0, 0.0, (0.0, 0.0))
+    assert planner.plan((0.0, 0.0)) is None, "walled in by its own hazards"
+    reach = robot.CIRCUMSCRIBED_RADIUS_M + robot.OPTIMISTIC_RADIUS_M + grid.resolution
+    ix, iy = mapper.clear_hazards_near(0.0, 0.0, reach)
+    assert len(ix) > 0
+    planner.update(ix, iy)
+    assert planner.plan((0.0, 0.0)) is not None
+    assert mapper.hazard[grid.index(5.0, 3.0)[::-1]], "a hazard out of reach is kept"
+    assert not mapper.hazard[grid.index(0.2, 0.0)[::-1]]

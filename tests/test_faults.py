@@ -12,8 +12,6 @@ import pytest
 from deploy.processes import Child, python_module
 from tests.helpers.mission import Mission
 
-STOP_WITHIN_S = 0.5
-
 
 def _report(rows: list[tuple[str, float, float, float | None, float]]) -> str:
     lines = ["fault | at (sim s) | speed then (m/s) | vehicle stopped after (s) | host's output back after (s)",
@@ -42,7 +40,11 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
             recovered = mission.recovered_after(host, t)
             report.append((host, t, speed, delay, recovered))
             if delay is not None:
-                assert delay <= STOP_WITHIN_S, f"after {host} died the vehicle took {delay:.2f} s to stop"
+                # the vehicle rolls on at its last set-point until the watchdog: brake from the fastest it got
+                peak = max(abs(s[3]) for s in list(mission.truth) if t - 0.2 <= s[0] <= t + 0.5)
+                bound = mission.notice_and_brake_bound(peak)
+                assert delay <= bound, f"after {host} died the vehicle took {delay:.2f} s to stop from " \
+                    f"{peak:.2f} m/s; the watchdog and the vehicle's own braking allow {bound:.2f} s"
             mission.wait_sim(mission.sim_time + settle)
             if mission.launcher.proc.poll() is not None:
                 break
@@ -55,7 +57,7 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
     assert len(report) == 4, "the mission ended before every host had been killed"
     assert "restored the map" in text, "the planner came back with its map"
     assert "restored the pose filter" in text, "the low-level host came back with its pose"
-    assert summary["outcome"] == "goal", summary
+    assert summary["outcome"] == "goal", mission.explain(summary)
     assert summary["collisions"] == 0
     assert all(summary["restarts"].get(h, 0) >= 1 for h in ("planner", "eye/left", "eye/right", "lowlevel"))
 
@@ -72,7 +74,7 @@ def test_garbage_on_every_key_during_the_mission_kills_no_host_and_is_counted(tm
         fuzz.stop()
         mission.close()
     print(fuzz.text().strip().splitlines()[-1] if fuzz.text().strip() else "fuzz: no output")
-    assert summary["outcome"] == "goal", summary
+    assert summary["outcome"] == "goal", mission.explain(summary)
     assert summary["collisions"] == 0
     assert summary["restarts"] == {}, "no host died (and --no-restart would have left it dead)"
     assert "exited with code" not in mission.launcher.text()
@@ -93,7 +95,7 @@ def test_the_router_restarts_every_host_reconnects_and_the_mission_resumes(tmp_p
         mission.close()
     print(f"router killed at {t:.1f} s sim; outputs heard again after " +
           ", ".join(f"{h} {s:.1f} s" for h, s in back.items()))
-    assert summary["outcome"] == "goal", summary
+    assert summary["outcome"] == "goal", mission.explain(summary)
     assert summary["collisions"] == 0
     assert set(summary["restarts"]) == {"router"}, "no host had to be restarted: they reconnected by themselves"
 

@@ -17,6 +17,7 @@ from deploy.processes import Child, python_module
 from lagr import can_db, messages
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
+from lowlevel.commands import CommandLimits
 from sim_bridge.world import load_world
 from tests.helpers.driver import Commander, OdomRecorder, TruthRecorder
 from tests.helpers.status import status_values
@@ -96,8 +97,9 @@ def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, wo
     last_command = max(t for t in np.arange(0, 3.0, 0.1) if t < 3.0)  # commander runs at 10 Hz
     zero = [t for t, left, right, _ in drive.frames if t > last_command and left == 0 and right == 0]
     assert zero, "the low-level host must send a zero command"
-    # 150 ms watchdog + one 20 ms drive cycle + the one 10 ms tick a command takes to arrive
-    assert zero[0] - last_command <= 0.15 + 0.02 + 0.01 + 1e-3, f"zero after {zero[0] - last_command:.3f} s"
+    # the watchdog + one 20 ms drive cycle + the one 10 ms tick a command takes to arrive
+    bound = CommandLimits().watchdog_s + 0.02 + 0.01 + 1e-3
+    assert zero[0] - last_command <= bound, f"zero after {zero[0] - last_command:.3f} s (allowed {bound:.3f} s)"
     assert abs(truth.at(4.2).v) < 0.05
 
 

@@ -14,8 +14,27 @@ from deploy.processes import Child
 from lagr import messages, validate
 from lagr.keys import Keys
 from lagr.session import open_client
+from lowlevel.commands import CommandLimits
+from sim_bridge.host import TICK_S
+from sim_bridge.vehicle import Vehicle
+from sim_bridge.world import load_world
 
 KEYS = Keys()
+
+
+def braking_time(speed: float, dt: float = 1.0 / 200.0) -> float:
+    """Seconds the simulated vehicle takes from ``speed`` to below 0.05 m/s on grass once its
+    wheel set-points go to zero (the real physics, stepped in-process)."""
+    vehicle = Vehicle(load_world("open_field"))  # grass, and room to reach the speed
+    vehicle.set_wheel_targets(speed, speed)
+    for _ in range(int(3.0 / dt)):
+        vehicle.step(dt)
+    vehicle.set_wheel_targets(0.0, 0.0)
+    t = 0.0
+    while abs(vehicle.velocity_body()[0]) >= 0.05 and t < 5.0:
+        vehicle.step(dt)
+        t += dt
+    return t
 
 
 class Mission:
@@ -109,6 +128,22 @@ class Mission:
         last_cmd = max([c for c in self.commands if c <= after + 0.2] or [after]) if planner_commands else after
         still = next((s[0] for s in states if s[0] >= last_cmd and abs(s[3]) < 0.05), None)
         return float("inf") if still is None else still - last_cmd
+
+    def notice_and_brake_bound(self, speed: float) -> float:
+        """The longest a lost command source may take to bring the vehicle to rest from
+        ``speed``: the low-level watchdog, one 50 Hz drive cycle, one sim tick for the frame to
+        arrive and one 20 ms truth sample to see it, plus the simulated vehicle's own braking time
+        from that speed on grass (its motors and tyres, which no host can shorten)."""
+        return CommandLimits().watchdog_s + 0.02 + TICK_S + 0.02 + braking_time(speed)
+
+    def explain(self, summary: dict) -> str:
+        """What a failed mission's assertion should say: the outcome's figures and the hosts'
+        warnings (a CI log is all there is of a run in a temporary directory)."""
+        keys = ("outcome", "sim_time_s", "goal_distance_m", "collisions", "feedback_points", "min_clearance_m",
+                "pose_error_m", "restarts")
+        warnings = [line for line in self.launcher.text().splitlines()
+                    if "WARNING" in line or "ERROR" in line or "restarted" in line]
+        return ", ".join(f"{k} {summary.get(k)}" for k in keys) + "\n" + "\n".join(warnings[-30:])
 
     def finish(self, timeout: float = 600.0) -> dict:
         self.launcher.proc.wait(timeout=timeout)

@@ -2,8 +2,10 @@
 
 Every ``lagr_msgs/msg/CanFrame`` channel under ``<ns>/can/`` is written with
 python-can's own writers (chosen by the output's suffix), so Vector tools,
-``python -m can.player`` and ``can.LogReader`` read it. Frame timestamps are
-the recording's log times; the channel is the key's last segment.
+``python -m can.player`` and ``can.LogReader`` read it; the frames of a
+``lagr_msgs/msg/CanFrameBatch`` (one bus cycle's frames in one sample) are
+written one by one, in order. Frame timestamps are the recording's log times
+(a batch's frames share its log time); the channel is the key's last segment.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import can
 
 from bag.mcap_io import read_messages
 from lagr import messages
-from lagr.can_zenoh import FRAME_TYPE, msg_to_frame
+from lagr.can_zenoh import BATCH_TYPE, FRAME_TYPE, msg_to_frame
 
 SUFFIXES = (".asc", ".blf")
 
@@ -27,16 +29,17 @@ def export_can(source: Path, target: Path) -> int:
     writer = can.Logger(str(target))
     try:
         for m in read_messages(source):
-            if m.typename != FRAME_TYPE:
+            if m.typename not in (FRAME_TYPE, BATCH_TYPE):
                 continue
             try:
-                msg = messages.decode(m.data, FRAME_TYPE)
+                msg = messages.decode(m.data, m.typename)
             except messages.DecodeError:
                 continue
-            frame = msg_to_frame(msg, m.key.rsplit("/", 1)[-1])
-            frame.timestamp = m.log_time_ns / 1e9
-            writer.on_message_received(frame)
-            count += 1
+            for one in msg.frames if m.typename == BATCH_TYPE else [msg]:
+                frame = msg_to_frame(one, m.key.rsplit("/", 1)[-1])
+                frame.timestamp = m.log_time_ns / 1e9
+                writer.on_message_received(frame)
+                count += 1
     finally:
         writer.stop()
     return count

@@ -15,11 +15,15 @@ from bag.mcap_io import check_magic, key_for, stream_messages
 @dataclass
 class KeyInfo:
     key: str
-    typename: str
+    typename: str  # "A, B" where a key carries more than one type (CAN frames and their batches)
     count: int = 0
     first_ns: int | None = None
     last_ns: int | None = None
     size_bytes: int = 0
+
+    def add_type(self, typename: str) -> None:
+        if typename not in self.typename.split(", "):
+            self.typename += ", " + typename
 
     @property
     def rate_hz(self) -> float:
@@ -65,6 +69,7 @@ def bag_info(path: Path) -> BagInfo:
             channel = summary.channels[channel_id]
             schema = summary.schemas.get(channel.schema_id)
             ki = info.keys.setdefault(key_for(channel), KeyInfo(key_for(channel), schema.name if schema else "?"))
+            ki.add_type(schema.name if schema else "?")
             ki.count += count
         # Per-key first/last times need a pass over message indexes; read messages once.
         firsts: dict[str, int] = {}
@@ -84,6 +89,7 @@ def bag_info(path: Path) -> BagInfo:
     info = BagInfo(path, indexed=False)
     for m in stream_messages(path, report=report):
         ki = info.keys.setdefault(m.key, KeyInfo(m.key, m.typename))
+        ki.add_type(m.typename)
         ki.count += 1
         ki.size_bytes += len(m.data)
         ki.first_ns = m.log_time_ns if ki.first_ns is None else min(ki.first_ns, m.log_time_ns)

@@ -5,12 +5,15 @@ turn direction flips every time; the first DRIVE_CMD whose wheel speeds
 move toward the new command is the one that carries it, and its stamp
 (the host's send time, same machine clock) minus the publish time is the
 latency. CPU: the host's share of one core while it runs against the
-simulator at real time (50 Hz drive frames and pose, 500 feedback frames a
-second, commands at 10 Hz).
+simulator at real time (50 Hz drive frames and pose, 410 feedback frames a
+second, commands at 10 Hz), the feedback frames batched one sample per bus
+cycle (the default) and, side by side, one sample per frame
+(``--can-frame-samples``); the median of alternating repeats of each.
 """
 
 from __future__ import annotations
 
+import statistics
 import threading
 import time
 
@@ -91,9 +94,10 @@ def _latency(count: int) -> list[float]:
     return latencies
 
 
-def _cpu_share(wall_s: float) -> float:
+def _cpu_share(wall_s: float, frame_samples: bool = False) -> float:
     with router_process() as endpoint:
-        sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras"), name="sim")
+        sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras",
+                                  *(["--can-frame-samples"] if frame_samples else [])), name="sim")
         host = Child(python_module("lowlevel", "--connect", endpoint, "--clock", "sim"), name="lowlevel")
         session = open_client(endpoint)
         try:
@@ -119,14 +123,22 @@ def _cpu_share(wall_s: float) -> float:
 
 def run(quick: bool = False) -> list[Figure]:
     latencies = _latency(60 if quick else 300)
-    share = _cpu_share(3.0 if quick else 10.0)
-    # the floor: a Python process that only receives what the host hears (bench.zenoh_floor)
-    floor = subscriber_cpu(600.0, 3.0 if quick else 10.0)
+    wall = 3.0 if quick else 10.0
+    batched, per_frame = [], []
+    for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits both
+        batched.append(_cpu_share(wall))
+        per_frame.append(_cpu_share(wall, frame_samples=True))
+    # the floor: a Python process that only receives the samples the host hears (bench.zenoh_floor)
+    floor = subscriber_cpu(250.0, wall)
     return [
         Figure("lowlevel.cmd_to_can_p50_ms", percentile(latencies, 0.5), "ms",
                note=f"Zenoh command -> DRIVE_CMD sent, n={len(latencies)}"),
         Figure("lowlevel.cmd_to_can_p99_ms", percentile(latencies, 0.99), "ms", "<= 2"),
-        Figure("lowlevel.cpu_share", share, "cores", "<= 0.05", peer="bare subscriber", peer_value=floor,
-               note="against the simulator at real time; peer: a Python process that only receives 600 "
-                    "Zenoh samples/s, what the host hears (500 CAN frames, 100 clock ticks, ...)"),
+        Figure("lowlevel.cpu_share", statistics.median(batched), "cores", "<= 0.05", peer="a sample per frame",
+               peer_value=statistics.median(per_frame),
+               note="against the simulator at real time, its feedback frames one Zenoh sample per bus cycle; "
+                    "peer: the same with one sample per CAN frame"),
+        Figure("lowlevel.zenoh_floor", floor, "cores",
+               note="a Python process that only receives 250 Zenoh samples/s, about what the host hears with "
+                    "batched frames (100 clock ticks, 50 frame batches, its own 50 drive frames, commands)"),
     ]

@@ -113,6 +113,10 @@ def _garbage(typename: str, kind: str, rng: np.random.Generator) -> bytes:
 def can_garbage(rng: np.random.Generator) -> bytes:
     if rng.random() < 0.3:
         return rng.integers(0, 256, int(rng.integers(0, 60)), dtype=np.uint8).tobytes()
+    return messages.encode(garbage_frame(rng))
+
+
+def garbage_frame(rng: np.random.Generator):
     frame = messages.default("lagr_msgs/msg/CanFrame", header=messages.header(float(rng.uniform(0, 1e4))))
     # Mostly random ids; some drive commands (the vehicle checks their checksum) and encoder
     # counts (the low-level host drops impossible jumps).
@@ -120,7 +124,15 @@ def can_garbage(rng: np.random.Generator) -> bytes:
     frame.dlc = int(rng.integers(0, 16))
     frame.data = rng.integers(0, 256, 8, dtype=np.uint8)
     frame.is_error = bool(rng.random() < 0.05)
-    return messages.encode(frame)
+    return frame
+
+
+def can_batch_garbage(rng: np.random.Generator) -> bytes:
+    """A ``CanFrameBatch`` of garbage frames, or bytes that do not decode as one."""
+    if rng.random() < 0.3:
+        return rng.integers(0, 256, int(rng.integers(0, 60)), dtype=np.uint8).tobytes()
+    frames = [garbage_frame(rng) for _ in range(int(rng.integers(1, 9)))]
+    return messages.encode(messages.default("lagr_msgs/msg/CanFrameBatch", frames=frames))
 
 
 class Fuzzer:
@@ -148,8 +160,13 @@ class Fuzzer:
             self.sent["clock/undecodable"] += 1
             return
         if key == self.keys.can("vehicle"):
-            self.publishers[key].put(can_garbage(self.rng))
-            self.sent["can"] += 1
+            if i % 2:
+                self.publishers[key].put(can_batch_garbage(self.rng), encoding=zenoh.Encoding(
+                    messages.encoding_for("lagr_msgs/msg/CanFrameBatch")))
+                self.sent["can_batch"] += 1
+            else:
+                self.publishers[key].put(can_garbage(self.rng))
+                self.sent["can"] += 1
             return
         kind = KINDS[(i // (len(keys) + 1)) % len(KINDS)]
         self.publishers[key].put(garbage(self.targets[key], kind, self.rng))

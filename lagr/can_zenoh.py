@@ -8,7 +8,11 @@ host on the Zenoh network, and so do python-can's own tools::
     python -m can.player -i zenoh -c vehicle trace.asc
 
 Frames travel as ``lagr_msgs/CanFrame`` (``can_msgs/Frame`` layout) on
-``<ns>/can/<channel>``. It stands in for a kernel ``vcan`` (not available
+``<ns>/can/<channel>``; :meth:`ZenohBus.send_batch` puts the frames of one
+bus cycle into one ``lagr_msgs/CanFrameBatch`` sample on the same key (the
+simulator sends its eight 50 Hz feedback frames so: a receiver in Python pays
+for each Zenoh sample far more than for a frame in it). Receivers take both
+and hand batched frames on one by one, in order. It stands in for a kernel ``vcan`` (not available
 here) and for python-can's ``udp_multicast`` (multicast is not allowed); on a
 robot the same host code runs on ``socketcan``.
 
@@ -16,7 +20,8 @@ Options (keyword arguments or a python-can config file): ``ns`` (default
 ``$LAGR_NS`` or ``lagr``), ``connect`` (comma-separated Zenoh endpoints,
 default ``$LAGR_ZENOH_CONNECT`` or ``tcp/127.0.0.1:7447``), ``session`` (an
 open Zenoh session to share, so frames keep their order with the host's
-other traffic), ``receive_own_messages``, ``can_filters``.
+other traffic; buses that share one without ``receive_own_messages`` do not
+hear each other), ``receive_own_messages``, ``can_filters``.
 """
 
 from __future__ import annotations
@@ -37,6 +42,8 @@ from lagr.keys import Keys
 from lagr.session import DEFAULT_ROUTER, open_client
 
 FRAME_TYPE = "lagr_msgs/msg/CanFrame"
+BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
+_BATCH_ENCODING = messages.encoding_for(BATCH_TYPE)
 _QUEUE_LIMIT = 10_000
 
 
@@ -111,7 +118,12 @@ class ZenohBus(can.BusABC):
         self._publisher = session.declare_publisher(
             self.key, encoding=zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
         )
-        self._subscriber = session.declare_subscriber(self.key, self._on_sample)
+        # A bus that does not want its own frames back need not be sent them: Zenoh would deliver
+        # each to this session's subscriber only to be dropped here, at a receiver's full cost
+        # per sample. (So two such buses sharing one session do not hear each other; give each
+        # its own session, as ``connect=`` does.)
+        origin = zenoh.Locality.ANY if self.receive_own_messages else zenoh.Locality.REMOTE
+        self._subscriber = session.declare_subscriber(self.key, self._on_sample, allowed_origin=origin)
         self.channel_info = f"Zenoh CAN on {self.key}"
         super().__init__(channel=self.channel, can_filters=can_filters, **kwargs)
 
@@ -120,12 +132,19 @@ class ZenohBus(can.BusABC):
         own = attachment is not None and attachment.to_bytes() == self._id
         if own and not self.receive_own_messages:
             return
+        encoding = str(sample.encoding)
         try:
-            msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), FRAME_TYPE)
+            if encoding == _BATCH_ENCODING:
+                msgs = messages.decode_sample(sample.payload.to_bytes(), encoding, BATCH_TYPE).frames
+            else:
+                msgs = [messages.decode_sample(sample.payload.to_bytes(), encoding, FRAME_TYPE)]
         except messages.DecodeError:
             self.malformed += 1
             return
-        frame = msg_to_frame(msg, self.channel, is_rx=not own)
+        for msg in msgs:
+            self._deliver(msg_to_frame(msg, self.channel, is_rx=not own))
+
+    def _deliver(self, frame: can.Message) -> None:
         if self._listeners:
             if self._matches_filters(frame):
                 for listener in self._listeners:
@@ -151,13 +170,35 @@ class ZenohBus(can.BusABC):
             return None, False
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self._check(msg)
+        self._put(messages.encode(frame_to_msg(msg)), None)
+
+    def send_batch(self, frames: list[can.Message]) -> None:
+        """Send ``frames`` as one ``CanFrameBatch`` sample (one bus cycle's frames, in order).
+
+        Not part of python-can's bus API: a sender that may run on another bus checks
+        for it (``hasattr(bus, "send_batch")``) and sends frame by frame otherwise.
+        """
+        if not frames:
+            return
+        for msg in frames:
+            self._check(msg)
+        batch = messages.default(BATCH_TYPE, frames=[frame_to_msg(msg) for msg in frames])
+        self._put(messages.encode(batch), _BATCH_ENCODING)
+
+    @staticmethod
+    def _check(msg: can.Message) -> None:
         if len(msg.data or b"") > 8 or msg.is_fd:
             raise can.CanOperationError("the zenoh interface carries classic CAN frames (at most 8 data bytes)")
-        payload = messages.encode(frame_to_msg(msg))
+
+    def _put(self, payload: bytes, encoding: str | None) -> None:
         with self._send_lock:
             if self._is_shutdown:
                 raise can.CanOperationError("the zenoh CAN bus is shut down")
-            self._publisher.put(payload, attachment=self._id)
+            if encoding is None:
+                self._publisher.put(payload, attachment=self._id)
+            else:
+                self._publisher.put(payload, encoding=zenoh.Encoding(encoding), attachment=self._id)
 
     def shutdown(self) -> None:
         with self._send_lock:

@@ -26,8 +26,9 @@ FEEDBACK = ("WHEEL_SPEEDS", "ENCODERS", "MOTOR_CURRENTS", "VEHICLE_STATUS", "RC_
 
 
 class VehicleCanSide:
-    def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors) -> None:
+    def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors, batch: bool = True) -> None:
         self.bus = bus
+        self.batch = batch  # a cycle's frames as one sample where the bus can (the zenoh bus)
         self.vehicle = vehicle
         self.sensors = sensors
         self.counters = can_db.CounterSource()
@@ -103,11 +104,17 @@ class VehicleCanSide:
         }
         values["RC_COMMAND"] = {"LeftSpeed": self.rc_speeds[0], "RightSpeed": self.rc_speeds[1],
                                 "Active": int(self.rc_active)}
+        frames = []
         for name in due:
             signals = dict(values[name])
             if "Counter" in {s.name for s in can_db.database().get_message_by_name(name).signals}:
                 signals["Counter"] = self.counters.next(name)
-            self.bus.send(can_db.encode(name, signals, timestamp=now))
-            self.sent += 1
+            frames.append(can_db.encode(name, signals, timestamp=now))
             period = can_db.cycle_time_s(name)
             self._next_due[name] = max(self._next_due[name] + period, now + period * 0.5)
+        if self.batch and hasattr(self.bus, "send_batch"):
+            self.bus.send_batch(frames)  # one Zenoh sample for the cycle's frames (lagr.can_zenoh)
+        else:
+            for frame in frames:
+                self.bus.send(frame)
+        self.sent += len(frames)

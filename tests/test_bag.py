@@ -117,9 +117,18 @@ def test_export_can_writes_frames_python_can_reads_back(recording, tmp_path, suf
                             timeout=120)
     assert result.returncode == 0, result.stderr
     frames = list(can.LogReader(str(out)))
-    recorded = bag_info(recording).keys[KEYS.can("vehicle")].count
+    # the frames in the recording, counted with the independent reader: single ones and batches
+    recorded, batches = 0, 0
+    with open(recording, "rb") as f:
+        for _, channel, _, msg in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            if channel.topic == "/" + KEYS.can("vehicle"):
+                batched = getattr(msg, "frames", None)
+                recorded += 1 if batched is None else len(batched)
+                batches += batched is not None
     assert len(frames) == recorded > 100
-    assert {f.arbitration_id for f in frames} >= {0x100}  # drive commands from the low-level host are in it
+    assert batches > 0, "the simulator's feedback frames came in batches"
+    # drive commands from the low-level host and the simulator's batched feedback are both in it
+    assert {f.arbitration_id for f in frames} >= {0x100, 0x201, 0x300}
 
 
 @pytest.mark.timeout(120)

@@ -85,6 +85,47 @@ def test_zenoh_bus_between_processes_with_filters_and_own_messages(router):
         b.shutdown()
 
 
+def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_counted(router):
+    import zenoh
+
+    from lagr import messages
+    from lagr.can_zenoh import BATCH_TYPE, frame_to_msg
+    from lagr.keys import Keys
+    from lagr.session import open_client
+
+    b = can.Bus(interface="zenoh", channel="vehicle", connect=router,
+                can_filters=[{"can_id": 0x200, "can_mask": 0x700}])
+    garbage = open_client(router)
+    try:
+        sender = subprocess.run([sys.executable, "-c", (
+            "import can, time\n"
+            f"bus = can.Bus(interface='zenoh', channel='vehicle', connect='{router}')\n"
+            "time.sleep(0.5)\n"
+            "bus.send_batch([can.Message(arbitration_id=i, data=[i & 0xFF], is_extended_id=False, timestamp=50.0 + i)"
+            " for i in (0x201, 0x202, 0x300, 0x203)])\n"
+            "time.sleep(0.3)\n"
+            "bus.shutdown()\n")], capture_output=True, text=True, timeout=60)
+        assert sender.returncode == 0, sender.stderr
+        got = [b.recv(2.0) for _ in range(3)]
+        assert [(m.arbitration_id, bytes(m.data), m.timestamp) for m in got if m] == \
+            [(0x201, b"\x01", 50.0 + 0x201), (0x202, b"\x02", 50.0 + 0x202), (0x203, b"\x03", 50.0 + 0x203)]
+        assert b.recv(0.3) is None, "the filter drops 0x300 from the batch"
+        # a batch that does not decode is counted; the bus goes on with what follows it
+        batch_encoding = zenoh.Encoding(messages.encoding_for(BATCH_TYPE))
+        pub = garbage.declare_publisher(Keys().can("vehicle"), encoding=batch_encoding)
+        pub.put(b"\x00\x01\x00\x00\xff\xff\xff\x7f")  # CDR header, then 2**31 - 1 frames that are not there
+        good = messages.default(BATCH_TYPE, frames=[frame_to_msg(can.Message(arbitration_id=0x204, data=[4],
+                                                                                is_extended_id=False))])
+        pub.put(messages.encode(good))  # same publisher: it arrives after the garbage
+        after = b.recv(5.0)
+        assert after is not None and after.arbitration_id == 0x204
+        assert b.malformed == 1
+        pub.undeclare()
+    finally:
+        garbage.close()
+        b.shutdown()
+
+
 def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):
     trace = tmp_path / "trace.asc"
     logger = Child([sys.executable, "-m", "can.logger", "-i", "zenoh", "-c", "vehicle", "--bus-kwargs",

@@ -73,13 +73,16 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
     planner = [f"--goal={gx:g},{gy:g}", "--control", o.mode, "--map-size", f"{map_size_for(w):g}",
                f"--area={b.xmin:g},{b.ymin:g},{b.xmax:g},{b.ymax:g}",  # "=": the values may start with "-"
                "--map-file", str(o.map_file), *o.planner_args]
+    lowlevel = [*_common(o, "lowlevel"), f"--datum={lat:.9f},{lon:.9f}", f"--initial-pose={x:g},{y:g},{yaw:g}",
+                "--state-file", str(o.map_file.with_name("lowlevel-state.json"))]
     specs = [
         HostSpec("sim", python_module("sim_bridge", *_common(o, "sim"), "--world", str(o.world_path),
                                       "--seed", str(o.seed), *timing)),
-        # The pose file is fresh for the mission and lets a restarted low-level host carry on.
-        HostSpec("lowlevel", python_module("lowlevel", *_common(o, "lowlevel"), f"--datum={lat:.9f},{lon:.9f}",
-                                           f"--initial-pose={x:g},{y:g},{yaw:g}",
-                                           "--state-file", str(o.map_file.with_name("lowlevel-state.json")))),
+        # A fresh pose for the mission, whatever an earlier run left in the directory (a resumed
+        # experiment's interrupted run did: its robot started 25 m off); the pose file then lets
+        # a restarted low-level host carry on.
+        HostSpec("lowlevel", python_module("lowlevel", *lowlevel, "--fresh-state"),
+                 restart_argv=python_module("lowlevel", *lowlevel)),
         HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), "--pair", "left")),
         HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), "--pair", "right")),
         # A fresh map for the mission; a restarted planner gets its saved map back.

@@ -55,6 +55,8 @@ class LowLevel(Host):
         group.add_argument("--state-file", type=Path, metavar="FILE",
                            help="keep the last pose here (ten times a second) and start from it when the file "
                                 "exists, e.g. after a crash; it wins over --initial-pose")
+        group.add_argument("--fresh-state", action="store_true",
+                           help="do not start from an existing --state-file (a new mission); it is overwritten")
         parser.add_argument("--rate", type=float, default=50.0, help="drive command and pose rate, Hz (default 50)")
 
     def setup(self) -> None:
@@ -68,7 +70,7 @@ class LowLevel(Host):
         self.pub_gps = self.publisher(self.keys.gps(), "sensor_msgs/msg/NavSatFix")
         self.pub_hazard = self.publisher(self.keys.hazard(), "lagr_msgs/msg/Hazard")
         initial_pose, datum = self.args.initial_pose, self.args.datum
-        saved = load_state(self.args.state_file) if self.args.state_file else None
+        saved = load_state(self.args.state_file) if self.args.state_file and not self.args.fresh_state else None
         if saved is not None:
             initial_pose, datum = saved.pose, datum or saved.datum
             self.log.info("restored the pose (%.2f, %.2f, %.2f) from %s", *saved.pose, self.args.state_file)

@@ -280,3 +280,15 @@ def test_a_restarted_host_starts_from_the_pose_it_saved(router, client, tmp_path
     first_odom = odom.items[0]
     assert (first_odom.pose.pose.position.x, first_odom.pose.pose.position.y) == pytest.approx((3.0, 4.0))
     odom.close()
+    # --fresh-state (a new mission in the same directory): the saved pose is not used
+    second.stop()
+    odom = OdomRecorder(client())
+    third = host_process("lowlevel", "--state-file", str(state), "--initial-pose", "1.0,2.0,0", "--fresh-state")
+    for _ in range(50):
+        if odom.items:
+            break
+        pause.wait(0.1)
+    fresh = odom.items[0]
+    assert (fresh.pose.pose.position.x, fresh.pose.pose.position.y) == pytest.approx((1.0, 2.0))
+    assert "restored" not in third.text()
+    odom.close()

@@ -22,8 +22,8 @@ CONTROLLER_PARAMETERS = {
     "goal-heading": ("weight", "sigma_deg"),
     "avoid-stereo": ("weight", "sigma_deg", "reach_m"),
     "avoid-colour": ("weight", "sigma_deg", "reach_m"),
-    "veto-stereo": ("margin_m", "travel_m", "drift_m_per_s", "drift_max_m", "turn_lag_s", "turn_decel_rps2"),
-    "veto-colour": ("margin_m", "travel_m", "drift_m_per_s", "drift_max_m", "turn_lag_s", "turn_decel_rps2"),
+    "veto-stereo": ("margin_m", "travel_m", "drift_m_per_s", "drift_max_m"),
+    "veto-colour": ("margin_m", "travel_m", "drift_m_per_s", "drift_max_m"),
 }
 
 

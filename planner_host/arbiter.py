@@ -119,7 +119,7 @@ class Arbiter:
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
         safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
         for veto in self._rotation_veto:
-            safe &= ~veto.rotation_blocked(self._points(ctx, veto), ctx.yaw_rate)
+            safe &= ~veto.rotation_blocked(self._points(ctx, veto))
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
             _, omega = self._turn_then_drive(float(ACTIONS[index]))

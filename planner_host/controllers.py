@@ -37,7 +37,6 @@ class Context:
     # seconds since the map last saw each stereo / colour point (None: just now)
     stereo_age: np.ndarray | None = None
     colour_age: np.ndarray | None = None
-    yaw_rate: float = 0.0  # how fast the robot turns now (rad/s, odometry): it cannot stop at once
 
 
 def gaussian(centre: float, sigma: float) -> np.ndarray:
@@ -113,13 +112,8 @@ class _Footprint:
         front = (self.front if front is None else front) + extra
         return (x <= front) & (x >= -(self.rear + extra)) & (np.abs(y) <= self.half + extra)
 
-    def rotation_blocked(self, points: np.ndarray, extra=0.0, overshoot: float = 0.0) -> np.ndarray:
-        """For each action: does turning in place to it hit an obstacle?
-
-        ``overshoot`` (rad, signed) is how much further the turn under way carries the body
-        before it stops: the sweep of each action reaches that far past its own angle and past
-        the start, whichever way the action turns.
-        """
+    def rotation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        """For each action: does turning in place to it hit an obstacle?"""
         blocked = np.zeros(len(ACTIONS), bool)
         if len(points) == 0:
             return blocked
@@ -135,13 +129,11 @@ class _Footprint:
         x = c * points[None, :, 0] + s * points[None, :, 1]  # points seen from the turned body
         y = -s * points[None, :, 0] + c * points[None, :, 1]
         hit = self.inside(x, y, extra=extra[None, :]).any(axis=1)
-        def at(angle: float) -> int:
-            return int(np.argmin(np.abs(sweep - float(np.clip(angle, -math.pi, math.pi)))))
-
-        zero, past_start = at(0.0), at(overshoot)
+        zero = int(np.argmin(np.abs(sweep)))
         for i, angle in enumerate(ACTIONS):
-            ends = (zero, at(angle), past_start, at(angle + overshoot))
-            blocked[i] = hit[min(ends):max(ends) + 1].any()
+            j = int(np.argmin(np.abs(sweep - angle)))
+            lo, hi = sorted((zero, j))
+            blocked[i] = hit[lo:hi + 1].any()
         return blocked
 
     def translation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
@@ -153,8 +145,8 @@ class _Footprint:
         y = -s * points[None, :, 0] + c * points[None, :, 1]
         return self.inside(x, y, self.front + self.travel, extra).any(axis=1)
 
-    def blocked(self, points: np.ndarray, extra=0.0, overshoot: float = 0.0) -> np.ndarray:
-        return self.rotation_blocked(points, extra, overshoot) | self.translation_blocked(points, extra)
+    def blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        return self.rotation_blocked(points, extra) | self.translation_blocked(points, extra)
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
         """Does backing straight up by ``distance`` (no turn) sweep the footprint into a point?"""
@@ -175,15 +167,8 @@ class Veto:
     """
 
     def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0,
-                 drift_m_per_s: float = 0.015, drift_max_m: float = 0.15, turn_lag_s: float = 0.15,
-                 turn_decel_rps2: float = 5.0) -> None:
+                 drift_m_per_s: float = 0.015, drift_max_m: float = 0.15) -> None:
         self.source = source
-        # A turn under way goes on for a while: the next command comes a planner cycle later and
-        # the motors lag (0.15 s together), then the low-level host's 1.5 m/s² per wheel slows
-        # the turn at 2 x 1.5 / 0.52 = 5.8 rad/s² (5 with the motors' lag). At 1.5 rad/s that is
-        # 0.42 rad. Without it a robot spinning at the cul-de-sac's mouth chose a direction 30°
-        # on, turned 63°, and swung its tail into the log tip it had just judged clear.
-        self.turn_lag, self.turn_decel = turn_lag_s, turn_decel_rps2
         self.name = f"veto-{source}"
         self.margin, self.travel = margin_m, travel_m
         self.drift_rate, self.drift_max = drift_m_per_s, drift_max_m
@@ -192,13 +177,8 @@ class Veto:
         self.backing = _Footprint(margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
 
-    def overshoot(self, yaw_rate: float) -> float:
-        """How much further (rad, signed) the turn under way carries the body before it can stop."""
-        w = float(yaw_rate) if math.isfinite(yaw_rate) else 0.0
-        return w * self.turn_lag + w * abs(w) / (2.0 * self.turn_decel)
-
-    def rotation_blocked(self, points: np.ndarray, yaw_rate: float = 0.0) -> np.ndarray:
-        return self.with_margin.rotation_blocked(points, overshoot=self.overshoot(yaw_rate))
+    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
+        return self.with_margin.rotation_blocked(points)
 
     def translation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.translation_blocked(points)
@@ -221,16 +201,15 @@ class Veto:
             return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
         # A point the cameras saw long ago is where the pose was then: the pose has drifted
         # since (0.20-0.33 m at 10-40 s, docs/planner.md), so its margin grows with its age.
-        over = self.overshoot(ctx.yaw_rate)
         close = self.with_margin.inside(points[:, 0], points[:, 1])
         within = self.with_margin.inside(points[:, 0], points[:, 1], extra=extra)
-        veto = self.with_margin.blocked(points[~within], extra[~within], over)
+        veto = self.with_margin.blocked(points[~within], extra[~within])
         aged = within & ~close  # within its grown margin only: the plain margin, and never closer
         if aged.any():
-            veto |= self.with_margin.blocked(points[aged], overshoot=over) | self._deeper(points[aged])
+            veto |= self.with_margin.blocked(points[aged]) | self._deeper(points[aged])
         if close.any():
             near = points[close]
-            veto |= self.bare.rotation_blocked(near, overshoot=over) | self._deeper(near)
+            veto |= self.bare.rotation_blocked(near) | self._deeper(near)
         return np.zeros(len(ACTIONS)), veto
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:

@@ -129,7 +129,6 @@ class PlannerHost(Host):
         self.feedback = Feedback() if self.mode == "feedback" else None
         self.lock = threading.RLock()
         self.pose: tuple[float, float, float] | None = None
-        self.yaw_rate = 0.0  # odometry's turn rate: the vetoes allow for the turn under way
         self.goal: tuple[float, float] | None = args.goal
         self.path: np.ndarray | None = None
         self.no_path = False
@@ -213,8 +212,6 @@ class PlannerHost(Host):
             self.count("dropped")
             return
         self.pose = (p.x, p.y, yaw)
-        omega = msg.twist.twist.angular.z
-        self.yaw_rate = float(omega) if math.isfinite(omega) else 0.0
 
     def _on_goal(self, msg) -> None:
         goal = (msg.pose.position.x, msg.pose.position.y)
@@ -294,7 +291,7 @@ class PlannerHost(Host):
         goal_direction = math.remainder(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2], 2 * math.pi)
         (stereo, stereo_age), (colour, colour_age) = self._local_obstacles(pose, now)
         decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction,
-                                               stereo_age, colour_age, self.yaw_rate))
+                                               stereo_age, colour_age))
         if self.mode in PLANNING_MODES and self.path is None:
             decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
         if decision.reversing:

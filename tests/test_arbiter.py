@@ -348,22 +348,3 @@ def test_hazards_round_a_pessimistic_robot_wall_it_in_and_forgetting_those_near_
     assert planner.plan((0.0, 0.0)) is not None
     assert mapper.hazard[grid.index(5.0, 3.0)[::-1]], "a hazard out of reach is kept"
     assert not mapper.hazard[grid.index(0.2, 0.0)[::-1]]
-
-
-def test_a_turn_under_way_carries_the_tail_further_and_the_veto_allows_for_it():
-    """Spinning left at 1.5 rad/s the robot cannot stop a 30° turn at 30°: the next command
-    comes a cycle later, the motors lag and the wheels' acceleration limit slows the turn, so
-    it goes on about 26° more. A point behind and to the right of the tail, clear of a 30°
-    turn from standstill, is in the way of that one; turning the other way it is not."""
-    point = np.array([[-0.35, -0.85]])
-    veto = Veto("stereo")
-    at_30 = index_of(30)
-
-    def vetoed(yaw_rate: float) -> np.ndarray:
-        return veto.evaluate(Context((0.0, 0.0, 0.0), point, np.zeros((0, 2)), None, None, yaw_rate=yaw_rate))[1]
-
-    assert not vetoed(0.0)[at_30]
-    assert math.degrees(veto.overshoot(1.5)) == pytest.approx(26.0, abs=1.0)
-    assert vetoed(1.5)[at_30], "the turn under way swings the tail into the point"
-    assert not vetoed(1.5)[index_of(0)], "stopping the turn now still clears it"
-    assert not vetoed(-1.5)[at_30], "turning the other way swings the tail away from it"

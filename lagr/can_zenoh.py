@@ -115,9 +115,10 @@ class ZenohBus(can.BusABC):
         # send() may run on any thread (the low-level host's loop and its CAN
         # callbacks) while shutdown() undeclares: the lock keeps them apart.
         self._send_lock = threading.Lock()
-        self._publisher = session.declare_publisher(
-            self.key, encoding=zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
-        )
+        # built once: a sender at 50 Hz should not make them for every frame
+        self._frame_encoding = zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
+        self._batch_encoding = zenoh.Encoding(_BATCH_ENCODING)
+        self._publisher = session.declare_publisher(self.key, encoding=self._frame_encoding)
         # A bus that does not want its own frames back need not be sent them: Zenoh would deliver
         # each to this session's subscriber only to be dropped here, at a receiver's full cost
         # per sample. (So two such buses sharing one session do not hear each other; give each
@@ -171,7 +172,7 @@ class ZenohBus(can.BusABC):
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self._check(msg)
-        self._put(messages.encode(frame_to_msg(msg)), None)
+        self._put(messages.encode(frame_to_msg(msg)), self._frame_encoding)
 
     def send_batch(self, frames: list[can.Message]) -> None:
         """Send ``frames`` as one ``CanFrameBatch`` sample (one bus cycle's frames, in order).
@@ -184,21 +185,18 @@ class ZenohBus(can.BusABC):
         for msg in frames:
             self._check(msg)
         batch = messages.default(BATCH_TYPE, frames=[frame_to_msg(msg) for msg in frames])
-        self._put(messages.encode(batch), _BATCH_ENCODING)
+        self._put(messages.encode(batch), self._batch_encoding)
 
     @staticmethod
     def _check(msg: can.Message) -> None:
         if len(msg.data or b"") > 8 or msg.is_fd:
             raise can.CanOperationError("the zenoh interface carries classic CAN frames (at most 8 data bytes)")
 
-    def _put(self, payload: bytes, encoding: str | None) -> None:
+    def _put(self, payload: bytes, encoding: zenoh.Encoding) -> None:
         with self._send_lock:
             if self._is_shutdown:
                 raise can.CanOperationError("the zenoh CAN bus is shut down")
-            if encoding is None:
-                self._publisher.put(payload, attachment=self._id)
-            else:
-                self._publisher.put(payload, encoding=zenoh.Encoding(encoding), attachment=self._id)
+            self._publisher.put(payload, encoding=encoding, attachment=self._id)
 
     def shutdown(self) -> None:
         with self._send_lock:

@@ -269,7 +269,7 @@ class PlannerHost(Host):
                 self._changed(*self.mapper.clear_feedback(), now)
                 with self.lock:
                     self.path = self.planner.plan(pose[:2])
-            if self.path is None and self.planner.dstar is not None:
+            if self.path is None:
                 # A hazard is the robot's own report of where it stood (a slip, a bump); a ring of
                 # them round it, grown by the planner's circle, can wall it in where it stands,
                 # which the ground there did not: when no way is left, forget those within reach.

@@ -28,7 +28,7 @@ FEEDBACK = ("WHEEL_SPEEDS", "ENCODERS", "MOTOR_CURRENTS", "VEHICLE_STATUS", "RC_
 class VehicleCanSide:
     def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors, batch: bool = True) -> None:
         self.bus = bus
-        self.batch = batch  # a cycle's frames as one sample where the bus can (the zenoh bus)
+        self.batch = batch and hasattr(bus, "send_batch")  # a cycle's frames as one sample (the zenoh bus)
         self.vehicle = vehicle
         self.sensors = sensors
         self.counters = can_db.CounterSource()
@@ -112,7 +112,7 @@ class VehicleCanSide:
             frames.append(can_db.encode(name, signals, timestamp=now))
             period = can_db.cycle_time_s(name)
             self._next_due[name] = max(self._next_due[name] + period, now + period * 0.5)
-        if self.batch and hasattr(self.bus, "send_batch"):
+        if self.batch:
             self.bus.send_batch(frames)  # one Zenoh sample for the cycle's frames (lagr.can_zenoh)
         else:
             for frame in frames:

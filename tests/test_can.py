@@ -55,21 +55,26 @@ def test_rolling_counter_detects_a_skip():
     assert not counter.check("X", 2)
 
 
+def _send_from_another_process(router: str, *sends: str) -> None:
+    """Run ``sends`` (statements using ``bus`` and ``can``) in a real second process on the router."""
+    sender = subprocess.run([sys.executable, "-c", "\n".join((
+        "import can, time",
+        f"bus = can.Bus(interface='zenoh', channel='vehicle', connect='{router}')",
+        "time.sleep(0.5)",
+        *sends,
+        "time.sleep(0.3)",
+        "bus.shutdown()"))], capture_output=True, text=True, timeout=60)
+    assert sender.returncode == 0, sender.stderr
+
+
 def test_zenoh_bus_between_processes_with_filters_and_own_messages(router):
     a = can.Bus(interface="zenoh", channel="vehicle", connect=router)
     b = can.Bus(interface="zenoh", channel="vehicle", connect=router, receive_own_messages=True,
                 can_filters=[{"can_id": 0x100, "can_mask": 0x7FF}])
     try:
-        # a real second process sends through the router
-        sender = subprocess.run([sys.executable, "-c", (
-            "import can, time\n"
-            f"bus = can.Bus(interface='zenoh', channel='vehicle', connect='{router}')\n"
-            "time.sleep(0.5)\n"
-            "bus.send(can.Message(arbitration_id=0x200, data=[9], is_extended_id=False))\n"
-            "bus.send(can.Message(arbitration_id=0x100, data=[1, 2, 3], is_extended_id=False))\n"
-            "time.sleep(0.3)\n"
-            "bus.shutdown()\n")], capture_output=True, text=True, timeout=60)
-        assert sender.returncode == 0, sender.stderr
+        _send_from_another_process(router,
+                                   "bus.send(can.Message(arbitration_id=0x200, data=[9], is_extended_id=False))",
+                                   "bus.send(can.Message(arbitration_id=0x100, data=[1, 2, 3], is_extended_id=False))")
         got = b.recv(5.0)
         assert got is not None and got.arbitration_id == 0x100 and bytes(got.data) == b"\x01\x02\x03"
         assert got.is_rx
@@ -97,15 +102,8 @@ def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_co
                 can_filters=[{"can_id": 0x200, "can_mask": 0x700}])
     garbage = open_client(router)
     try:
-        sender = subprocess.run([sys.executable, "-c", (
-            "import can, time\n"
-            f"bus = can.Bus(interface='zenoh', channel='vehicle', connect='{router}')\n"
-            "time.sleep(0.5)\n"
-            "bus.send_batch([can.Message(arbitration_id=i, data=[i & 0xFF], is_extended_id=False, timestamp=50.0 + i)"
-            " for i in (0x201, 0x202, 0x300, 0x203)])\n"
-            "time.sleep(0.3)\n"
-            "bus.shutdown()\n")], capture_output=True, text=True, timeout=60)
-        assert sender.returncode == 0, sender.stderr
+        _send_from_another_process(router, "bus.send_batch([can.Message(arbitration_id=i, data=[i & 0xFF], "
+                                   "is_extended_id=False, timestamp=50.0 + i) for i in (0x201, 0x202, 0x300, 0x203)])")
         got = [b.recv(2.0) for _ in range(3)]
         assert [(m.arbitration_id, bytes(m.data), m.timestamp) for m in got if m] == \
             [(0x201, b"\x01", 50.0 + 0x201), (0x202, b"\x02", 50.0 + 0x202), (0x203, b"\x03", 50.0 + 0x203)]

@@ -273,22 +273,14 @@ def test_a_restarted_host_starts_from_the_pose_it_saved(router, client, tmp_path
     second = host_process("lowlevel", "--state-file", str(state), "--initial-pose", "0,0,0")
     assert "restored the pose (3.00, 4.00, 0.50)" in second.text()
     assert saved.filter is not None and second.wait_for_line("restored the pose filter", 10)
-    for _ in range(50):
-        if odom.items:
-            break
-        pause.wait(0.1)
-    first_odom = odom.items[0]
+    first_odom = odom.first()
     assert (first_odom.pose.pose.position.x, first_odom.pose.pose.position.y) == pytest.approx((3.0, 4.0))
     odom.close()
     # --fresh-state (a new mission in the same directory): the saved pose is not used
     second.stop()
     odom = OdomRecorder(client())
     third = host_process("lowlevel", "--state-file", str(state), "--initial-pose", "1.0,2.0,0", "--fresh-state")
-    for _ in range(50):
-        if odom.items:
-            break
-        pause.wait(0.1)
-    fresh = odom.items[0]
+    fresh = odom.first()
     assert (fresh.pose.pose.position.x, fresh.pose.pose.position.y) == pytest.approx((1.0, 2.0))
     assert "restored" not in third.text()
     odom.close()

@@ -136,8 +136,20 @@ class OdomRecorder:
 
     def __init__(self, session) -> None:
         self.items: list = []
-        self._sub = session.declare_subscriber(Keys().odom(), lambda s: self.items.append(messages.decode_sample(
-            s.payload.to_bytes(), str(s.encoding), "nav_msgs/msg/Odometry")))
+        self._cond = threading.Condition()
+        self._sub = session.declare_subscriber(Keys().odom(), self._on_sample)
+
+    def _on_sample(self, sample) -> None:
+        msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "nav_msgs/msg/Odometry")
+        with self._cond:
+            self.items.append(msg)
+            self._cond.notify_all()
+
+    def first(self, timeout: float = 5.0):
+        """The first pose heard (waiting for it up to ``timeout`` seconds)."""
+        with self._cond:
+            assert self._cond.wait_for(lambda: self.items, timeout), "no odometry arrived"
+            return self.items[0]
 
     def close(self) -> None:
         self._sub.undeclare()

@@ -21,19 +21,9 @@ import zenoh
 from bag.keyfilter import KeyFilter
 from bag.mcap_io import read_messages
 from lagr import messages
-from lagr.host import Host, HostError
+from lagr.host import Host, HostError, positive
 
 PROGRESS_PERIOD_S = 5.0
-
-
-def positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be positive")
-    return value
 
 
 class Replay(Host):

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import subprocess
@@ -31,6 +30,7 @@ from deploy.processes import READY_MARK, ProcessStartError, python_module
 from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
+from lagr.host import positive
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import RouterUnreachable, SessionOptions, open_session
@@ -45,16 +45,6 @@ EXIT_USAGE = 2
 START_TIMEOUT_S = 180.0
 STARTED_MARK = "] started (ns="  # the line every host logs once its session and setup are done
 STALL_AFTER_S = 60.0  # wall seconds without sim time advancing
-
-
-def positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0 or math.isinf(value):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -24,7 +24,7 @@ from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
 from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
 from lagr import images, messages
-from lagr.host import Host, HostError
+from lagr.host import Host, HostError, non_negative, positive
 from lagr.keys import PAIRS
 
 WHEEL_SLIP = 2  # lagr_msgs/Hazard.WHEEL_SLIP
@@ -50,8 +50,11 @@ class Eye(Host):
         parser.add_argument("--pair", choices=PAIRS, required=True, help="which stereo pair this eye serves")
         parser.add_argument("--image-size", type=image_size, default=(320, 240), metavar="WxH",
                             help="expected image size; other sizes are dropped and counted (default 320x240)")
-        parser.add_argument("--poll-hz", type=float, default=20.0,
+        parser.add_argument("--poll-hz", type=positive, default=20.0,
                             help="how often to look for a new pair, in the system clock (default 20)")
+        parser.add_argument("--latency", type=non_negative, default=0.1, metavar="S",
+                            help="in sim time, publish a pair's terrain S seconds after taking it up, so "
+                                 "lock-step runs on while the eye works (default 0.1; no effect on wall time)")
         video = parser.add_argument_group("real cameras (--source video)")
         video.add_argument("--source", choices=("zenoh", "video"), default="zenoh",
                            help="stereo pairs from Zenoh (simulator, camera driver) or from VideoCapture")
@@ -148,19 +151,22 @@ class Eye(Host):
                 pending, self._pending = self._pending, None
                 hazards = np.array(self.hazards) if self.hazards else None
             if pending is not None:
-                self._process(*pending, hazards)
+                with self.clock.budget(self.args.latency, self.stop_event):
+                    done = self._process(*pending, hazards)
+                if done is not None:
+                    self._publish(*done)
 
-    def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> None:
+    def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> tuple | None:
         pose = self.poses.at(stamp)
         if pose is None:
             self.count("no_pose")
             self._log_rarely("no_pose", "skipped a pair at %.3f s: no pose near its stamp", stamp)
-            return
+            return None
         start = time.perf_counter()
         result = self.processor.process(left, right, cal, pose, hazards)
-        self._publish(stamp, pose, result)
         self.processed += 1
         self.cycle_ms = (self.cycle_ms + [(time.perf_counter() - start) * 1e3])[-20:]
+        return stamp, pose, result
 
     def _publish(self, stamp: float, pose, result: EyeResult) -> None:
         robot = messages.default("geometry_msgs/msg/Pose")

@@ -13,9 +13,11 @@ instead of sleeping until the old time comes round again.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 from lagr import messages
 
@@ -25,6 +27,30 @@ JumpCallback = Callable[[float, float], None]
 _POLL_S = 0.05
 # Backwards steps smaller than this are jitter, not a jump.
 _JUMP_TOLERANCE_S = 1e-6
+
+
+def _first_stamp_at_or_after(t: float) -> int:
+    """The first clock stamp (ns) whose time, as a waiter compares it, is not before ``t``.
+
+    Loop targets are sums of float periods (0.06000000000000001): the stamp the
+    loop really wakes at is the one its float comparison lets through, and the
+    simulator must wait for the host at exactly that tick.
+    """
+    ns = int(t * 1e9) - 1
+    while ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9 < t:
+        ns += 1
+    return ns
+
+
+def _first_slot(now: float, period: float) -> int:
+    """The first whole multiple of ``period`` at or after ``now`` (within float rounding), as a count."""
+    return math.ceil(now / period - 1e-6)
+
+
+def _slot_time(slot: int, period: float) -> float:
+    """Slot ``slot``'s time as a clock stamp reads (whole ns), so a loop wakes at exactly that tick."""
+    ns = round(slot * period * 1e9)
+    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
 
 
 class Clock:
@@ -56,9 +82,24 @@ class Clock:
         return True
 
     # Lock-step bookkeeping: a rate loop is "idle" while it waits for a time
-    # still ahead; a participant acks a tick once all its loops are idle.
+    # still ahead; a participant acks a tick once all its loops are idle, and
+    # says in the ack the earliest time any of them needs, so the simulator
+    # does not wait for it at the ticks in between.
     def _loop_register(self) -> int:
         return 0
+
+    @contextmanager
+    def budget(self, seconds: float, stop: threading.Event) -> Iterator[None]:
+        """Do a rate loop's work in ``seconds`` of this clock, and finish at that time.
+
+        In lock-step the simulator keeps ticking while the work runs, up to
+        ``seconds`` after now, and waits there if it is not done; the block
+        then returns at exactly that time, so whatever the loop publishes
+        after it has the same delay in sim time however loaded the machine
+        is (unless the work overran it, free-running). On wall time it is no
+        more than the work itself.
+        """
+        yield
 
     def _loop_waiting(self, loop: int, target: float) -> None:
         pass
@@ -72,8 +113,12 @@ class Clock:
     def every(self, hz: float, stop: threading.Event) -> Iterator[float]:
         """Yield the time at ``hz`` in this clock until ``stop`` is set.
 
-        A loop that falls behind skips the missed ticks rather than running
-        them back to back; a backwards jump restarts the schedule from now.
+        The schedule falls on whole multiples of the period (a 10 Hz loop runs
+        at x.0, x.1, ...), so loops of different hosts at related rates run
+        at the same ticks, and in lock-step the simulator waits for them
+        together. A loop that falls behind skips the missed ticks rather than
+        running them back to back; a backwards jump restarts the schedule from
+        the new time.
         """
         if hz <= 0:
             raise ValueError(f"rate must be positive, got {hz}")
@@ -82,22 +127,23 @@ class Clock:
             return
         loop = self._loop_register()
         try:
-            next_t = self.now()
+            slot = _first_slot(self.now(), period)
             while not stop.is_set():
                 epoch = self.epoch
+                next_t = _slot_time(slot, period)
                 self._loop_waiting(loop, next_t)
                 reached = self.wait_until(next_t, stop)
                 self._loop_busy(loop)
                 if not reached or self.epoch != epoch:
                     if stop.is_set():
                         return
-                    next_t = self.now()  # jumped back: start over from the new time
+                    slot = _first_slot(self.now(), period)  # jumped back: start over from the new time
                     continue
                 now = self.now()
                 yield now
-                next_t += period
-                if now - next_t > period:
-                    next_t = now + period
+                slot += 1
+                if now - _slot_time(slot, period) > period:
+                    slot = _first_slot(now, period) + 1
         finally:
             self._loop_unregister(loop)
 
@@ -136,10 +182,13 @@ class SimClock(Clock):
         self._subscriber = None
         self._time_ns = 0
         self._targets: dict[int, float] = {}  # waiting thread -> the time it waits for
-        self._loops: dict[int, float | None] = {}
+        self._loops: dict[int, float | None] = {}  # loop -> the time it waits for (None: busy)
+        self._holds: dict[int, float] = {}  # busy loop -> the end of its budget
+        self._thread_loops: dict[int, int] = {}  # thread -> its rate loop
         self._next_loop = 1
-        self._ack: Callable[[int], None] | None = None
-        self._ack_thread: threading.Thread | None = None
+        self._ack: Callable[[int, int], None] | None = None
+        self._ack_lock = threading.Lock()  # one answer at a time, in the order they were decided
+        self._acked_next: int | None = None  # the "next" of the last answer
         self._closed = False
         self.acks = 0
 
@@ -165,14 +214,15 @@ class SimClock(Clock):
                 jumped_from = self._time
                 self.epoch += 1
             self._time = t
-            # Wake waiters only when one of them is due (or time jumped, or a lock-step
-            # ack may be owed): a 100 Hz clock would otherwise wake a 10 Hz loop ten
-            # times for each tick it runs.
-            if self._ack is not None or jumped_from is not None or not self._targets or \
-                    t >= min(self._targets.values()):
+            # Wake waiters only when one of them is due (or time jumped): a 100 Hz clock
+            # would otherwise wake a 10 Hz loop ten times for each tick it runs.
+            if jumped_from is not None or not self._targets or t >= min(self._targets.values()):
                 self._cond.notify_all()
+            answer_due = self._ack is not None and (self._acked_next is None or self._time_ns >= self._acked_next)
         if jumped_from is not None:
             self._report_jump(jumped_from, t)
+        if answer_due:
+            self._answer()
 
     @property
     def started(self) -> bool:
@@ -197,7 +247,7 @@ class SimClock(Clock):
             self._targets[me] = t
             try:
                 while self._time is None or self._time < t:
-                    if stop.is_set() or self.epoch != epoch:
+                    if stop.is_set() or self.epoch != epoch or self._closed:
                         return False
                     self._cond.wait(_POLL_S)
                 return self.epoch == epoch
@@ -206,23 +256,28 @@ class SimClock(Clock):
 
     # --- lock-step participation ------------------------------------------------
 
-    def enable_lockstep(self, ack: Callable[[int], None]) -> None:
-        """Call ``ack(tick_ns)`` once per clock tick, when every rate loop is idle."""
+    def enable_lockstep(self, ack: Callable[[int, int], None]) -> None:
+        """Call ``ack(tick_ns, next_ns)`` when every rate loop is idle at a tick the simulator waits for.
+
+        ``next_ns`` is the earliest sim time any loop needs (its next wake-up or
+        the end of a running budget): the simulator need not wait for this
+        host again before it.
+        """
         self._ack = ack
-        self._ack_thread = threading.Thread(target=self._ack_loop, name="lockstep-ack", daemon=True)
-        self._ack_thread.start()
+        self._answer()
 
     def _loop_register(self) -> int:
         with self._cond:
             loop = self._next_loop
             self._next_loop += 1
             self._loops[loop] = None
+            self._thread_loops[threading.get_ident()] = loop
             return loop
 
     def _loop_waiting(self, loop: int, target: float) -> None:
         with self._cond:
             self._loops[loop] = target
-            self._cond.notify_all()
+        self._answer()
 
     def _loop_busy(self, loop: int) -> None:
         with self._cond:
@@ -231,34 +286,72 @@ class SimClock(Clock):
     def _loop_unregister(self, loop: int) -> None:
         with self._cond:
             self._loops.pop(loop, None)
-            self._cond.notify_all()
+            self._holds.pop(loop, None)
+            self._thread_loops.pop(threading.get_ident(), None)
+        self._answer()
 
-    def _idle(self) -> bool:
-        now = self._time
-        return all(target is not None and target > now for target in self._loops.values())
-
-    def _ack_loop(self) -> None:
-        acked: int | None = None
-        while True:
+    @contextmanager
+    def budget(self, seconds: float, stop: threading.Event) -> Iterator[None]:
+        end = self.now() + seconds
+        loop = self._thread_loops.get(threading.get_ident())
+        if loop is not None:
             with self._cond:
-                while not self._closed and (self._time is None or self._time_ns == acked or not self._idle()):
-                    self._cond.wait(_POLL_S)
-                if self._closed:
+                self._holds[loop] = end
+            self._answer()  # the simulator may tick on now, up to the budget's end
+        try:
+            yield
+        finally:
+            if loop is not None:
+                # Still held while waiting: the simulator may tick up to the end, not past it.
+                self.wait_until(end, stop)
+                with self._cond:
+                    self._holds.pop(loop, None)
+
+    def _next_need_ns(self) -> int | None:
+        """The earliest sim time (ns) a loop needs, or None while one is busy without a budget ahead."""
+        now = self._time
+        earliest = None
+        for loop, target in self._loops.items():
+            if target is None:
+                target = self._holds.get(loop)
+            if target is None or target <= now:
+                return None
+            earliest = target if earliest is None else min(earliest, target)
+        # No rate loop yet (the host is still starting them): every tick, as a loop
+        # that starts would begin at once.
+        return self._time_ns + 1 if earliest is None else _first_stamp_at_or_after(earliest)
+
+    def _answer(self) -> None:
+        """Send the lock-step answer if one is owed now.
+
+        Called by whichever thread changed what is owed (a clock sample, a loop
+        going idle, a budget starting), so an answer leaves as soon as it can,
+        without a thread hop.
+        """
+        if self._ack is None:
+            return
+        with self._ack_lock:
+            with self._cond:
+                if self._closed or self._time is None:
+                    return
+                need = self._next_need_ns()
+                acked = self._acked_next
+                # Owed when time reached what the last answer promised, or when a loop now
+                # needs an earlier time than that (one just started).
+                if need is None or not (acked is None or self._time_ns >= acked or need < acked):
                     return
                 tick = self._time_ns
+                self._acked_next = need
             try:
-                self._ack(tick)
+                self._ack(tick, need)
                 self.acks += 1
-            except Exception:  # a closing session must not kill the thread noisily
+            except Exception:  # a closing session must not break the thread that answered
                 pass
-            acked = tick
 
     def close(self) -> None:
         with self._cond:
             self._closed = True
             self._cond.notify_all()
-        if self._ack_thread is not None:
-            self._ack_thread.join(timeout=1.0)
         if self._subscriber is not None:
             self._subscriber.undeclare()
             self._subscriber = None

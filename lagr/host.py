@@ -49,6 +49,7 @@ EXIT_UNREACHABLE = 3
 EXIT_FAILED = 4
 
 STATUS_PERIOD_S = 1.0
+GIL_SWITCH_S = 0.0005
 
 
 def float_tuple(count: int, what: str):
@@ -62,6 +63,32 @@ def float_tuple(count: int, what: str):
             raise argparse.ArgumentTypeError(f"{what} must be {count} comma-separated numbers, got {text!r}")
         return values
     return parse
+
+
+def positive(text: str) -> float:
+    """An argparse type: a finite number above zero."""
+    value = _number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def non_negative(text: str) -> float:
+    """An argparse type: a finite number, zero or more."""
+    value = _number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected zero or a positive number, got {text!r}")
+    return value
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
 
 
 class HostError(RuntimeError):
@@ -80,7 +107,11 @@ class TypedPublisher:
         )
 
     def put(self, msg: Any) -> None:
-        self._publisher.put(messages.encode(msg))
+        self.put_encoded(messages.encode(msg))
+
+    def put_encoded(self, data: bytes) -> None:
+        """Publish a message already encoded as this publisher's type (e.g. on another thread)."""
+        self._publisher.put(data)
         self._host.count("out")
 
     def undeclare(self) -> None:
@@ -209,8 +240,8 @@ class Host:
         done = self.publisher(self.keys.lockstep_done(self.name), "lagr_msgs/msg/LockstepTick")
         tick_type = "lagr_msgs/msg/LockstepTick"
 
-        def ack(tick_ns: int) -> None:
-            done.put(messages.default(tick_type, host=self.name, tick=tick_ns))
+        def ack(tick_ns: int, next_ns: int) -> None:
+            done.put(messages.default(tick_type, host=self.name, tick=tick_ns, next=next_ns))
 
         self.clock.enable_lockstep(ack)
         self._declared.append(self.session.liveliness().declare_token(self.keys.lockstep_member(self.name)))
@@ -328,6 +359,10 @@ def configure_logging(level: str) -> None:
 
 def run_host(host: Host) -> int:
     """Start, run and stop ``host`` with signal handling; return the exit code."""
+    # A host's threads hand the interpreter to each other at most every 0.5 ms (Python's
+    # default is 5 ms): a clock sample or lock-step answer waiting behind a busy thread is
+    # latency on every host's tick (in lock-step: rtf 1.6 -> 1.9 on 2 cores).
+    sys.setswitchinterval(GIL_SWITCH_S)
     previous = {sig: signal.signal(sig, host.request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         try:

@@ -12,6 +12,7 @@ participating hosts have answered it (see ``sim_bridge.lockstep``).
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -21,8 +22,9 @@ import numpy as np
 from lagr import images, messages
 from lagr.can_zenoh import ZenohBus
 from lagr.clock import SimClock
-from lagr.host import Host, HostError
+from lagr.host import Host, HostError, non_negative, positive
 from lagr.keys import PAIRS
+from sim_bridge.camera_pipeline import CameraPipeline
 from sim_bridge.cameras import CameraRig, RigParams
 from sim_bridge.lockstep import LockstepCoordinator
 from sim_bridge.markers import world_markers
@@ -45,16 +47,6 @@ def camera_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
-    return value
-
-
 class SimBridge(Host):
     """The LAGR vehicle in a pymunk world: physics, cameras, CAN side, clock."""
 
@@ -70,6 +62,9 @@ class SimBridge(Host):
         group.add_argument("--camera-size", type=camera_size, default=(320, 240), metavar="WxH",
                            help="image size per camera, up to 640x480 (default 320x240)")
         group.add_argument("--camera-hz", type=positive, default=4.0, help="stereo pair rate per pair (default 4)")
+        group.add_argument("--camera-latency", type=non_negative, default=0.05, metavar="S",
+                           help="publish a pair S sim seconds after its capture, rendering meanwhile on a worker "
+                                "thread (default 0.05; 0: in the tick that captured it)")
         group.add_argument("--no-cameras", action="store_true", help="do not render (physics and CAN only)")
         group.add_argument("--physics-hz", type=positive, default=200.0, help="physics step rate (default 200)")
         group.add_argument("--can-channel", default="vehicle", help="CAN channel on the zenoh bus (default vehicle)")
@@ -106,6 +101,9 @@ class SimBridge(Host):
         width, height = args.camera_size
         self.rig = CameraRig(RigParams(width=width, height=height))
         self.scene = None if args.no_cameras else Scene(self.world, args.seed)
+        # The cameras' own noise stream: renders run on a worker thread, apart from the sensors' draws.
+        self.camera_rng = np.random.default_rng([args.seed, 1])
+        self.camera_pipeline = CameraPipeline(args.camera_latency)
         self.camera_due = {pair: i * 0.5 / args.camera_hz for i, pair in enumerate(PAIRS)}
         self.pub_clock = self.publisher(self.keys.clock(), "rosgraph_msgs/msg/Clock")
         self.pub_stereo = {p: self.publisher(self.keys.stereo(p), "lagr_msgs/msg/StereoPair") for p in PAIRS}
@@ -144,13 +142,22 @@ class SimBridge(Host):
             if t + 1e-9 < self.camera_due[pair]:
                 continue
             self.camera_due[pair] += 1.0 / self.args.camera_hz
-            left, right = self.rig.render_pair(self.scene, self.vehicle.pose, pair, self.rng)
-            msg = images.stereo_pair_msg(t, pair, left.rgb, right.rgb, self.rig.intrinsics.fx,
-                                         self.rig.params.baseline_m, self.rig.left_in_base(pair))
-            self.pub_stereo[pair].put(msg)
-            frame = f"{pair}_left_optical"
-            self.pub_depth[pair].put(images.image_msg(left.depth, t, frame, "32FC1"))
-            self.pub_label[pair].put(images.image_msg(left.label, t, frame, "mono8"))
+            self.camera_pipeline.capture(t, pair, functools.partial(self._render, t, pair, self.vehicle.pose))
+        for pair, (stereo, depth, label) in self.camera_pipeline.due(t):
+            self.pub_stereo[pair].put_encoded(stereo)
+            self.pub_depth[pair].put_encoded(depth)
+            self.pub_label[pair].put_encoded(label)
+
+    def _render(self, t: float, pair: str, pose: tuple[float, float, float]) -> list[bytes]:
+        """One pair seen from ``pose`` at ``t``, as encoded stereo, depth and label messages (worker thread)."""
+        left, right = self.rig.render_pair(self.scene, pose, pair, self.camera_rng)
+        frame = f"{pair}_left_optical"
+        return [messages.encode(msg) for msg in (
+            images.stereo_pair_msg(t, pair, left.rgb, right.rgb, self.rig.intrinsics.fx,
+                                   self.rig.params.baseline_m, self.rig.left_in_base(pair)),
+            images.image_msg(left.depth, t, frame, "32FC1"),
+            images.image_msg(left.label, t, frame, "mono8"),
+        )]
 
     def _truth(self, t: float) -> None:
         v = self.vehicle
@@ -226,7 +233,10 @@ class SimBridge(Host):
         return values
 
     def teardown(self) -> None:
+        if getattr(self, "camera_pipeline", None) is not None:
+            self.camera_pipeline.close()
         if getattr(self, "coordinator", None) is not None:
+            self.log.info("lock-step: %s", self.coordinator.summary())
             self.coordinator.close()
         if getattr(self, "bus", None) is not None:
             self.bus.shutdown()

@@ -2,8 +2,10 @@
 every participating host has finished the previous one.
 
 Hosts announce participation with a liveliness token under
-``<ns>/lockstep/member/<host>`` and answer each clock tick on
-``<ns>/lockstep/done/<host>`` with the tick's stamp in nanoseconds. A host
+``<ns>/lockstep/member/<host>`` and answer on ``<ns>/lockstep/done/<host>``
+with the tick's stamp in nanoseconds and ``next``, the earliest sim time they
+need a tick again: the simulator waits for a host only at ticks at or after
+its ``next``, so a 4 Hz host costs four round trips a second, not a hundred. A host
 whose token disappears (it stopped or crashed) is dropped at once; one that
 stays but stops answering is named in a warning after ``warn_after_s`` and
 dropped after ``drop_after_s`` of wall time, so the simulation never hangs
@@ -15,6 +17,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import Counter
 
 import zenoh
 
@@ -32,9 +35,10 @@ class LockstepCoordinator:
         self._cond = threading.Condition()
         self.members: set[str] = set()
         self.dropped: set[str] = set()
-        self._done: dict[str, int] = {}
+        self._next: dict[str, int] = {}  # host -> the sim time (ns) it needs a tick again
         self.malformed = 0
         self.waited_s = 0.0
+        self.waited_for: Counter[str] = Counter()  # wall seconds each host held ticks up
         self._liveliness = session.liveliness().declare_subscriber(
             keys.lockstep_member_all(), self._on_member, history=True
         )
@@ -62,7 +66,8 @@ class LockstepCoordinator:
             return
         host = self.keys.host_from_done(str(sample.key_expr))
         with self._cond:
-            self._done[host] = int(msg.tick)
+            # 0 is an answer for this tick only (a participant that names no later need).
+            self._next[host] = int(msg.next) if msg.next else int(msg.tick) + 1
             if host in self.dropped:
                 log.warning("lock-step: %s answers again; waiting for it from now on", host)
                 self.dropped.discard(host)
@@ -81,15 +86,17 @@ class LockstepCoordinator:
             return self.members - self.dropped
 
     def wait_tick(self, tick_ns: int, stop: threading.Event) -> list[str]:
-        """Block until every active member acked ``tick_ns``; return hosts dropped meanwhile."""
+        """Block until every active member that needs ``tick_ns`` answered it; return hosts dropped meanwhile."""
         start = time.monotonic()
         warned = False
         newly_dropped: list[str] = []
+        last: list[str] = []
         with self._cond:
             while not stop.is_set():
-                missing = [h for h in self.members - self.dropped if self._done.get(h, -1) < tick_ns]
+                missing = [h for h in self.members - self.dropped if self._next.get(h, -1) <= tick_ns]
                 if not missing:
                     break
+                last = missing
                 waited = time.monotonic() - start
                 if waited > self.drop_after_s:
                     for host in missing:
@@ -103,7 +110,15 @@ class LockstepCoordinator:
                     warned = True
                 self._cond.wait(0.05)
         self.waited_s += time.monotonic() - start
+        # The hosts answering last held the tick up: theirs is the wait.
+        for host in last:
+            self.waited_for[host] += (time.monotonic() - start) / len(last)
         return newly_dropped
+
+    def summary(self) -> str:
+        """Where the wall time of waiting went, by host (for the log at the end of a run)."""
+        by_host = ", ".join(f"{h} {s:.1f} s" for h, s in self.waited_for.most_common())
+        return f"waited {self.waited_s:.1f} s wall for answers ({by_host or 'none'})"
 
     def close(self) -> None:
         self._liveliness.undeclare()

@@ -121,3 +121,100 @@ def test_stop_interrupts_a_sim_wait():
 def test_bad_rate_is_rejected():
     with pytest.raises(ValueError):
         next(WallClock().every(0, threading.Event()))
+
+
+class _PlaysTheSimulator:
+    """The simulator's side of lock-step against one in-process SimClock: tick every
+    10 ms, and wait at each tick the host's last answer did not cover."""
+
+    def __init__(self, clock: SimClock) -> None:
+        self.clock = clock
+        self.cond = threading.Condition()
+        self.next_ns = -1
+        self.waited_at: list[int] = []
+        self.waiting_at: int | None = None
+        self.tick_ns = 0
+        clock.enable_lockstep(self._ack)
+
+    def _ack(self, tick_ns: int, next_ns: int) -> None:
+        with self.cond:
+            assert next_ns > tick_ns, "an answer promises a later tick"
+            self.next_ns = next_ns
+            self.cond.notify_all()
+
+    def run_to(self, end_s: float) -> None:
+        while self.tick_ns < round(end_s * 1e9):
+            self.tick_ns += 10_000_000
+            ns = self.tick_ns
+            self.clock.feed(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9, ns)
+            with self.cond:
+                if self.next_ns <= ns:
+                    self.waited_at.append(ns)
+                    self.waiting_at = ns
+                    self.cond.notify_all()
+                    assert self.cond.wait_for(lambda ns=ns: self.next_ns > ns, timeout=10.0), f"no answer at {ns}"
+                    self.waiting_at = None
+
+
+def test_lockstep_waits_only_at_the_ticks_a_loop_needs():
+    clock, stop = SimClock(), threading.Event()
+    sim = _PlaysTheSimulator(clock)
+    ran: list[int] = []
+
+    def loop():
+        for t in clock.every(10.0, stop):
+            ran.append(round(t * 1e9))
+
+    clock.feed(0.0, 0)
+    thread = threading.Thread(target=loop)
+    thread.start()
+    try:
+        sim.run_to(1.0)
+    finally:
+        stop.set()
+        clock.close()
+        thread.join(2.0)
+    assert len(ran) >= 10
+    # Waited at every tick the 10 Hz loop ran at (100 ms apart), and at no other but the first.
+    assert set(ran[1:]) <= set(sim.waited_at), (ran, sim.waited_at)
+    assert len(sim.waited_at) <= len(ran) + 1, sim.waited_at
+
+
+def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time():
+    clock, stop = SimClock(), threading.Event()
+    sim = _PlaysTheSimulator(clock)
+    started, release = threading.Event(), threading.Event()
+    times: dict[str, float] = {}
+
+    def loop():
+        for t in clock.every(4.0, stop):
+            if t < 0.2:
+                continue
+            times["took"] = t
+            with clock.budget(0.1, stop):
+                started.set()
+                release.wait(10.0)  # the work: done when the test says
+            times["published"] = clock.now()
+            return
+
+    clock.feed(0.0, 0)
+    thread = threading.Thread(target=loop)
+    thread.start()
+    runner = threading.Thread(target=sim.run_to, args=(1.0,))
+    runner.start()
+    try:
+        assert started.wait(10.0)
+        end_ns = round((times["took"] + 0.1) * 1e9)
+        with sim.cond:
+            # The work is still running, yet the simulator ticked on to the budget's end and waits there.
+            assert sim.cond.wait_for(lambda: sim.waiting_at is not None and sim.waiting_at >= end_ns, timeout=10.0)
+            assert sim.waiting_at == end_ns
+        release.set()
+        runner.join(10.0)
+        assert not runner.is_alive()
+    finally:
+        release.set()
+        stop.set()
+        clock.close()
+        thread.join(2.0)
+    assert times["published"] == pytest.approx(times["took"] + 0.1, abs=1e-9)

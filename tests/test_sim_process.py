@@ -78,7 +78,8 @@ def test_lockstep_waits_for_a_slow_participant(router, truth):
     finally:
         driver.close()
         child.stop()
-    assert elapsed > 100 * 0.015, f"1 s of sim time took only {elapsed:.2f} s: the sim did not wait"
+    # The driver needs every 50 Hz tick of its loop, and the sim waits at each of them.
+    assert elapsed > Driver.rate_hz * 0.015, f"1 s of sim time took only {elapsed:.2f} s: the sim did not wait"
     assert "dropping" not in child.text()
 
 

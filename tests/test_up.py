@@ -123,9 +123,9 @@ def test_supervisor_stop_kills_a_host_that_ignores_sigterm():
 
 @pytest.mark.parametrize("argv, message", [
     (["--world", "atlantis"], "no world named 'atlantis'"),
-    (["--rtf", "-2"], "must be a positive number"),
+    (["--rtf", "-2"], "expected a positive number"),
     (["--mode", "yolo"], "invalid choice"),
-    (["--timeout", "nan"], "must be a positive number"),
+    (["--timeout", "nan"], "expected a finite number"),
 ])
 def test_lagr_up_rejects_bad_arguments_clearly(argv, message):
     result = subprocess.run(["lagr", "up", *argv], capture_output=True, text=True, timeout=60)

@@ -41,10 +41,11 @@ class Driver:
             done = self.session.declare_publisher(self.keys.lockstep_done(name))
             self._entities.append(done)
 
-            def ack(tick_ns: int) -> None:
+            def ack(tick_ns: int, next_ns: int) -> None:
                 if self.ack_delay_s:
                     time.sleep(self.ack_delay_s)
-                done.put(messages.encode(messages.default("lagr_msgs/msg/LockstepTick", host=name, tick=tick_ns)),
+                done.put(messages.encode(messages.default("lagr_msgs/msg/LockstepTick", host=name, tick=tick_ns,
+                                                          next=next_ns)),
                          encoding=messages.encoding_for("lagr_msgs/msg/LockstepTick"))
 
             self.clock.enable_lockstep(ack)

@@ -10,6 +10,7 @@ resident memory (VmHWM) added up — an upper bound on the peak of the sum.
 from __future__ import annotations
 
 import json
+import statistics
 import subprocess
 import tempfile
 import time
@@ -17,8 +18,10 @@ from pathlib import Path
 
 from bench.figures import Figure
 
+RUNS = 3
 
-def run(quick: bool = False) -> list[Figure]:
+
+def _one_run() -> tuple[dict, float]:
     with tempfile.TemporaryDirectory(prefix="lagr-bench-system-") as tmp:
         t0 = time.monotonic()
         result = subprocess.run(["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--router", "auto",
@@ -28,12 +31,23 @@ def run(quick: bool = False) -> list[Figure]:
         summary_path = Path(tmp) / "summary.json"
         if not summary_path.exists():
             raise RuntimeError(f"lagr up wrote no summary (exit {result.returncode}): {result.stdout[-600:]}")
-        s = json.loads(summary_path.read_text())
-    peaks = s.get("peak_rss_mb", {})
+        return json.loads(summary_path.read_text()), wall
+
+
+def run(quick: bool = False) -> list[Figure]:
+    # One run is noisy on a shared machine (±0.2 in the real-time factor): the median of three.
+    runs = [_one_run() for _ in range(1 if quick else RUNS)]
+    summaries = [s for s, _ in runs]
+    rtfs = [s["real_time_factor"] for s in summaries]
+    walls = [w for _, w in runs]
+    peaks = max((s.get("peak_rss_mb", {}) for s in summaries), key=lambda p: p.get("total", 0.0))
     hosts = ", ".join(f"{k} {v:.0f}" for k, v in peaks.items() if k != "total")
-    note = f"cul_de_sac feedback, lock-step: {s['outcome']} after {s['sim_time_s']:.0f} s sim"
+    outcomes = ", ".join(f"{s['outcome']} after {s['sim_time_s']:.0f} s" for s in summaries)
+    note = f"cul_de_sac feedback, lock-step, median of {len(runs)}: {outcomes}; rtf " + \
+        ", ".join(f"{r:.2f}" for r in rtfs)
     return [
-        Figure("system.rtf_lockstep", s["real_time_factor"], "x", ">= 3", note=note),
-        Figure("system.wall_s_per_run", wall, "s", note=note + " (start-up, run, stop, summary and figure)"),
-        Figure("system.peak_rss_mb", peaks.get("total", 0.0), "MB", note=f"per host: {hosts}"),
+        Figure("system.rtf_lockstep", statistics.median(rtfs), "x", ">= 3", note=note),
+        Figure("system.wall_s_per_run", statistics.median(walls), "s",
+               note="start-up, run, stop, summary and figure; " + ", ".join(f"{w:.0f}" for w in walls)),
+        Figure("system.peak_rss_mb", peaks.get("total", 0.0), "MB", note=f"largest run, per host: {hosts}"),
     ]

@@ -19,11 +19,18 @@ def mission(tmp_path, mode: str, *extra: str) -> dict:
     return summary
 
 
+def brief(s: dict) -> str:
+    """A failed run's figures in full (pytest cuts a dict short), for a CI log that is all there is of it."""
+    keys = ("outcome", "sim_time_s", "path_length_m", "goal_distance_m", "collisions", "feedback_points",
+            "min_clearance_m", "pose_error_m", "real_time_factor")
+    return ", ".join(f"{k} {s.get(k)}" for k in keys)
+
+
 @pytest.mark.scenario
 @pytest.mark.timeout(960)
 def test_cul_de_sac_with_feedback_reaches_the_goal(tmp_path):
     s = mission(tmp_path, "feedback", "--timeout", "240")
-    assert s["outcome"] == "goal", s
+    assert s["outcome"] == "goal", brief(s)
     assert s["collisions"] == 0
 
 
@@ -31,6 +38,6 @@ def test_cul_de_sac_with_feedback_reaches_the_goal(tmp_path):
 @pytest.mark.timeout(960)
 def test_cul_de_sac_planner_reactive_without_feedback_does_not(tmp_path):
     s = mission(tmp_path, "planner-reactive", "--timeout", "240", "--stuck-after", "60")
-    assert s["outcome"] in ("stuck", "timeout"), s
+    assert s["outcome"] in ("stuck", "timeout"), brief(s)
     assert s["collisions"] == 0
     assert s["feedback_points"] == 0

@@ -29,6 +29,11 @@ _POLL_S = 0.05
 _JUMP_TOLERANCE_S = 1e-6
 
 
+def _stamp_seconds(ns: int) -> float:
+    """A clock stamp's time as ``messages.seconds`` reads it (sec + nanosec · 1e-9) — waiters compare these."""
+    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+
+
 def _first_stamp_at_or_after(t: float) -> int:
     """The first clock stamp (ns) whose time, as a waiter compares it, is not before ``t``.
 
@@ -37,7 +42,7 @@ def _first_stamp_at_or_after(t: float) -> int:
     simulator must wait for the host at exactly that tick.
     """
     ns = int(t * 1e9) - 1
-    while ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9 < t:
+    while _stamp_seconds(ns) < t:
         ns += 1
     return ns
 
@@ -49,8 +54,7 @@ def _first_slot(now: float, period: float) -> int:
 
 def _slot_time(slot: int, period: float) -> float:
     """Slot ``slot``'s time as a clock stamp reads (whole ns), so a loop wakes at exactly that tick."""
-    ns = round(slot * period * 1e9)
-    return ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9
+    return _stamp_seconds(round(slot * period * 1e9))
 
 
 class Clock:

@@ -2,11 +2,13 @@
 
 Each tick (10 ms of sim time) it steps the pymunk physics at the physics rate,
 exchanges CAN frames with the low-level host exactly as the real vehicle
-would (``can.Bus(interface="zenoh")``), renders the stereo pairs when due,
-publishes ground truth for evaluation, and only then publishes the clock for
-that tick. Free-running (``--rtf X``) it paces sim time at X × wall time;
-in lock-step (``--lockstep``) it waits after every tick until all
-participating hosts have answered it (see ``sim_bridge.lockstep``).
+would (``can.Bus(interface="zenoh")``), starts rendering the stereo pairs
+when due and publishes those whose camera latency has passed (see
+``sim_bridge.camera_pipeline``), publishes ground truth for evaluation, and
+only then publishes the clock for that tick. Free-running (``--rtf X``) it
+paces sim time at X × wall time; in lock-step (``--lockstep``) it waits
+after each tick for every participating host that has work due at it (see
+``sim_bridge.lockstep``).
 """
 
 from __future__ import annotations

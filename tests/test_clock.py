@@ -7,6 +7,7 @@ import threading
 
 import pytest
 
+from lagr import messages
 from lagr.clock import SimClock, WallClock
 
 
@@ -146,7 +147,7 @@ class _PlaysTheSimulator:
         while self.tick_ns < round(end_s * 1e9):
             self.tick_ns += 10_000_000
             ns = self.tick_ns
-            self.clock.feed(ns // 1_000_000_000 + (ns % 1_000_000_000) * 1e-9, ns)
+            self.clock.feed(messages.seconds(messages.time_msg(ns / 1e9)), ns)
             with self.cond:
                 if self.next_ns <= ns:
                     self.waited_at.append(ns)

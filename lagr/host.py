@@ -226,10 +226,13 @@ class Host:
             self.clock = clock
         self.clock.on_jump(self.on_clock_jump)
         self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
-        if getattr(self.args, "lockstep_participant", False) and not self.clock_source:
-            self._join_lockstep()
         self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
         self.setup()
+        # Join only once set up: a member answers every tick until its rate loops start, so
+        # joining before a slow setup (a first run compiling its caches) let sim time run
+        # on without it — the first mission on a fresh install lost its first 15 s.
+        if getattr(self.args, "lockstep_participant", False) and not self.clock_source:
+            self._join_lockstep()
         self._status_thread = threading.Thread(target=self._status_loop, name=f"{self.name}-status", daemon=True)
         self._status_thread.start()
         self.log.info("started (ns=%s, clock=%s)", self.keys.ns, self.args.clock)

@@ -8,7 +8,15 @@ latency. CPU: the host's share of one core while it runs against the
 simulator at real time (50 Hz drive frames and pose, 410 feedback frames a
 second, commands at 10 Hz), the feedback frames batched one sample per bus
 cycle (the default) and, side by side, one sample per frame
-(``--can-frame-samples``); the median of alternating repeats of each.
+(``--can-frame-samples``), and on the system clock as on a robot (no clock
+samples to follow); the median of alternating repeats of each.
+
+Why the share is what it is: ``lowlevel.bus_cycle_us`` runs one bus cycle's
+frames through the host's core in this process, idle 20 ms before each cycle
+as at 50 Hz, and side by side the same cycles back to back. On this machine
+the same work costs several times more CPU after 20 ms idle (cold caches, a
+woken CPU) than warm: the host's share is set by how much code each of its
+250 wake-ups a second runs, more than by what that code computes.
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ import statistics
 import threading
 import time
 
+import can
 import zenoh
 
 from bench.figures import Figure, percentile
@@ -94,40 +103,77 @@ def _latency(count: int) -> list[float]:
     return latencies
 
 
-def _cpu_share(wall_s: float, frame_samples: bool = False) -> float:
+def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
+               keep_frames: list | None = None) -> float:
+    """The host's CPU against the simulator at real time, on the simulator's clock or (``clock="wall"``,
+    as on a robot, where nothing publishes a clock) the system clock; ``keep_frames`` collects a few
+    seconds of the vehicle's frames."""
     with router_process() as endpoint:
         sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras",
                                   *(["--can-frame-samples"] if frame_samples else [])), name="sim")
-        host = Child(python_module("lowlevel", "--connect", endpoint, "--clock", "sim"), name="lowlevel")
+        host = Child(python_module("lowlevel", "--connect", endpoint, "--clock", clock), name="lowlevel")
         session = open_client(endpoint)
+        bus = None
         try:
             sim.wait_for_line("started", 30)
             host.wait_for_line("started", 30)
             pub = session.declare_publisher(KEYS.cmd(), encoding=zenoh.Encoding(messages.encoding_for(TWIST)))
-            clock: list[float] = [0.0]
+            clock_name, clock = clock, [0.0]
             sub = session.declare_subscriber(KEYS.clock(), lambda s: clock.__setitem__(0, messages.seconds(
                 messages.decode_sample(s.payload.to_bytes(), str(s.encoding), "rosgraph_msgs/msg/Clock").clock)))
+            if keep_frames is not None:
+                bus = ZenohBus("vehicle", session=session)
+                bus.add_listener(lambda f: len(keep_frames) < 2000 and keep_frames.append(f))
             time.sleep(1.0)
             ticks0, t0 = _cpu_ticks(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
-                pub.put(_twist(0.4, 0.2, clock[0]))
+                # stamped in the host's clock, or its freshness check drops them
+                pub.put(_twist(0.4, 0.2, clock[0] if clock_name == "sim" else time.time()))
                 time.sleep(0.1)
             ticks1, t1 = _cpu_ticks(host.proc.pid), time.monotonic()
             sub.undeclare()
         finally:
+            if bus is not None:
+                bus.shutdown()
             session.close()
             host.stop()
             sim.stop()
     return (ticks1 - ticks0) / CLK_TCK / (t1 - t0)
 
 
+def _bus_cycle_us(frames: list, gap_s: float) -> float:
+    """Median thread CPU (µs) of the host's work on one bus cycle of ``frames`` (the vehicle's 8 frames of
+    a 20 ms cycle, decoded and handled by the host's core, its IMU republished as a message), with
+    ``gap_s`` of idle before each cycle, in this process."""
+    from lowlevel.core import LowLevelCore, Outputs
+
+    def imu(*_):
+        messages.encode(messages.default("sensor_msgs/msg/Imu"))
+
+    bus = can.Bus(interface="virtual", channel="bench-cycle")
+    try:
+        core = LowLevelCore(bus, lambda: frames[-1].timestamp, Outputs(imu=imu), initial_pose=(0.0, 0.0, 0.0))
+        costs = []
+        for start in range(0, len(frames) - 8, 8):
+            if gap_s:
+                time.sleep(gap_s)
+            t0 = time.thread_time_ns()
+            for frame in frames[start:start + 8]:
+                core.on_frame(frame)
+            costs.append((time.thread_time_ns() - t0) / 1e3)
+    finally:
+        bus.shutdown()
+    return statistics.median(costs)
+
+
 def run(quick: bool = False) -> list[Figure]:
     latencies = _latency(60 if quick else 300)
     wall = 3.0 if quick else 10.0
-    batched, per_frame = [], []
-    for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits both
-        batched.append(_cpu_share(wall))
+    batched, per_frame, system_clock, frames = [], [], [], []
+    for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits all
+        batched.append(_cpu_share(wall, keep_frames=frames if not frames else None))
         per_frame.append(_cpu_share(wall, frame_samples=True))
+        system_clock.append(_cpu_share(wall, clock="wall"))
     # the floor: a Python process that only receives the samples the host hears (bench.zenoh_floor)
     floor = subscriber_cpu(250.0, wall)
     return [
@@ -138,6 +184,13 @@ def run(quick: bool = False) -> list[Figure]:
                peer_value=statistics.median(per_frame),
                note="against the simulator at real time, its feedback frames one Zenoh sample per bus cycle; "
                     "peer: the same with one sample per CAN frame"),
+        Figure("lowlevel.cpu_share_system_clock", statistics.median(system_clock), "cores", peer="sim clock",
+               peer_value=statistics.median(batched),
+               note="the same on the system clock, as on a robot: no clock samples to follow"),
+        Figure("lowlevel.bus_cycle_us", _bus_cycle_us(frames, 0.02), "us", peer="back to back",
+               peer_value=_bus_cycle_us(frames, 0.0),
+               note="thread CPU of one 20 ms bus cycle's 8 frames through the host's core, idle 20 ms "
+                    "before each as at 50 Hz; peer: the same cycles one after another (warm caches)"),
         Figure("lowlevel.zenoh_floor", floor, "cores",
                note="a Python process that only receives 250 Zenoh samples/s, about what the host hears with "
                     "batched frames (100 clock ticks, 50 frame batches, its own 50 drive frames, commands)"),

@@ -11,6 +11,7 @@ drop and count it per kind.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
@@ -40,12 +41,45 @@ def database() -> cantools.database.can.Database:
     return cantools.database.load_file(dbc_path())
 
 
+@dataclass(frozen=True)
+class _Layout:
+    """What encode and decode need of one DBC message, looked up once: a host handles
+    hundreds of frames a second, and every lookup and signal walk is paid on each."""
+
+    message: cantools.database.can.Message
+    name: str
+    frame_id: int
+    length: int
+    checksummed: bool
+    ranges: tuple[tuple[str, float, float], ...]  # (signal, minimum, maximum) of the bounded signals
+
+
+def _layout(message: cantools.database.can.Message) -> _Layout:
+    ranges = tuple((sig.name, sig.minimum, sig.maximum) for sig in message.signals
+                   if sig.minimum is not None and sig.maximum is not None)
+    return _Layout(message, message.name, message.frame_id, message.length, message.name in _CHECKSUMMED, ranges)
+
+
+@cache
+def _by_name() -> dict[str, _Layout]:
+    return {m.name: _layout(m) for m in database().messages}
+
+
+@cache
+def _by_id() -> dict[int, _Layout]:
+    return {layout.frame_id: layout for layout in _by_name().values()}
+
+
+def message_names() -> list[str]:
+    return list(_by_name())
+
+
 def frame_id(name: str) -> int:
-    return database().get_message_by_name(name).frame_id
+    return _by_name()[name].frame_id
 
 
 def cycle_time_s(name: str) -> float:
-    return database().get_message_by_name(name).cycle_time / 1000.0
+    return _by_name()[name].message.cycle_time / 1000.0
 
 
 def _checksum(data: bytes) -> int:
@@ -54,39 +88,34 @@ def _checksum(data: bytes) -> int:
 
 def encode(name: str, signals: dict[str, float], timestamp: float = 0.0) -> can.Message:
     """A python-can message for DBC message ``name``; values are clipped to range."""
-    message = database().get_message_by_name(name)
-    values = {}
-    for signal in message.signals:
-        value = signals.get(signal.name, 0)
-        if signal.minimum is not None and signal.maximum is not None:
-            value = min(max(value, signal.minimum), signal.maximum)
-        values[signal.name] = value
-    data = bytearray(message.encode(values, strict=False))
-    if name in _CHECKSUMMED:
+    layout = _by_name()[name]
+    values = {sig.name: signals.get(sig.name, 0) for sig in layout.message.signals}
+    for signal, low, high in layout.ranges:
+        values[signal] = min(max(values[signal], low), high)
+    data = bytearray(layout.message.encode(values, strict=False))
+    if layout.checksummed:
         data[7] = _checksum(data)
-    return can.Message(arbitration_id=message.frame_id, data=bytes(data), is_extended_id=False, timestamp=timestamp)
+    return can.Message(arbitration_id=layout.frame_id, data=bytes(data), is_extended_id=False, timestamp=timestamp)
 
 
 def decode(msg: can.Message) -> tuple[str, dict[str, float]]:
     """``(name, signals)`` of a frame; CanFrameError if it does not fit the DBC."""
+    layout = _by_id().get(msg.arbitration_id)
+    if layout is None:
+        raise CanFrameError("unknown_id", f"unknown CAN id 0x{msg.arbitration_id:X}")
+    if msg.is_error_frame or msg.is_remote_frame or msg.dlc != layout.length or len(msg.data) != layout.length:
+        raise CanFrameError("wrong_dlc", f"{layout.name}: DLC {msg.dlc}, expected {layout.length}")
+    if layout.checksummed and msg.data[7] != _checksum(msg.data):
+        raise CanFrameError("checksum", f"{layout.name}: bad checksum")
     try:
-        message = database().get_message_by_frame_id(msg.arbitration_id)
-    except KeyError:
-        raise CanFrameError("unknown_id", f"unknown CAN id 0x{msg.arbitration_id:X}") from None
-    if msg.is_error_frame or msg.is_remote_frame or msg.dlc != message.length or len(msg.data) != message.length:
-        raise CanFrameError("wrong_dlc", f"{message.name}: DLC {msg.dlc}, expected {message.length}")
-    if message.name in _CHECKSUMMED and msg.data[7] != _checksum(msg.data):
-        raise CanFrameError("checksum", f"{message.name}: bad checksum")
-    try:
-        signals = message.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        signals = layout.message.decode(bytes(msg.data), decode_choices=False, scaling=True)
     except Exception as exc:  # cantools raises a variety on bad data
-        raise CanFrameError("undecodable", f"{message.name}: {exc}") from None
-    for signal in message.signals:
-        value = signals[signal.name]
-        if signal.minimum is not None and not signal.minimum - 1e-9 <= value <= signal.maximum + 1e-9:
-            raise CanFrameError("out_of_range", f"{message.name}.{signal.name} = {value} outside "
-                                                f"[{signal.minimum}, {signal.maximum}]")
-    return message.name, signals
+        raise CanFrameError("undecodable", f"{layout.name}: {exc}") from None
+    for signal, low, high in layout.ranges:
+        value = signals[signal]
+        if not low - 1e-9 <= value <= high + 1e-9:
+            raise CanFrameError("out_of_range", f"{layout.name}.{signal} = {value} outside [{low}, {high}]")
+    return layout.name, signals
 
 
 class RollingCounter:

@@ -88,11 +88,16 @@ class LowLevelCore:
         self._resumed_at = -math.inf
         self._last_encoder_time: float | None = None
         self._last_send: float | None = None
+        # looked up once: on_frame runs 400 times a second
+        self._drive_cmd_id = can_db.frame_id("DRIVE_CMD")
+        self._encoder_cycle_s = can_db.cycle_time_s("ENCODERS")
+        self._handlers = {name: getattr(self, f"_on_{name.lower()}") for name in can_db.message_names()
+                          if hasattr(self, f"_on_{name.lower()}")}
 
     # --- frames from the vehicle ---------------------------------------------------
 
     def on_frame(self, frame: can.Message) -> None:
-        if frame.arbitration_id == can_db.frame_id("DRIVE_CMD"):
+        if frame.arbitration_id == self._drive_cmd_id:
             return  # our own commands, seen on a bus that echoes them
         try:
             name, signals = can_db.decode(frame)
@@ -102,9 +107,9 @@ class LowLevelCore:
         if "Counter" in signals and not self.rolling.check(name, signals["Counter"]):
             self.errors["counter_skip"] += 1
         self.frames[name] += 1
-        with self.lock:
-            handler = getattr(self, f"_on_{name.lower()}", None)
-            if handler is not None:
+        handler = self._handlers.get(name)
+        if handler is not None:
+            with self.lock:
                 handler(signals, frame.timestamp)
 
     def _on_wheel_speeds(self, s, _t) -> None:
@@ -176,7 +181,7 @@ class LowLevelCore:
         sender's stamps, both good; a bus that stamps with another clock (or
         not at all) falls back on the nominal 20 ms, as does a jittery one.
         """
-        nominal = can_db.cycle_time_s("ENCODERS")
+        nominal = self._encoder_cycle_s
         previous, self._last_encoder_time = self._last_encoder_time, stamp
         if previous is None or not stamp or not math.isfinite(stamp):
             return nominal

@@ -32,6 +32,10 @@ from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
 from lowlevel.state import load_state, save_state
 
+# constant, made once: the pose and IMU go out at 50 Hz (encoding only reads them)
+TWIST_COVARIANCE = np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1)
+IMU_ORIENTATION_COVARIANCE = np.diag([1e-4, 1e-4, 1e-2]).reshape(-1)
+
 
 def quaternion_z(yaw: float):
     q = messages.default("geometry_msgs/msg/Quaternion")
@@ -160,7 +164,7 @@ class LowLevel(Host):
         msg.pose.covariance = pose.covariance_6x6().reshape(-1)
         msg.twist.twist.linear.x = pose.v
         msg.twist.twist.angular.z = pose.omega
-        msg.twist.covariance = np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1)
+        msg.twist.covariance = TWIST_COVARIANCE
         self.pub_odom.put(msg)
 
     def _publish_imu(self, t: float, gyro, accel, yaw: float) -> None:
@@ -168,7 +172,7 @@ class LowLevel(Host):
         msg.orientation = quaternion_z(yaw)
         msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = gyro
         msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = accel
-        msg.orientation_covariance = np.diag([1e-4, 1e-4, 1e-2]).reshape(-1)
+        msg.orientation_covariance = IMU_ORIENTATION_COVARIANCE
         self.pub_imu.put(msg)
 
     def _publish_gps(self, t: float, lat: float, lon: float, alt: float, status: dict) -> None:

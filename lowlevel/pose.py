@@ -75,6 +75,8 @@ class PoseFilter:
         self._align_from: tuple[np.ndarray, np.ndarray, float] | None = None
         self._turned = 0.0
         self._calm = 0
+        self._F = np.eye(self.n)  # predict's Jacobian and noise, refilled at each step
+        self._Q = np.zeros((self.n, self.n))
 
     # --- set-up ----------------------------------------------------------------
 
@@ -126,28 +128,27 @@ class PoseFilter:
         if dt <= 0:
             return
         p = self.params
-        x, y, yaw, bias, gbx, gby = self.x
+        x, y, yaw, bias, gbx, gby = self.x.tolist()  # Python floats: numpy scalars are slow to compute with
         rate = gyro_rate - bias
         mid = yaw + 0.5 * rate * dt
+        cos_mid, sin_mid = math.cos(mid), math.sin(mid)
         decay = math.exp(-dt / p.gps_bias_tau_s)
-        self.x = np.array([x + distance * math.cos(mid), y + distance * math.sin(mid), yaw + rate * dt, bias,
+        self.x = np.array([x + distance * cos_mid, y + distance * sin_mid, yaw + rate * dt, bias,
                            gbx * decay, gby * decay])
         self._turned += abs(rate * dt)
-        F = np.eye(self.n)
+        # F and Q are kept and refilled: at 50 Hz, making them afresh cost more than the product
+        F, Q = self._F, self._Q
         F[4, 4] = F[5, 5] = decay
-        F[0, 2] = -distance * math.sin(mid)
-        F[1, 2] = distance * math.cos(mid)
+        F[0, 2] = -distance * sin_mid
+        F[1, 2] = distance * cos_mid
         F[2, 3] = -dt
-        F[0, 3] = 0.5 * distance * math.sin(mid) * dt
-        F[1, 3] = -0.5 * distance * math.cos(mid) * dt
+        F[0, 3] = 0.5 * distance * sin_mid * dt
+        F[1, 3] = -0.5 * distance * cos_mid * dt
         q_travel = (p.slip_noise_per_sqrt_m if slipping else p.odom_noise_per_sqrt_m) ** 2 * abs(distance) + 1e-8
-        Q = np.diag([
-            q_travel, q_travel,
-            (p.gyro_noise * dt) ** 2 + p.heading_noise_per_sqrt_rad ** 2 * abs(rate * dt),
-            p.bias_walk ** 2 * dt,
-            p.gps_bias_sigma ** 2 * (1 - decay ** 2),
-            p.gps_bias_sigma ** 2 * (1 - decay ** 2),
-        ])
+        Q[0, 0] = Q[1, 1] = q_travel
+        Q[2, 2] = (p.gyro_noise * dt) ** 2 + p.heading_noise_per_sqrt_rad ** 2 * abs(rate * dt)
+        Q[3, 3] = p.bias_walk ** 2 * dt
+        Q[4, 4] = Q[5, 5] = p.gps_bias_sigma ** 2 * (1 - decay ** 2)
         self.P = F @ self.P @ F.T + Q
         self.v = distance / dt
         self.omega = rate

@@ -25,6 +25,10 @@ class CommandLimits:
     max_speed: float = robot.TOP_SPEED_MPS
     max_yaw_rate: float = robot.MAX_YAW_RATE_RPS
     max_accel: float = 1.5  # m/s², per wheel
+    # m/s, one step of DRIVE_CMD's wheel speeds: a frame moves the wheels by at least this towards
+    # the target. A command that came within 0.3 ms of the last frame would otherwise be allowed
+    # less than one step and first show in the next 50 Hz frame, 20 ms late (about one in 200).
+    min_step: float = 0.001
     # no fresh command for this long -> zero: a planner cycle (0.1 s) and 20 ms of lateness. At 0.15 s
     # the vehicle, killed at 0.7 m/s, stood 0.51 s after the planner's last command, over the 0.5 s asked.
     watchdog_s: float = 0.12
@@ -77,7 +81,7 @@ class CommandShaper:
         if not fresh or self.vehicle_stopped:
             out = (0.0, 0.0)  # a stop does not wait for the acceleration limit
         else:
-            step = self.limits.max_accel * max(0.0, dt)
+            step = max(self.limits.max_accel * max(0.0, dt), self.limits.min_step)
             out = tuple(o + max(-step, min(step, t - o)) for o, t in zip(self.output, self.target, strict=True))
         if self.bumper:  # the reflex: no wheel drives forward, at once
             out = (min(out[0], 0.0), min(out[1], 0.0))

@@ -90,6 +90,21 @@ def test_acceleration_limit_and_clamping(buses):
     assert max(abs(left), abs(right)) <= 1.3 + 1e-9 and right > left
 
 
+def test_a_command_right_after_a_frame_shows_in_the_frame_sent_on_its_arrival(buses):
+    host_bus, vehicle_bus = buses
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock)
+    for _ in range(5):  # turning one way, ramping
+        core.command(0.0, -1.0, clock.t)
+        clock.t += 0.02
+        core.tick()
+    before = drive_frames(vehicle_bus)[-1]["LeftSpeed"]
+    clock.t += 0.0001  # the opposite turn, 0.1 ms after the tick's frame
+    core.command(0.0, 1.0, clock.t)
+    after = drive_frames(vehicle_bus)[-1]["LeftSpeed"]
+    assert after <= before - 0.001 + 1e-9, "the new command moves the wheels by a DBC step at once"
+
+
 @pytest.mark.parametrize("v, omega, stamp, kind", [
     (float("nan"), 0.0, 100.0, "not_finite"),
     (0.5, float("inf"), 100.0, "not_finite"),

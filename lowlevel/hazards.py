@@ -9,9 +9,13 @@ wheel slip — each placed where it happened, for the mapper's hazard map.
 - Slip: the wheels travelled much farther than the robot moved. Robot motion
   comes from GPS, averaged over one second at each end of a three-second
   window, so GPS noise is averaged down and its slowly wandering error
-  cancels. (Wheels and gyro disagreeing on yaw is not used: tyres scrub in
-  every hard turn, and that is no hazard.) Placed under
-  the drive wheels, at the mean position over the window where it happened.
+  cancels. A milder slip, which over three seconds hides in GPS's margin
+  (mud_field's mud at 0.8 m/s: the robot makes 56 % of the wheels' travel),
+  shows over six: there the pose's own displacement (the wheels between fixes)
+  is held against GPS's, chord against chord, so an arc is no slip. (Wheels
+  and gyro disagreeing on yaw is not used: tyres scrub in every hard turn,
+  and that is no hazard.) Placed under the drive wheels, at the mean position
+  over the window where it happened.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ class HazardParams:
     slip_min_travel_m: float = 1.0
     slip_ratio: float = 0.7  # robot motion below this share of wheel travel ...
     slip_margin_m: float = 0.3  # ... minus this GPS margin, is slip
+    slip_long_window_s: float = 6.0  # the same test over this window, the pose's displacement for the wheels'
     repeat_s: float = 1.0  # at most one hazard of a kind per this interval
 
 
@@ -113,21 +118,41 @@ class HazardDetector:
     def gps(self, gx: float, gy: float, pose, now: float) -> list[Hazard]:
         p = self.params
         self._gps.append((now, gx, gy, self._wheel_travel, self._yaw_mismatch, pose[0], pose[1]))
-        while self._gps and now - self._gps[0][0] > p.slip_window_s:
+        while self._gps and now - self._gps[0][0] > max(p.slip_window_s, p.slip_long_window_s):
             self._gps.popleft()
-        if now - self._gps[0][0] < p.slip_window_s - 0.25:
-            return []
         samples = np.array(self._gps)
-        early = samples[samples[:, 0] <= samples[0, 0] + p.slip_average_s]
-        late = samples[samples[:, 0] >= now - p.slip_average_s]
-        moved = float(np.hypot(*(late[:, 1:3].mean(0) - early[:, 1:3].mean(0))))
-        travel = float(late[:, 3].mean() - early[:, 3].mean())
-        mismatch = abs(float(late[:, 4].mean() - early[:, 4].mean()))  # kept in the window for diagnosis
-        slipping = travel >= p.slip_min_travel_m and moved < p.slip_ratio * travel - p.slip_margin_m
+        short = samples[samples[:, 0] >= now - p.slip_window_s]
+        if now - short[0, 0] < p.slip_window_s - 0.25:
+            return []
+        moved, travel, mismatch = self._motion(short, now, travel_column=3)
+        slipping = self._slipping(moved, travel)
+        window = short
+        if not slipping and now - samples[0, 0] >= p.slip_long_window_s - 0.25:
+            moved, travel, mismatch = self._motion(samples, now, travel_column=None)
+            slipping = self._slipping(moved, travel)
+            window = samples
         self.grip = min(1.0, moved / travel) if slipping else 1.0
         self.unexplained_m = max(0.0, travel - moved) if slipping else 0.0
         if slipping:
             ratio = 1.0 - moved / travel if travel > 0 else 1.0
-            where = samples[:, 5:7].mean(axis=0)
+            where = window[:, 5:7].mean(axis=0)
             return self._emit(WHEEL_SLIP, (float(where[0]), float(where[1])), max(ratio, min(1.0, mismatch)), now)
         return []
+
+    def _motion(self, samples: np.ndarray, now: float, travel_column: int | None) -> tuple[float, float, float]:
+        """GPS displacement over ``samples`` (a second averaged at each end), the wheels' travel
+        (``travel_column``) or, without one, the pose's displacement, and the yaw mismatch."""
+        p = self.params
+        early = samples[samples[:, 0] <= samples[0, 0] + p.slip_average_s]
+        late = samples[samples[:, 0] >= now - p.slip_average_s]
+        moved = float(np.hypot(*(late[:, 1:3].mean(0) - early[:, 1:3].mean(0))))
+        if travel_column is None:
+            travel = float(np.hypot(*(late[:, 5:7].mean(0) - early[:, 5:7].mean(0))))
+        else:
+            travel = float(late[:, travel_column].mean() - early[:, travel_column].mean())
+        mismatch = abs(float(late[:, 4].mean() - early[:, 4].mean()))  # kept in the window for diagnosis
+        return moved, travel, mismatch
+
+    def _slipping(self, moved: float, travel: float) -> bool:
+        p = self.params
+        return travel >= p.slip_min_travel_m and moved < p.slip_ratio * travel - p.slip_margin_m

@@ -275,6 +275,28 @@ def test_hazard_points():
     assert slips and slips[0].kind == WHEEL_SLIP
 
 
+def test_a_mild_slip_shows_over_the_long_window_and_an_arc_is_no_slip():
+    # mud_field's mud at 0.8 m/s: the robot makes 56 % of the wheels' travel, too little
+    # discrepancy for the 3 s window's GPS margin; the pose follows the wheels
+    mild, arc = HazardDetector(), HazardDetector()
+    found, seen_short, on_arc = [], [], []
+    for i in range(100):  # 10 s, GPS at 5 Hz
+        t = i * 0.1
+        mild.wheels(0.08, 0.0, 0.0, 0.1)
+        heading = 0.5 * t  # 0.8 m/s round a 1.6 m radius: wheels, pose and GPS agree
+        arc.wheels(0.08, 0.5, 0.5, 0.1)
+        if i % 2 == 0:
+            found += mild.gps(0.045 * i, 0.0, (0.08 * i, 0.0, 0.0), t)
+            if t < 5.5:
+                seen_short += list(found)
+            x, y = 1.6 * math.sin(heading), 1.6 * (1 - math.cos(heading))
+            on_arc += arc.gps(x, y, (x, y, heading), t)
+    assert not seen_short, "over 3 s the mild slip hides in the GPS margin"
+    assert found and found[0].kind == WHEEL_SLIP, "over 6 s it shows"
+    assert mild.unexplained_m > 1.0
+    assert not on_arc, "a circle's chord is shorter than its wheels' travel, but no slip"
+
+
 def _encoders(left_m: float, right_m: float) -> can.Message:
     return can_db.encode("ENCODERS", {"LeftTicks": round(left_m * can_db.ENCODER_TICKS_PER_M),
                                       "RightTicks": round(right_m * can_db.ENCODER_TICKS_PER_M)})

@@ -164,8 +164,12 @@ class Feedback:
         self.points = 0
 
     def point(self, now: float, decision: Decision, pose: tuple[float, float, float],
-              path: np.ndarray | None, stereo_map: np.ndarray) -> tuple[float, float] | None:
-        """Where to mark the map, or None (no conflict, rate limit, nothing to mark)."""
+              path: np.ndarray | None, obstacles_map: np.ndarray) -> tuple[float, float] | None:
+        """Where to mark the map, or None (no conflict, rate limit, nothing to mark).
+
+        ``obstacles_map``: what the vetoes come from, stereo and colour obstacles near the
+        robot, in map coordinates.
+        """
         if not decision.plan_vetoed or path is None or len(path) < 2:
             return None
         if decision.vetoed.all():
@@ -179,11 +183,11 @@ class Feedback:
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
         ahead = path[along <= self.params.lookahead_m]
         ahead = ahead[np.hypot(ahead[:, 0] - x, ahead[:, 1] - y) >= self.params.min_ahead_m]
-        if len(ahead) == 0 or len(stereo_map) == 0:
+        if len(ahead) == 0 or len(obstacles_map) == 0:
             return None
         # the obstruction: the plan point ahead that passes closest to a sensed obstacle,
         # i.e. where the optimistic plan squeezes through what the real body cannot
-        d = np.hypot(ahead[:, None, 0] - stereo_map[None, :, 0], ahead[:, None, 1] - stereo_map[None, :, 1])
+        d = np.hypot(ahead[:, None, 0] - obstacles_map[None, :, 0], ahead[:, None, 1] - obstacles_map[None, :, 1])
         clearance = d.min(axis=1)
         reach = robot.WIDTH_M / 2 + robot.DEFAULT_SAFETY_MARGIN_M + 0.3
         squeezed = np.nonzero(clearance < reach)[0]

@@ -118,8 +118,8 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
             sim.wait_for_line("started", 30)
             host.wait_for_line("started", 30)
             pub = session.declare_publisher(KEYS.cmd(), encoding=zenoh.Encoding(messages.encoding_for(TWIST)))
-            clock_name, clock = clock, [0.0]
-            sub = session.declare_subscriber(KEYS.clock(), lambda s: clock.__setitem__(0, messages.seconds(
+            sim_time = [0.0]
+            sub = session.declare_subscriber(KEYS.clock(), lambda s: sim_time.__setitem__(0, messages.seconds(
                 messages.decode_sample(s.payload.to_bytes(), str(s.encoding), "rosgraph_msgs/msg/Clock").clock)))
             if keep_frames is not None:
                 bus = ZenohBus("vehicle", session=session)
@@ -128,7 +128,7 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
             ticks0, t0 = _cpu_ticks(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
                 # stamped in the host's clock, or its freshness check drops them
-                pub.put(_twist(0.4, 0.2, clock[0] if clock_name == "sim" else time.time()))
+                pub.put(_twist(0.4, 0.2, sim_time[0] if clock == "sim" else time.time()))
                 time.sleep(0.1)
             ticks1, t1 = _cpu_ticks(host.proc.pid), time.monotonic()
             sub.undeclare()

@@ -47,9 +47,6 @@ class _Layout:
     hundreds of frames a second, and every lookup and signal walk is paid on each."""
 
     message: cantools.database.can.Message
-    name: str
-    frame_id: int
-    length: int
     checksummed: bool
     ranges: tuple[tuple[str, float, float], ...]  # (signal, minimum, maximum) of the bounded signals
 
@@ -57,7 +54,7 @@ class _Layout:
 def _layout(message: cantools.database.can.Message) -> _Layout:
     ranges = tuple((sig.name, sig.minimum, sig.maximum) for sig in message.signals
                    if sig.minimum is not None and sig.maximum is not None)
-    return _Layout(message, message.name, message.frame_id, message.length, message.name in _CHECKSUMMED, ranges)
+    return _Layout(message, message.name in _CHECKSUMMED, ranges)
 
 
 @cache
@@ -67,7 +64,7 @@ def _by_name() -> dict[str, _Layout]:
 
 @cache
 def _by_id() -> dict[int, _Layout]:
-    return {layout.frame_id: layout for layout in _by_name().values()}
+    return {layout.message.frame_id: layout for layout in _by_name().values()}
 
 
 def message_names() -> list[str]:
@@ -75,7 +72,7 @@ def message_names() -> list[str]:
 
 
 def frame_id(name: str) -> int:
-    return _by_name()[name].frame_id
+    return _by_name()[name].message.frame_id
 
 
 def cycle_time_s(name: str) -> float:
@@ -95,7 +92,8 @@ def encode(name: str, signals: dict[str, float], timestamp: float = 0.0) -> can.
     data = bytearray(layout.message.encode(values, strict=False))
     if layout.checksummed:
         data[7] = _checksum(data)
-    return can.Message(arbitration_id=layout.frame_id, data=bytes(data), is_extended_id=False, timestamp=timestamp)
+    return can.Message(arbitration_id=layout.message.frame_id, data=bytes(data), is_extended_id=False,
+                       timestamp=timestamp)
 
 
 def decode(msg: can.Message) -> tuple[str, dict[str, float]]:
@@ -103,19 +101,20 @@ def decode(msg: can.Message) -> tuple[str, dict[str, float]]:
     layout = _by_id().get(msg.arbitration_id)
     if layout is None:
         raise CanFrameError("unknown_id", f"unknown CAN id 0x{msg.arbitration_id:X}")
-    if msg.is_error_frame or msg.is_remote_frame or msg.dlc != layout.length or len(msg.data) != layout.length:
-        raise CanFrameError("wrong_dlc", f"{layout.name}: DLC {msg.dlc}, expected {layout.length}")
+    message = layout.message
+    if msg.is_error_frame or msg.is_remote_frame or msg.dlc != message.length or len(msg.data) != message.length:
+        raise CanFrameError("wrong_dlc", f"{message.name}: DLC {msg.dlc}, expected {message.length}")
     if layout.checksummed and msg.data[7] != _checksum(msg.data):
-        raise CanFrameError("checksum", f"{layout.name}: bad checksum")
+        raise CanFrameError("checksum", f"{message.name}: bad checksum")
     try:
-        signals = layout.message.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        signals = message.decode(bytes(msg.data), decode_choices=False, scaling=True)
     except Exception as exc:  # cantools raises a variety on bad data
-        raise CanFrameError("undecodable", f"{layout.name}: {exc}") from None
+        raise CanFrameError("undecodable", f"{message.name}: {exc}") from None
     for signal, low, high in layout.ranges:
         value = signals[signal]
         if not low - 1e-9 <= value <= high + 1e-9:
-            raise CanFrameError("out_of_range", f"{layout.name}.{signal} = {value} outside [{low}, {high}]")
-    return layout.name, signals
+            raise CanFrameError("out_of_range", f"{message.name}.{signal} = {value} outside [{low}, {high}]")
+    return message.name, signals
 
 
 class RollingCounter:

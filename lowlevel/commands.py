@@ -27,7 +27,7 @@ class CommandLimits:
     max_accel: float = 1.5  # m/s², per wheel
     # m/s, one step of DRIVE_CMD's wheel speeds: a frame moves the wheels by at least this towards
     # the target. A command that came within 0.3 ms of the last frame would otherwise be allowed
-    # less than one step and first show in the next 50 Hz frame, 20 ms late (about one in 200).
+    # less than one step and first show in the next 50 Hz frame, 20 ms late.
     min_step: float = 0.001
     # no fresh command for this long -> zero: a planner cycle (0.1 s) and 20 ms of lateness. At 0.15 s
     # the vehicle, killed at 0.7 m/s, stood 0.51 s after the planner's last command, over the 0.5 s asked.

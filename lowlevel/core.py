@@ -89,15 +89,13 @@ class LowLevelCore:
         self._last_encoder_time: float | None = None
         self._last_send: float | None = None
         # looked up once: on_frame runs 400 times a second
-        self._drive_cmd_id = can_db.frame_id("DRIVE_CMD")
-        self._encoder_cycle_s = can_db.cycle_time_s("ENCODERS")
         self._handlers = {name: getattr(self, f"_on_{name.lower()}") for name in can_db.message_names()
                           if hasattr(self, f"_on_{name.lower()}")}
 
     # --- frames from the vehicle ---------------------------------------------------
 
     def on_frame(self, frame: can.Message) -> None:
-        if frame.arbitration_id == self._drive_cmd_id:
+        if frame.arbitration_id == can_db.frame_id("DRIVE_CMD"):
             return  # our own commands, seen on a bus that echoes them
         try:
             name, signals = can_db.decode(frame)
@@ -181,7 +179,7 @@ class LowLevelCore:
         sender's stamps, both good; a bus that stamps with another clock (or
         not at all) falls back on the nominal 20 ms, as does a jittery one.
         """
-        nominal = self._encoder_cycle_s
+        nominal = can_db.cycle_time_s("ENCODERS")
         previous, self._last_encoder_time = self._last_encoder_time, stamp
         if previous is None or not stamp or not math.isfinite(stamp):
             return nominal

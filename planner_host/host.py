@@ -299,11 +299,11 @@ class PlannerHost(Host):
         self.last_decision = decision
         self._command(now, decision.v, decision.omega)
         self._publish_votes(now, decision, plan_direction)
-        if self.feedback is not None:
+        if self.feedback is not None and decision.plan_vetoed:  # the only cycles feedback can mark
             # Colour vetoes too: a plan held up by veto-colour alone, with no stereo obstacle near it,
             # got no point, and the planner (to which colour is only dear) kept it for good
             # (random_cul_de_sac_2: 45 s at a log wall's end, docs/results.md).
-            obstacles_map = self._to_map(pose, np.concatenate([stereo, colour]) if len(colour) else stereo)
+            obstacles_map = self._to_map(pose, np.concatenate([stereo, colour]))
             spot = self.feedback.point(now, decision, pose, self.path, obstacles_map)
             if spot is not None:
                 self._changed(*self.mapper.add_feedback(*spot, self.feedback.params.radius_m), now)

@@ -39,7 +39,7 @@ import zenoh
 
 from lagr import messages
 from lagr.keys import Keys
-from lagr.session import DEFAULT_ROUTER, open_client
+from lagr.session import DEFAULT_ROUTER, in_arrival_order, open_client
 
 FRAME_TYPE = "lagr_msgs/msg/CanFrame"
 BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
@@ -124,7 +124,8 @@ class ZenohBus(can.BusABC):
         # per sample. (So two such buses sharing one session do not hear each other; give each
         # its own session, as ``connect=`` does.)
         origin = zenoh.Locality.ANY if self.receive_own_messages else zenoh.Locality.REMOTE
-        self._subscriber = session.declare_subscriber(self.key, self._on_sample, allowed_origin=origin)
+        self._subscriber = session.declare_subscriber(self.key, in_arrival_order(self._on_sample),
+                                                       allowed_origin=origin)
         self.channel_info = f"Zenoh CAN on {self.key}"
         super().__init__(channel=self.channel, can_filters=can_filters, **kwargs)
 

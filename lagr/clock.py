@@ -20,6 +20,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 from lagr import messages
+from lagr.session import in_arrival_order
 
 JumpCallback = Callable[[float, float], None]
 
@@ -197,7 +198,7 @@ class SimClock(Clock):
         self.acks = 0
 
     def attach(self, session, key: str) -> None:
-        self._subscriber = session.declare_subscriber(key, self._on_sample)
+        self._subscriber = session.declare_subscriber(key, in_arrival_order(self._on_sample))
 
     def _on_sample(self, sample) -> None:
         try:
@@ -356,6 +357,8 @@ class SimClock(Clock):
         with self._cond:
             self._closed = True
             self._cond.notify_all()
+        with self._ack_lock:
+            pass  # an answer already being sent finishes before the caller undeclares its publisher
         if self._subscriber is not None:
             self._subscriber.undeclare()
             self._subscriber = None

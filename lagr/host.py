@@ -40,6 +40,7 @@ from lagr.session import (
     SessionConfigError,
     SessionOptions,
     add_session_arguments,
+    in_arrival_order,
     open_session,
 )
 
@@ -205,7 +206,7 @@ class Host:
                 self.log.exception("handler for %s failed; sample dropped", key)
                 self.count("dropped")
 
-        subscriber = self.session.declare_subscriber(key, on_sample)
+        subscriber = self.session.declare_subscriber(key, in_arrival_order(on_sample))
         self._declared.append(subscriber)
         return subscriber
 
@@ -295,13 +296,13 @@ class Host:
             self.teardown()
         except Exception:
             self.log.exception("teardown failed")
+        self.clock.close()  # first: no lock-step answer is then on its way out as its publisher goes
         for entity in reversed(self._declared):
             try:
                 entity.undeclare()
             except Exception:
                 pass
         self._declared.clear()
-        self.clock.close()
         if self._token is not None:
             self._token.undeclare()
             self._token = None

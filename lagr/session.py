@@ -11,8 +11,10 @@ from __future__ import annotations
 import argparse
 import json
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import json5
 import zenoh
@@ -165,3 +167,18 @@ def wait_for_subscribers(publisher: zenoh.Publisher, timeout_s: float = 10.0) ->
         return matched.wait(timeout_s)
     finally:
         listener.undeclare()
+
+
+def in_arrival_order(callback: Callable[[zenoh.Sample], Any]) -> zenoh.handlers.Callback:
+    """``callback`` as a subscriber handler that runs on the thread the samples arrive on.
+
+    zenoh-python gives every plain-callable subscriber a Python thread of its own, so a
+    host's clock ticks, commands and CAN frames, sent in one order on one link, reached
+    their handlers in whatever order those threads ran: the low-level host heard a
+    command stamped 2.9 s while its clock still said 2.88 s, or 0.4 s after it was
+    sent, and lock-step runs were not repeatable. Run on the receiving thread, the
+    handlers of one session see one link's samples in the order they came. A handler
+    so run holds up that link's later samples, so it must not wait on anything the
+    link would bring (a query's reply, a clock tick).
+    """
+    return zenoh.handlers.Callback(callback, indirect=False)

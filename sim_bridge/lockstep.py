@@ -23,6 +23,7 @@ import zenoh
 
 from lagr import messages
 from lagr.keys import Keys
+from lagr.session import in_arrival_order
 
 log = logging.getLogger("sim")
 
@@ -42,7 +43,7 @@ class LockstepCoordinator:
         self._liveliness = session.liveliness().declare_subscriber(
             keys.lockstep_member_all(), self._on_member, history=True
         )
-        self._acks = session.declare_subscriber(keys.lockstep_done_all(), self._on_done)
+        self._acks = session.declare_subscriber(keys.lockstep_done_all(), in_arrival_order(self._on_done))
 
     def _on_member(self, sample: zenoh.Sample) -> None:
         host = self.keys.host_from_member(str(sample.key_expr))

@@ -83,8 +83,10 @@ class DriveFrames:
         self.bus.shutdown()
 
 
-def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, world_file):
-    truth = TruthRecorder(client())
+def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, world_file, inbox):
+    session = client()
+    truth = TruthRecorder(session)
+    statuses = session.declare_subscriber(KEYS.status("lowlevel"), lambda s: inbox.add(status_values(s)))
     drive = DriveFrames(router)
     robot = Robot(router, world_file(EMPTY_WORLD), lambda t: (0.6, 0.0) if t < 3.0 else None, duration=4.5)
     try:
@@ -93,7 +95,11 @@ def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, wo
         robot.close()
         drive.close()
         truth.close()
-    assert truth.at(2.5).v == pytest.approx(0.6, abs=0.05)
+        statuses.undeclare()
+    cruise = [(round(t, 3), round(left, 3)) for t, left, _, _ in drive.frames if 0 <= t <= 3.2]
+    last_status = inbox.items[-1] if inbox.items else {}
+    assert truth.at(2.5).v == pytest.approx(0.6, abs=0.05), (
+        f"drive frames {cruise}; low-level status {last_status}")
     last_command = max(t for t in np.arange(0, 3.0, 0.1) if t < 3.0)  # commander runs at 10 Hz
     zero = [t for t, left, right, _ in drive.frames if t > last_command and left == 0 and right == 0]
     assert zero, "the low-level host must send a zero command"

@@ -72,7 +72,7 @@ class Eye(Host):
     def setup(self) -> None:
         self.processor = EyeProcessor()
         self.poses = PoseHistory()
-        self.hazards: list[tuple[float, float]] = []
+        self.hazards: list[tuple[float, float, float]] = []  # (stamp, x, y)
         self._lock = threading.Lock()
         self._pending = None
         self.processed = 0
@@ -117,7 +117,7 @@ class Eye(Host):
         if msg.kind != WHEEL_SLIP:
             return  # bumper and current say something stands ahead (stereo sees it); slip says the ground is bad
         with self._lock:
-            self.hazards.append((float(msg.position.x), float(msg.position.y)))
+            self.hazards.append((messages.seconds(msg.header.stamp), float(msg.position.x), float(msg.position.y)))
             del self.hazards[:-500]
 
     def _on_pair(self, msg) -> None:
@@ -149,7 +149,10 @@ class Eye(Host):
         for _ in self.clock.every(self.args.poll_hz, self.stop_event):
             with self._lock:
                 pending, self._pending = self._pending, None
-                hazards = np.array(self.hazards) if self.hazards else None
+                # The hazards known when the pair was taken: one sent since may have come or not
+                # by now, as the threads fell, and a lock-step run would not repeat.
+                known = [h[1:] for h in self.hazards if pending is not None and h[0] <= pending[0]]
+            hazards = np.array(known) if known else None
             if pending is not None:
                 with self.clock.budget(self.args.latency, self.stop_event):
                     done = self._process(*pending, hazards)

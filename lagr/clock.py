@@ -48,14 +48,14 @@ def _first_stamp_at_or_after(t: float) -> int:
     return ns
 
 
-def _first_slot(now: float, period: float) -> int:
-    """The first whole multiple of ``period`` at or after ``now`` (within float rounding), as a count."""
-    return math.ceil(now / period - 1e-6)
+def _first_slot(now: float, period: float, offset: float = 0.0) -> int:
+    """The first slot (``offset`` + a whole multiple of ``period``) at or after ``now``, within float rounding."""
+    return math.ceil((now - offset) / period - 1e-6)
 
 
-def _slot_time(slot: int, period: float) -> float:
+def _slot_time(slot: int, period: float, offset: float = 0.0) -> float:
     """Slot ``slot``'s time as a clock stamp reads (whole ns), so a loop wakes at exactly that tick."""
-    return _stamp_seconds(round(slot * period * 1e9))
+    return _stamp_seconds(round((slot * period + offset) * 1e9))
 
 
 class Clock:
@@ -115,40 +115,43 @@ class Clock:
     def _loop_unregister(self, loop: int) -> None:
         pass
 
-    def every(self, hz: float, stop: threading.Event) -> Iterator[float]:
+    def every(self, hz: float, stop: threading.Event, offset: float = 0.0) -> Iterator[float]:
         """Yield the time at ``hz`` in this clock until ``stop`` is set.
 
         The schedule falls on whole multiples of the period (a 10 Hz loop runs
         at x.0, x.1, ...), so loops of different hosts at related rates run
         at the same ticks, and in lock-step the simulator waits for them
-        together. A loop that falls behind skips the missed ticks rather than
-        running them back to back; a backwards jump restarts the schedule from
-        the new time.
+        together; ``offset`` shifts it (0.01: x.01, x.11, ...), for a loop
+        that should hear what the others sent at their ticks. A loop that
+        falls behind skips the missed ticks rather than running them back to
+        back; a backwards jump restarts the schedule from the new time.
         """
         if hz <= 0:
             raise ValueError(f"rate must be positive, got {hz}")
         period = 1.0 / hz
+        if not 0.0 <= offset < period:
+            raise ValueError(f"offset must be in [0, {period:g}) s, got {offset}")
         if not self.wait_started(stop):
             return
         loop = self._loop_register()
         try:
-            slot = _first_slot(self.now(), period)
+            slot = _first_slot(self.now(), period, offset)
             while not stop.is_set():
                 epoch = self.epoch
-                next_t = _slot_time(slot, period)
+                next_t = _slot_time(slot, period, offset)
                 self._loop_waiting(loop, next_t)
                 reached = self.wait_until(next_t, stop)
                 self._loop_busy(loop)
                 if not reached or self.epoch != epoch:
                     if stop.is_set():
                         return
-                    slot = _first_slot(self.now(), period)  # jumped back: start over from the new time
+                    slot = _first_slot(self.now(), period, offset)  # jumped back: start over from the new time
                     continue
                 now = self.now()
                 yield now
                 slot += 1
-                if now - _slot_time(slot, period) > period:
-                    slot = _first_slot(now, period) + 1
+                if now - _slot_time(slot, period, offset) > period:
+                    slot = _first_slot(now, period, offset) + 1
         finally:
             self._loop_unregister(loop)
 
@@ -297,7 +300,9 @@ class SimClock(Clock):
 
     @contextmanager
     def budget(self, seconds: float, stop: threading.Event) -> Iterator[None]:
-        end = self.now() + seconds
+        # On a clock stamp: 2.7 + 0.1 is 2.8000000000000003, which the tick at 2.8 does not reach,
+        # and the work came out a tick late, at 2.81, where the planner's cycle runs.
+        end = _stamp_seconds(round((self.now() + seconds) * 1e9))
         loop = self._thread_loops.get(threading.get_ident())
         if loop is not None:
             with self._cond:

@@ -65,8 +65,12 @@ RESUME_WAIT_S = 0.5  # at most this long without odometry after a resume, for th
 class LowLevelCore:
     def __init__(self, bus: can.BusABC, now: Callable[[], float], outputs: Outputs | None = None,
                  datum: tuple[float, float] | None = None, initial_pose: tuple[float, float, float] | None = None,
-                 shaper: CommandShaper | None = None) -> None:
+                 shaper: CommandShaper | None = None, send_at_once: bool = True) -> None:
         self.bus = bus
+        # A command's frame goes out as it comes (a planner 20 ms nearer the wheels). In lock-step it
+        # waits for the 50 Hz tick: a frame sent between ticks reaches the simulator before or after
+        # its next physics step as the machine's threads fall, and the run is not repeatable.
+        self.send_at_once = send_at_once
         self.now = now
         self.out = outputs or Outputs()
         self.datum = datum
@@ -227,14 +231,15 @@ class LowLevelCore:
     # --- commands to the vehicle -----------------------------------------------------
 
     def command(self, v: float, omega: float, stamp: float) -> bool:
-        """A planner command; sent at once (accepted) or counted (rejected)."""
+        """A planner command; sent at once if ``send_at_once`` (accepted) or counted (rejected)."""
         with self.lock:
             try:
                 self.shaper.accept(v, omega, stamp, self.now())
             except CommandRejected as exc:
                 self.commands_rejected[exc.kind] += 1
                 return False
-            self.send_drive()
+            if self.send_at_once:
+                self.send_drive()
             return True
 
     def send_drive(self) -> None:

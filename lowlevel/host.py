@@ -83,7 +83,7 @@ class LowLevel(Host):
             self.bus, self.clock.now,
             Outputs(odom=self._publish_odom, imu=self._publish_imu, gps=self._publish_gps,
                     hazard=self._publish_hazard),
-            datum=datum, initial_pose=initial_pose,
+            datum=datum, initial_pose=initial_pose, send_at_once=not self.args.lockstep_participant,
         )
         if saved is not None and saved.filter is not None:
             try:

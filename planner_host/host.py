@@ -33,7 +33,7 @@ import yaml
 import zenoh
 
 from lagr import messages
-from lagr.host import Host, HostError, float_tuple
+from lagr.host import Host, HostError, float_tuple, positive
 from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers_for
 from planner_host.controllers import ACTIONS, Context
 from planner_host.dstar import warm_up
@@ -45,6 +45,10 @@ PLANNING_MODES = ("planner-only", "planner-reactive", "feedback", "pessimistic")
 LOCAL_RADIUS_M = 4.0
 LOOKAHEAD_M = 1.2
 GOAL_TOLERANCE_M = 0.5
+# The cycle runs one simulator tick (10 ms) after the whole tenth, when the pose, the eyes' patches
+# and the hazards the other hosts sent at that tenth have all arrived. On the tenth itself, a cycle
+# used them or not as the threads fell, and lock-step runs were not repeatable.
+CYCLE_OFFSET_S = 0.01
 
 
 def point(text: str) -> tuple[float, float]:
@@ -98,7 +102,7 @@ class PlannerHost(Host):
                                  "the paper's rule, the newest look wins (see docs/planner.md)")
         parser.add_argument("--fresh-map", action="store_true", help="do not restore a saved map")
         parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
-        parser.add_argument("--rate", type=float, default=10.0, help="arbiter rate, Hz (default 10)")
+        parser.add_argument("--rate", type=positive, default=10.0, help="arbiter rate, Hz (default 10)")
         parser.add_argument("--max-speed", type=float, default=0.8, help="forward speed limit, m/s (default 0.8)")
         parser.add_argument("--controllers", metavar="FILE",
                             help="YAML of controller weights and parameters, e.g. {follow-plan: {weight: 1.0}, "
@@ -233,7 +237,8 @@ class PlannerHost(Host):
     # --- the 10 Hz cycle -------------------------------------------------------------
 
     def run(self) -> None:
-        for now in self.clock.every(self.args.rate, self.stop_event):
+        offset = CYCLE_OFFSET_S if CYCLE_OFFSET_S < 1.0 / self.args.rate else 0.0
+        for now in self.clock.every(self.args.rate, self.stop_event, offset=offset):
             try:
                 self.cycle(now)
             except ValueError as exc:  # e.g. a goal outside the map: say so, keep running

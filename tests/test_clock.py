@@ -122,6 +122,30 @@ def test_stop_interrupts_a_sim_wait():
 def test_bad_rate_is_rejected():
     with pytest.raises(ValueError):
         next(WallClock().every(0, threading.Event()))
+    with pytest.raises(ValueError):
+        next(WallClock().every(10.0, threading.Event(), offset=0.1))
+
+
+def test_an_offset_loop_runs_that_long_after_each_period_and_lockstep_waits_there():
+    clock, stop = SimClock(), threading.Event()
+    sim = _PlaysTheSimulator(clock)
+    ran: list[int] = []
+
+    def loop():
+        for t in clock.every(10.0, stop, offset=0.01):
+            ran.append(round(t * 1e9))
+
+    clock.feed(0.0, 0)
+    thread = threading.Thread(target=loop)
+    thread.start()
+    try:
+        sim.run_to(1.0)
+    finally:
+        stop.set()
+        clock.close()
+        thread.join(2.0)
+    assert ran[:4] == [10_000_000, 110_000_000, 210_000_000, 310_000_000]
+    assert set(ran) <= set(sim.waited_at), (ran, sim.waited_at)
 
 
 class _PlaysTheSimulator:
@@ -181,15 +205,18 @@ def test_lockstep_waits_only_at_the_ticks_a_loop_needs():
     assert len(sim.waited_at) <= len(ran) + 1, sim.waited_at
 
 
-def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time():
+# (rate, first time to work at): 2.7 + 0.1 is 2.8000000000000003 in floats, which the tick at 2.8
+# does not reach; the budget's end must still be that tick, not the next.
+@pytest.mark.parametrize("hz, start", [(4.0, 0.2), (10.0, 2.65)])
+def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time(hz, start):
     clock, stop = SimClock(), threading.Event()
     sim = _PlaysTheSimulator(clock)
     started, release = threading.Event(), threading.Event()
     times: dict[str, float] = {}
 
     def loop():
-        for t in clock.every(4.0, stop):
-            if t < 0.2:
+        for t in clock.every(hz, stop):
+            if t < start:
                 continue
             times["took"] = t
             with clock.budget(0.1, stop):
@@ -201,7 +228,7 @@ def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time():
     clock.feed(0.0, 0)
     thread = threading.Thread(target=loop)
     thread.start()
-    runner = threading.Thread(target=sim.run_to, args=(1.0,))
+    runner = threading.Thread(target=sim.run_to, args=(start + 0.8,))
     runner.start()
     try:
         assert started.wait(10.0)

@@ -105,6 +105,21 @@ def test_a_command_right_after_a_frame_shows_in_the_frame_sent_on_its_arrival(bu
     assert after <= before - 0.001 + 1e-9, "the new command moves the wheels by a DBC step at once"
 
 
+def test_in_lockstep_a_command_waits_for_the_next_tick(buses):
+    host_bus, vehicle_bus = buses
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock, send_at_once=False)
+    core.tick()
+    drive_frames(vehicle_bus)
+    clock.t += 0.01
+    assert core.command(0.5, 0.0, clock.t)
+    assert drive_frames(vehicle_bus) == [], "no frame between ticks: the simulator would take it or not by chance"
+    clock.t += 0.01
+    core.tick()
+    frames = drive_frames(vehicle_bus)
+    assert len(frames) == 1 and frames[0]["LeftSpeed"] > 0 and frames[0]["Enable"] == 1
+
+
 @pytest.mark.parametrize("v, omega, stamp, kind", [
     (float("nan"), 0.0, 100.0, "not_finite"),
     (0.5, float("inf"), 100.0, "not_finite"),

@@ -151,7 +151,7 @@ class Eye(Host):
                 pending, self._pending = self._pending, None
                 # The hazards known when the pair was taken: one sent since may have come or not
                 # by now, as the threads fell, and a lock-step run would not repeat.
-                known = [h[1:] for h in self.hazards if pending is not None and h[0] <= pending[0]]
+                known = [h[1:] for h in self.hazards if h[0] <= pending[0]] if pending is not None else []
             hazards = np.array(known) if known else None
             if pending is not None:
                 with self.clock.budget(self.args.latency, self.stop_event):

@@ -27,7 +27,9 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
     mission = Mission(tmp_path, "--timeout", "400")
     try:
         mission.wait_moving()
-        mission.wait_sim(8.0)  # the planner has saved its map (every 5 s) and has something to restore
+        # the planner has saved its map (every 5 s of wall time: at rtf 2.5, 8 s of sim time was not enough)
+        mission.wait_sim(8.0)
+        mission.wait_for_file("map.npz")
         report = []
         for host, settle in (("planner", 10.0), ("eye/left", 6.0), ("eye/right", 6.0), ("lowlevel", 10.0)):
             mission.wait_moving(0.6)  # kill it while the robot drives: stopping then means something

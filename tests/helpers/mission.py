@@ -8,6 +8,7 @@ import os
 import re
 import signal
 import threading
+import time
 from pathlib import Path
 
 from deploy.processes import Child
@@ -104,6 +105,14 @@ class Mission:
         with self._cond:
             assert self._cond.wait_for(lambda: self.sim_time >= t or self.launcher.proc.poll() is not None,
                                        timeout=timeout), f"sim time did not reach {t}"
+
+    def wait_for_file(self, name: str, timeout: float = 60.0) -> None:
+        """Until the run directory holds ``name`` (a host wrote it; no event tells, so look every 0.1 s)."""
+        deadline = time.monotonic() + timeout
+        while not (self.out / name).exists():
+            assert time.monotonic() < deadline, f"{name} did not appear in {self.out} within {timeout} s"
+            assert self.launcher.proc.poll() is None, f"the mission ended before {name} appeared"
+            time.sleep(0.1)
 
     def wait_moving(self, speed: float = 0.3, timeout: float = 300.0) -> None:
         """Until the robot drives faster than ``speed`` (or the mission is over)."""

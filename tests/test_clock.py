@@ -126,28 +126,6 @@ def test_bad_rate_is_rejected():
         next(WallClock().every(10.0, threading.Event(), offset=0.1))
 
 
-def test_an_offset_loop_runs_that_long_after_each_period_and_lockstep_waits_there():
-    clock, stop = SimClock(), threading.Event()
-    sim = _PlaysTheSimulator(clock)
-    ran: list[int] = []
-
-    def loop():
-        for t in clock.every(10.0, stop, offset=0.01):
-            ran.append(round(t * 1e9))
-
-    clock.feed(0.0, 0)
-    thread = threading.Thread(target=loop)
-    thread.start()
-    try:
-        sim.run_to(1.0)
-    finally:
-        stop.set()
-        clock.close()
-        thread.join(2.0)
-    assert ran[:4] == [10_000_000, 110_000_000, 210_000_000, 310_000_000]
-    assert set(ran) <= set(sim.waited_at), (ran, sim.waited_at)
-
-
 class _PlaysTheSimulator:
     """The simulator's side of lock-step against one in-process SimClock: tick every
     10 ms, and wait at each tick the host's last answer did not cover."""
@@ -181,13 +159,14 @@ class _PlaysTheSimulator:
                     self.waiting_at = None
 
 
-def test_lockstep_waits_only_at_the_ticks_a_loop_needs():
+def _ticks_a_10hz_loop_ran_at(offset: float = 0.0) -> tuple[list[int], _PlaysTheSimulator]:
+    """Run a 10 Hz loop for 1 s of lock-step sim time; the stamps (ns) it ran at and the simulator."""
     clock, stop = SimClock(), threading.Event()
     sim = _PlaysTheSimulator(clock)
     ran: list[int] = []
 
     def loop():
-        for t in clock.every(10.0, stop):
+        for t in clock.every(10.0, stop, offset=offset):
             ran.append(round(t * 1e9))
 
     clock.feed(0.0, 0)
@@ -199,10 +178,21 @@ def test_lockstep_waits_only_at_the_ticks_a_loop_needs():
         stop.set()
         clock.close()
         thread.join(2.0)
+    return ran, sim
+
+
+def test_lockstep_waits_only_at_the_ticks_a_loop_needs():
+    ran, sim = _ticks_a_10hz_loop_ran_at()
     assert len(ran) >= 10
     # Waited at every tick the 10 Hz loop ran at (100 ms apart), and at no other but the first.
     assert set(ran[1:]) <= set(sim.waited_at), (ran, sim.waited_at)
     assert len(sim.waited_at) <= len(ran) + 1, sim.waited_at
+
+
+def test_an_offset_loop_runs_that_long_after_each_period_and_lockstep_waits_there():
+    ran, sim = _ticks_a_10hz_loop_ran_at(offset=0.01)
+    assert ran[:4] == [10_000_000, 110_000_000, 210_000_000, 310_000_000]
+    assert set(ran) <= set(sim.waited_at), (ran, sim.waited_at)
 
 
 # (rate, first time to work at): 2.7 + 0.1 is 2.8000000000000003 in floats, which the tick at 2.8

@@ -53,9 +53,18 @@ def _first_slot(now: float, period: float, offset: float = 0.0) -> int:
     return math.ceil((now - offset) / period - 1e-6)
 
 
+def _on_stamp(t: float) -> float:
+    """``t`` rounded to the clock stamp (whole ns) it stands for, as a waiter compares it.
+
+    2.7 + 0.1 is 2.8000000000000003, which the tick at 2.8 does not reach: a time
+    summed in floats must be put back on a stamp before anything waits for it.
+    """
+    return _stamp_seconds(round(t * 1e9))
+
+
 def _slot_time(slot: int, period: float, offset: float = 0.0) -> float:
-    """Slot ``slot``'s time as a clock stamp reads (whole ns), so a loop wakes at exactly that tick."""
-    return _stamp_seconds(round((slot * period + offset) * 1e9))
+    """Slot ``slot``'s time on a clock stamp, so a loop wakes at exactly that tick."""
+    return _on_stamp(slot * period + offset)
 
 
 class Clock:
@@ -300,9 +309,8 @@ class SimClock(Clock):
 
     @contextmanager
     def budget(self, seconds: float, stop: threading.Event) -> Iterator[None]:
-        # On a clock stamp: 2.7 + 0.1 is 2.8000000000000003, which the tick at 2.8 does not reach,
-        # and the work came out a tick late, at 2.81, where the planner's cycle runs.
-        end = _stamp_seconds(round((self.now() + seconds) * 1e9))
+        # Off a stamp, the work came out a tick late (2.81 for 2.8), where the planner's cycle runs.
+        end = _on_stamp(self.now() + seconds)
         loop = self._thread_loops.get(threading.get_ident())
         if loop is not None:
             with self._cond:

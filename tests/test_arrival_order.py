@@ -13,7 +13,7 @@ import threading
 from lagr import messages
 from lagr.clock import SimClock
 from lagr.keys import Keys
-from lagr.session import in_arrival_order
+from lagr.session import in_arrival_order, wait_for_subscribers
 
 KEYS = Keys()
 N = 1500
@@ -44,6 +44,7 @@ def test_two_keys_samples_are_handled_in_the_order_they_were_sent(client):
         lambda sample: arrivals.add(int(sample.payload.to_bytes())))) for name in ("a", "b")]
     publishers = [sender.declare_publisher(f"test/order/{name}") for name in ("a", "b")]
     try:
+        assert all(wait_for_subscribers(p) for p in publishers), "the receiver's subscriptions did not arrive"
         for i in range(N):
             publishers[i % 2].put(str(i).encode())
         got = arrivals.wait()
@@ -63,6 +64,7 @@ def test_a_sample_sent_after_a_clock_tick_finds_the_clock_at_that_tick(client):
     pub_clock = sender.declare_publisher(KEYS.clock(), encoding=messages.encoding_for("rosgraph_msgs/msg/Clock"))
     pub_data = sender.declare_publisher("test/order/data")
     try:
+        assert wait_for_subscribers(pub_clock) and wait_for_subscribers(pub_data), "no subscriptions arrived"
         for tick in range(1, N + 1):
             pub_clock.put(messages.encode(messages.default("rosgraph_msgs/msg/Clock",
                                                            clock=messages.time_msg(tick / 100))))

@@ -24,6 +24,7 @@ TOP_SPEED_MPS = 1.3
 WHEEL_SEPARATION_M = 0.52  # drive wheel centres
 WHEEL_RADIUS_M = 0.19
 MAX_YAW_RATE_RPS = 2.0 * TOP_SPEED_MPS / WHEEL_SEPARATION_M
+MAX_WHEEL_ACCEL_MPS2 = 1.5  # the low-level computer ramps each wheel's set-point no faster
 DEFAULT_SAFETY_MARGIN_M = 0.15  # controllers veto what this grown body would hit
 
 OPTIMISTIC_RADIUS_M = WIDTH_M / 2.0

@@ -24,7 +24,7 @@ ABSURD_YAW_RATE = 20.0  # rad/s
 class CommandLimits:
     max_speed: float = robot.TOP_SPEED_MPS
     max_yaw_rate: float = robot.MAX_YAW_RATE_RPS
-    max_accel: float = 1.5  # m/s², per wheel
+    max_accel: float = robot.MAX_WHEEL_ACCEL_MPS2  # m/s², per wheel
     # m/s, one step of DRIVE_CMD's wheel speeds: a frame moves the wheels by at least this towards
     # the target. A command that came within 0.3 ms of the last frame would otherwise be allowed
     # less than one step and first show in the next 50 Hz frame, 20 ms late.

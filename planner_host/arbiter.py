@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lagr import robot
-from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, wrap
+from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, coast_angle, wrap
 
 MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic")
 
@@ -119,7 +119,7 @@ class Arbiter:
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
         safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
         for veto in self._rotation_veto:
-            safe &= ~veto.rotation_blocked(self._points(ctx, veto))
+            safe &= ~veto.rotation_blocked(self._points(ctx, veto), coast_angle(ctx.yaw_rate))
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
             _, omega = self._turn_then_drive(float(ACTIONS[index]))

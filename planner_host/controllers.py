@@ -5,7 +5,9 @@ ahead, positive = left). Each controller returns a vote per action and a
 veto mask. The veto controllers know the real robot: an action is "turn in
 place about the turning axis to that direction, then drive 1 m", and it is
 vetoed when the pessimistic footprint (the body plus a safety margin) would
-touch an obstacle during the rotation or the translation.
+touch an obstacle during the rotation or the translation. A robot already
+turning does not stop at once: the rotation an action is judged by starts with
+the body's coast, how far it keeps turning before the new command takes hold.
 """
 
 from __future__ import annotations
@@ -19,6 +21,22 @@ from lagr import robot
 
 ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
 SWEEP_STEP = np.deg2rad(2.5)
+# From the arbiter's command to the wheels: the wait for the next 50 Hz drive frame and the
+# motors' lag. The body turns on at its present rate for this long.
+COMMAND_DELAY_S = 0.1
+
+
+def coast_angle(yaw_rate: float) -> float:
+    """How far (rad, signed) a body turning at ``yaw_rate`` keeps turning when told to stop.
+
+    It turns on at its rate for the command's delay, then slows as the low-level computer
+    ramps each wheel at its acceleration limit: 1.5 rad/s coasts about 20° (0.15 rad of delay,
+    0.2 rad of ramp). A turn judged from rest missed this: on random_cul_de_sac_1 the robot,
+    turning right at 1.5 rad/s, was allowed to turn left there, coasted right 19° first, and
+    swung its tail into a log.
+    """
+    ramp_s = abs(yaw_rate) * (robot.WHEEL_SEPARATION_M / 2) / robot.MAX_WHEEL_ACCEL_MPS2
+    return yaw_rate * (COMMAND_DELAY_S + ramp_s / 2)
 
 
 def wrap(angle):
@@ -37,6 +55,7 @@ class Context:
     # seconds since the map last saw each stereo / colour point (None: just now)
     stereo_age: np.ndarray | None = None
     colour_age: np.ndarray | None = None
+    yaw_rate: float = 0.0  # rad/s, the body's present turn (odometry)
 
 
 def gaussian(centre: float, sigma: float) -> np.ndarray:
@@ -112,8 +131,8 @@ class _Footprint:
         front = (self.front if front is None else front) + extra
         return (x <= front) & (x >= -(self.rear + extra)) & (np.abs(y) <= self.half + extra)
 
-    def rotation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
-        """For each action: does turning in place to it hit an obstacle?"""
+    def rotation_blocked(self, points: np.ndarray, extra=0.0, coast: float = 0.0) -> np.ndarray:
+        """For each action: does turning in place to it, by way of ``coast`` (rad), hit an obstacle?"""
         blocked = np.zeros(len(ACTIONS), bool)
         if len(points) == 0:
             return blocked
@@ -130,9 +149,10 @@ class _Footprint:
         y = -s * points[None, :, 0] + c * points[None, :, 1]
         hit = self.inside(x, y, extra=extra[None, :]).any(axis=1)
         zero = int(np.argmin(np.abs(sweep)))
+        coasted = int(np.argmin(np.abs(sweep - float(np.clip(coast, -math.pi, math.pi)))))
         for i, angle in enumerate(ACTIONS):
             j = int(np.argmin(np.abs(sweep - angle)))
-            lo, hi = sorted((zero, j))
+            lo, hi = min(zero, coasted, j), max(zero, coasted, j)
             blocked[i] = hit[lo:hi + 1].any()
         return blocked
 
@@ -145,8 +165,8 @@ class _Footprint:
         y = -s * points[None, :, 0] + c * points[None, :, 1]
         return self.inside(x, y, self.front + self.travel, extra).any(axis=1)
 
-    def blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
-        return self.rotation_blocked(points, extra) | self.translation_blocked(points, extra)
+    def blocked(self, points: np.ndarray, extra=0.0, coast: float = 0.0) -> np.ndarray:
+        return self.rotation_blocked(points, extra, coast) | self.translation_blocked(points, extra)
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
         """Does backing straight up by ``distance`` (no turn) sweep the footprint into a point?"""
@@ -177,8 +197,8 @@ class Veto:
         self.backing = _Footprint(margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
 
-    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
-        return self.with_margin.rotation_blocked(points)
+    def rotation_blocked(self, points: np.ndarray, coast: float = 0.0) -> np.ndarray:
+        return self.with_margin.rotation_blocked(points, coast=coast)
 
     def translation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.translation_blocked(points)
@@ -201,15 +221,16 @@ class Veto:
             return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
         # A point the cameras saw long ago is where the pose was then: the pose has drifted
         # since (0.20-0.33 m at 10-40 s, docs/planner.md), so its margin grows with its age.
+        coast = coast_angle(ctx.yaw_rate)
         close = self.with_margin.inside(points[:, 0], points[:, 1])
         within = self.with_margin.inside(points[:, 0], points[:, 1], extra=extra)
-        veto = self.with_margin.blocked(points[~within], extra[~within])
+        veto = self.with_margin.blocked(points[~within], extra[~within], coast)
         aged = within & ~close  # within its grown margin only: the plain margin, and never closer
         if aged.any():
-            veto |= self.with_margin.blocked(points[aged]) | self._deeper(points[aged])
+            veto |= self.with_margin.blocked(points[aged], coast=coast) | self._deeper(points[aged])
         if close.any():
             near = points[close]
-            veto |= self.bare.rotation_blocked(near) | self._deeper(near)
+            veto |= self.bare.rotation_blocked(near, coast=coast) | self._deeper(near)
         return np.zeros(len(ACTIONS)), veto
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:

@@ -77,6 +77,9 @@ class DriveParams:
     drive_within_rad: float = math.radians(40.0)
     reverse_speed: float = 0.25  # backing out of a dead end: slow, the cameras look ahead
     reverse_clear_m: float = 0.5  # ... only while this much room behind is free
+    # ... and only once the body has all but stopped turning: backing up while it coasts on in a
+    # turn sweeps the tail sideways, which the straight check behind it does not see
+    reverse_max_yaw_rate: float = 0.3
 
 
 class Arbiter:
@@ -128,8 +131,8 @@ class Arbiter:
         # it came in is behind it; back straight out while that stays clear (the map remembers
         # what the cameras saw there), until a turn is safe again.
         d = self.drive
-        if self._rotation_veto and not any(v.reverse_blocked(self._points(ctx, v), d.reverse_clear_m)
-                                           for v in self._rotation_veto):
+        if self._rotation_veto and abs(ctx.yaw_rate) <= d.reverse_max_yaw_rate and \
+                not any(v.reverse_blocked(self._points(ctx, v), d.reverse_clear_m) for v in self._rotation_veto):
             return Decision(-1, votes, vetoes, total, vetoed, -d.reverse_speed, 0.0, plan_index, plan_vetoed,
                             reversing=True)
         return Decision(-1, votes, vetoes, total, vetoed, 0.0, 0.0, plan_index, plan_vetoed)

@@ -14,6 +14,7 @@ have been modified".
 from __future__ import annotations
 
 import threading
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -213,9 +214,14 @@ class Mapper:
     def save(self, path: Path) -> None:
         with self.lock:
             layers = {name: getattr(self, name).copy() for name in self._layers()}
+        layers["grid"] = np.array([self.grid.resolution, self.grid.size_m, self.grid.origin_x, self.grid.origin_y])
         tmp = path.with_suffix(".tmp.npz")
-        np.savez_compressed(tmp, grid=np.array([self.grid.resolution, self.grid.size_m, self.grid.origin_x,
-                                                self.grid.origin_y]), **layers)
+        # np.savez_compressed's zlib level 6 took 34 ms of CPU for a 54 m map every 5 s, in the
+        # planner's cycle; level 1 takes 14 ms for 0.20 MB instead of 0.16 (uncompressed: 5 MB).
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+            for name, layer in layers.items():
+                with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, layer, allow_pickle=False)
         tmp.replace(path)  # atomic: a crash mid-save leaves the previous map
 
     def _layers(self) -> tuple[str, ...]:

@@ -3,6 +3,13 @@ sessions that are always closed, and host processes that are always stopped."""
 
 from __future__ import annotations
 
+import os
+
+# Before numpy loads: the tests render and match images in this process, and BLAS's worker
+# threads would spin a core the host processes (which pin it so in their __main__) need.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 import threading
 from collections.abc import Iterator
 

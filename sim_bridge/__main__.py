@@ -7,4 +7,5 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from sim_bridge.host import main  # noqa: E402
 
-raise SystemExit(main())
+if __name__ == "__main__":  # not when the camera renderer's spawned process imports it
+    raise SystemExit(main())

@@ -11,7 +11,6 @@ escalates to SIGKILL so the whole robot is down within the grace period.
 
 from __future__ import annotations
 
-import os
 import signal
 import threading
 import time
@@ -90,17 +89,18 @@ class Supervisor:
             return self._hosts[name].restarts
 
     def peak_rss_mb(self) -> dict[str, float]:
-        """Each running host's peak resident memory (VmHWM) so far, in MB, with its own children's (Linux).
-
-        The children count: the simulator renders its cameras in a process of its own.
-        """
+        """Each running host's peak resident memory (VmHWM) so far, in MB (Linux)."""
         peaks = {}
         with self._lock:
             running = [(name, h.child.proc.pid) for name, h in self._hosts.items() if h.child.proc.poll() is None]
         for name, pid in running:
-            kb = [_peak_kb(p) for p in (pid, *_descendants(pid))]
-            if kb[0] is not None:
-                peaks[name] = round(sum(k for k in kb if k is not None) / 1024.0, 1)
+            try:
+                with open(f"/proc/{pid}/status") as f:
+                    for line in f:
+                        if line.startswith("VmHWM:"):
+                            peaks[name] = round(int(line.split()[1]) / 1024.0, 1)
+            except (OSError, ValueError, IndexError):
+                pass
         return peaks
 
     def names(self) -> list[str]:
@@ -170,32 +170,3 @@ class Supervisor:
                 codes[host.spec.name] = None
             host.child._reader.join(timeout=0.5)
         return codes
-
-
-def _peak_kb(pid: int) -> int | None:
-    try:
-        with open(f"/proc/{pid}/status") as f:
-            for line in f:
-                if line.startswith("VmHWM:"):
-                    return int(line.split()[1])
-    except (OSError, ValueError, IndexError):
-        pass
-    return None
-
-
-def _descendants(pid: int) -> list[int]:
-    """The processes below ``pid`` (Linux /proc; none elsewhere)."""
-    found = []
-    try:
-        tasks = os.listdir(f"/proc/{pid}/task")
-    except OSError:
-        return found
-    for task in tasks:
-        try:
-            with open(f"/proc/{pid}/task/{task}/children") as f:
-                children = [int(c) for c in f.read().split()]
-        except (OSError, ValueError):
-            continue
-        for child in children:
-            found += [child, *_descendants(child)]
-    return found

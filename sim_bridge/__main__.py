@@ -7,5 +7,4 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from sim_bridge.host import main  # noqa: E402
 
-if __name__ == "__main__":  # not when the camera renderer's spawned process imports it
-    raise SystemExit(main())
+raise SystemExit(main())

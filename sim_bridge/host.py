@@ -14,20 +14,23 @@ after each tick for every participating host that has work due at it (see
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import time
 from collections.abc import Sequence
 
 import numpy as np
 
-from lagr import messages
+from lagr import images, messages
 from lagr.can_zenoh import ZenohBus
 from lagr.clock import SimClock
 from lagr.host import Host, HostError, non_negative, positive
 from lagr.keys import PAIRS
 from sim_bridge.camera_pipeline import CameraPipeline
+from sim_bridge.cameras import CameraRig, RigParams
 from sim_bridge.lockstep import LockstepCoordinator
 from sim_bridge.markers import world_markers
+from sim_bridge.render import Scene
 from sim_bridge.sensors import Sensors
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.vehicle_can import VehicleCanSide
@@ -98,9 +101,11 @@ class SimBridge(Host):
         self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
         self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors, batch=not args.can_frame_samples)
         width, height = args.camera_size
-        # renders in a child process with the cameras' own noise stream, apart from the sensors' draws
-        self.camera_pipeline = None if args.no_cameras else \
-            CameraPipeline(args.camera_latency, self.world, args.seed, width, height)
+        self.rig = CameraRig(RigParams(width=width, height=height))
+        self.scene = None if args.no_cameras else Scene(self.world, args.seed)
+        # The cameras' own noise stream: renders run on a worker thread, apart from the sensors' draws.
+        self.camera_rng = np.random.default_rng([args.seed, 1])
+        self.camera_pipeline = CameraPipeline(args.camera_latency)
         self.camera_due = {pair: i * 0.5 / args.camera_hz for i, pair in enumerate(PAIRS)}
         self.pub_clock = self.publisher(self.keys.clock(), "rosgraph_msgs/msg/Clock")
         self.pub_stereo = {p: self.publisher(self.keys.stereo(p), "lagr_msgs/msg/StereoPair") for p in PAIRS}
@@ -133,17 +138,28 @@ class SimBridge(Host):
             self.vehicle.step(dt)
 
     def _cameras(self, t: float) -> None:
-        if self.camera_pipeline is None:
+        if self.scene is None:
             return
         for pair in PAIRS:
             if t + 1e-9 < self.camera_due[pair]:
                 continue
             self.camera_due[pair] += 1.0 / self.args.camera_hz
-            self.camera_pipeline.capture(t, pair, self.vehicle.pose)
+            self.camera_pipeline.capture(t, pair, functools.partial(self._render, t, pair, self.vehicle.pose))
         for pair, (stereo, depth, label) in self.camera_pipeline.due(t):
             self.pub_stereo[pair].put_encoded(stereo)
             self.pub_depth[pair].put_encoded(depth)
             self.pub_label[pair].put_encoded(label)
+
+    def _render(self, t: float, pair: str, pose: tuple[float, float, float]) -> list[bytes]:
+        """One pair seen from ``pose`` at ``t``, as encoded stereo, depth and label messages (worker thread)."""
+        left, right = self.rig.render_pair(self.scene, pose, pair, self.camera_rng)
+        frame = f"{pair}_left_optical"
+        return [messages.encode(msg) for msg in (
+            images.stereo_pair_msg(t, pair, left.rgb, right.rgb, self.rig.intrinsics.fx,
+                                   self.rig.params.baseline_m, self.rig.left_in_base(pair)),
+            images.image_msg(left.depth, t, frame, "32FC1"),
+            images.image_msg(left.label, t, frame, "mono8"),
+        )]
 
     def _truth(self, t: float) -> None:
         v = self.vehicle

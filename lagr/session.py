@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -21,6 +22,13 @@ import zenoh
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MODES = ("client", "peer", "router")
+# Zenoh's receive pool has two worker threads by default. Our subscribers run on the thread a
+# sample arrives on (``in_arrival_order``), and a client session has one link: the second worker
+# only wakes to find nothing to steal. With one, a Python process receiving 250 samples a second
+# used 0.016-0.018 cores instead of 0.021-0.023 (``python3 -m bench.zenoh_floor 250``).
+# Read once, when the process opens its first session; a ZENOH_RUNTIME of the user's wins. A
+# router (a link per host) keeps zenoh's default.
+RUNTIME_DEFAULT = "(rx: (worker_threads: 1))"
 
 
 class SessionConfigError(ValueError):
@@ -136,6 +144,8 @@ def build_config(options: SessionOptions, default_mode: str = "client") -> zenoh
 def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh.Session:
     """Open a session; raise RouterUnreachable naming the endpoints on failure."""
     config = build_config(options, default_mode)
+    if build_config_dict(options, default_mode)["mode"] != "router":  # a router has a link per host
+        os.environ.setdefault("ZENOH_RUNTIME", RUNTIME_DEFAULT)
     try:
         return zenoh.open(config)
     except zenoh.ZError as exc:

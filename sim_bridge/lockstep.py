@@ -40,6 +40,9 @@ class LockstepCoordinator:
         self.malformed = 0
         self.waited_s = 0.0
         self.waited_for: Counter[str] = Counter()  # wall seconds each host held ticks up
+        self._waits: dict[str, list[float]] = {}  # each host's waits, wall seconds
+        # wall seconds each host held up the ticks at each 10 ms phase of the 100 ms (x.x0 ... x.x9)
+        self._phase_waits: Counter[tuple[str, int]] = Counter()
         self._liveliness = session.liveliness().declare_subscriber(
             keys.lockstep_member_all(), self._on_member, history=True
         )
@@ -112,14 +115,29 @@ class LockstepCoordinator:
                 self._cond.wait(0.05)
         self.waited_s += time.monotonic() - start
         # The hosts answering last held the tick up: theirs is the wait.
+        phase = (tick_ns // 10_000_000) % 10
         for host in last:
-            self.waited_for[host] += (time.monotonic() - start) / len(last)
+            share = (time.monotonic() - start) / len(last)
+            self.waited_for[host] += share
+            self._waits.setdefault(host, []).append(share)
+            self._phase_waits[host, phase] += share
         return newly_dropped
 
     def summary(self) -> str:
-        """Where the wall time of waiting went, by host (for the log at the end of a run)."""
-        by_host = ", ".join(f"{h} {s:.1f} s" for h, s in self.waited_for.most_common())
-        return f"waited {self.waited_s:.1f} s wall for answers ({by_host or 'none'})"
+        """Where the wall time of waiting went, by host (for the log at the end of a run).
+
+        Per host: the total, how many ticks it held up and the median hold, and the 10 ms phase of
+        the 100 ms where most of it went (the planner's cycle runs at x.x1, the eyes poll at x.x0
+        and x.x5): ``planner 3.7 s (885 waits, median 3.1 ms, 2.1 s at x.x1)``.
+        """
+        parts = []
+        for host, total in self.waited_for.most_common():
+            waits = sorted(self._waits.get(host, []))
+            phase, at = max(((p, s) for (h, p), s in self._phase_waits.items() if h == host),
+                            key=lambda item: item[1], default=(0, 0.0))
+            median = waits[len(waits) // 2] * 1e3 if waits else 0.0
+            parts.append(f"{host} {total:.1f} s ({len(waits)} waits, median {median:.1f} ms, {at:.1f} s at x.x{phase})")
+        return f"waited {self.waited_s:.1f} s wall for answers ({', '.join(parts) or 'none'})"
 
     def close(self) -> None:
         self._liveliness.undeclare()

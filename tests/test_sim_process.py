@@ -5,6 +5,7 @@ names and drops a dead one; the same seed gives the same trajectory."""
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 import time
@@ -96,6 +97,11 @@ def test_lockstep_names_and_drops_a_dead_participant(router, client, truth):
     assert "waiting for test/dead" in text or "test/dead has not answered" in text
     assert "dropping it" in text
     assert "reached --duration" in text
+    # the end-of-run account names who held the ticks up, how often, how long and at which phase
+    held = re.search(r"waited [\d.]+ s wall for answers \(test/dead ([\d.]+) s \((\d+) waits, "
+                     r"median ([\d.]+) ms, [\d.]+ s at x\.x\d\)", text)
+    assert held, text[-2000:]
+    assert float(held[1]) >= 0.9 and int(held[2]) >= 1 and float(held[3]) >= 900
 
 
 def _trajectory(router, truth_states_factory, seed):

@@ -21,6 +21,10 @@ from lagr import robot
 
 ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
 SWEEP_STEP = np.deg2rad(2.5)
+_SWEEP = np.arange(-math.pi, math.pi + 1e-9, SWEEP_STEP)  # the turns a rotation check looks at
+_SWEEP_COS, _SWEEP_SIN = np.cos(_SWEEP)[:, None], np.sin(_SWEEP)[:, None]
+_SWEEP_ZERO = int(np.argmin(np.abs(_SWEEP)))
+_ACTION_IN_SWEEP = np.array([int(np.argmin(np.abs(_SWEEP - angle))) for angle in ACTIONS])
 # From the arbiter's command to the wheels: the wait for the next 50 Hz drive frame and the
 # motors' lag. The body turns on at its present rate for this long.
 COMMAND_DELAY_S = 0.1
@@ -148,18 +152,16 @@ class _Footprint:
         if len(points) == 0:
             return blocked
         # hit[j]: the body, turned by sweep angle j, contains a point
-        sweep = np.arange(-math.pi, math.pi + 1e-9, SWEEP_STEP)
-        c, s = np.cos(sweep)[:, None], np.sin(sweep)[:, None]
-        x = c * points[None, :, 0] + s * points[None, :, 1]  # points seen from the turned body
-        y = -s * points[None, :, 0] + c * points[None, :, 1]
+        x = _SWEEP_COS * points[None, :, 0] + _SWEEP_SIN * points[None, :, 1]  # points seen from the turned body
+        y = -_SWEEP_SIN * points[None, :, 0] + _SWEEP_COS * points[None, :, 1]
         hit = self.inside(x, y, extra=extra[None, :]).any(axis=1)
-        zero = int(np.argmin(np.abs(sweep)))
-        coasted = int(np.argmin(np.abs(sweep - float(np.clip(coast, -math.pi, math.pi)))))
-        for i, angle in enumerate(ACTIONS):
-            j = int(np.argmin(np.abs(sweep - angle)))
-            lo, hi = min(zero, coasted, j), max(zero, coasted, j)
-            blocked[i] = hit[lo:hi + 1].any()
-        return blocked
+        coasted = int(np.argmin(np.abs(_SWEEP - float(np.clip(coast, -math.pi, math.pi)))))
+        # an action is blocked when any sweep angle from 0 through the coast to it hits: count hits
+        # with a running sum rather than slice the sweep 72 times (1.5 ms of a 4 ms cycle)
+        lo = np.minimum(np.minimum(_SWEEP_ZERO, coasted), _ACTION_IN_SWEEP)
+        hi = np.maximum(np.maximum(_SWEEP_ZERO, coasted), _ACTION_IN_SWEEP)
+        hits_before = np.concatenate(([0], np.cumsum(hit)))
+        return hits_before[hi + 1] - hits_before[lo] > 0
 
     def translation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
         if len(points) == 0:

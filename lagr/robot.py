@@ -24,8 +24,6 @@ TOP_SPEED_MPS = 1.3
 WHEEL_SEPARATION_M = 0.52  # drive wheel centres
 WHEEL_RADIUS_M = 0.19
 MAX_YAW_RATE_RPS = 2.0 * TOP_SPEED_MPS / WHEEL_SEPARATION_M
-MAX_WHEEL_ACCEL_MPS2 = 1.5  # the low-level computer ramps each wheel's set-point up no faster
-MAX_WHEEL_DECEL_MPS2 = 3.0  # ... and down towards standstill no faster (well within the tyres' grip)
 DEFAULT_SAFETY_MARGIN_M = 0.15  # controllers veto what this grown body would hit
 
 OPTIMISTIC_RADIUS_M = WIDTH_M / 2.0

@@ -24,10 +24,7 @@ ABSURD_YAW_RATE = 20.0  # rad/s
 class CommandLimits:
     max_speed: float = robot.TOP_SPEED_MPS
     max_yaw_rate: float = robot.MAX_YAW_RATE_RPS
-    max_accel: float = robot.MAX_WHEEL_ACCEL_MPS2  # m/s², per wheel
-    # m/s², per wheel, while it slows towards standstill: a robot told to stop a 1.5 rad/s turn
-    # coasted 30-40° at 1.5 m/s², and swung its tail into walls it had turned clear of
-    max_decel: float = robot.MAX_WHEEL_DECEL_MPS2
+    max_accel: float = 1.5  # m/s², per wheel
     # m/s, one step of DRIVE_CMD's wheel speeds: a frame moves the wheels by at least this towards
     # the target. A command that came within 0.3 ms of the last frame would otherwise be allowed
     # less than one step and first show in the next 50 Hz frame, 20 ms late.
@@ -73,19 +70,6 @@ class CommandShaper:
         self.target = (left / scale, right / scale)
         self.last_command_time = now
 
-    def _ramp(self, output: float, target: float, dt: float) -> float:
-        """One wheel's next set-point: towards ``target``, by at most the limit for ``dt``.
-
-        Slowing towards standstill goes at the braking limit, speeding up (either way) at the
-        acceleration limit; a wheel told to reverse brakes to 0 first.
-        """
-        if output * (target - output) < 0.0:  # slowing down
-            step = max(self.limits.max_decel * max(0.0, dt), self.limits.min_step)
-            ramped = output + max(-step, min(step, target - output))
-            return 0.0 if ramped * output < 0.0 else ramped
-        step = max(self.limits.max_accel * max(0.0, dt), self.limits.min_step)
-        return output + max(-step, min(step, target - output))
-
     def step(self, now: float, dt: float) -> tuple[float, float, bool]:
         """Wheel speeds and enable flag to send now; ``dt`` since the last send."""
         fresh = self.last_command_time is not None and now - self.last_command_time <= self.limits.watchdog_s
@@ -97,7 +81,8 @@ class CommandShaper:
         if not fresh or self.vehicle_stopped:
             out = (0.0, 0.0)  # a stop does not wait for the acceleration limit
         else:
-            out = tuple(self._ramp(o, t, dt) for o, t in zip(self.output, self.target, strict=True))
+            step = max(self.limits.max_accel * max(0.0, dt), self.limits.min_step)
+            out = tuple(o + max(-step, min(step, t - o)) for o, t in zip(self.output, self.target, strict=True))
         if self.bumper:  # the reflex: no wheel drives forward, at once
             out = (min(out[0], 0.0), min(out[1], 0.0))
         self.output = out

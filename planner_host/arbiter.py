@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lagr import robot
-from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, coast_angle, wrap
+from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, wrap
 
 MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic")
 
@@ -77,9 +77,6 @@ class DriveParams:
     drive_within_rad: float = math.radians(40.0)
     reverse_speed: float = 0.25  # backing out of a dead end: slow, the cameras look ahead
     reverse_clear_m: float = 0.5  # ... only while this much room behind is free
-    # ... and only once the body has all but stopped turning: backing up while it coasts on in a
-    # turn sweeps the tail sideways, which the straight check behind it does not see
-    reverse_max_yaw_rate: float = 0.3
 
 
 class Arbiter:
@@ -122,7 +119,7 @@ class Arbiter:
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
         safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
         for veto in self._rotation_veto:
-            safe &= ~veto.rotation_blocked(self._points(ctx, veto), coast_angle(ctx.yaw_rate))
+            safe &= ~veto.rotation_blocked(self._points(ctx, veto))
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
             _, omega = self._turn_then_drive(float(ACTIONS[index]))
@@ -131,8 +128,8 @@ class Arbiter:
         # it came in is behind it; back straight out while that stays clear (the map remembers
         # what the cameras saw there), until a turn is safe again.
         d = self.drive
-        if self._rotation_veto and abs(ctx.yaw_rate) <= d.reverse_max_yaw_rate and \
-                not any(v.reverse_blocked(self._points(ctx, v), d.reverse_clear_m) for v in self._rotation_veto):
+        if self._rotation_veto and not any(v.reverse_blocked(self._points(ctx, v), d.reverse_clear_m)
+                                           for v in self._rotation_veto):
             return Decision(-1, votes, vetoes, total, vetoed, -d.reverse_speed, 0.0, plan_index, plan_vetoed,
                             reversing=True)
         return Decision(-1, votes, vetoes, total, vetoed, 0.0, 0.0, plan_index, plan_vetoed)

@@ -5,9 +5,7 @@ ahead, positive = left). Each controller returns a vote per action and a
 veto mask. The veto controllers know the real robot: an action is "turn in
 place about the turning axis to that direction, then drive 1 m", and it is
 vetoed when the pessimistic footprint (the body plus a safety margin) would
-touch an obstacle during the rotation or the translation. A robot already
-turning does not stop at once: the rotation an action is judged by starts with
-the body's coast, how far it keeps turning before the new command takes hold.
+touch an obstacle during the rotation or the translation.
 """
 
 from __future__ import annotations
@@ -23,29 +21,10 @@ ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
 SWEEP_STEP = np.deg2rad(2.5)
 _SWEEP = np.arange(-math.pi, math.pi + 1e-9, SWEEP_STEP)  # the turns a rotation check looks at
 _SWEEP_COS, _SWEEP_SIN = np.cos(_SWEEP)[:, None], np.sin(_SWEEP)[:, None]
-_SWEEP_ZERO = int(np.argmin(np.abs(_SWEEP)))
+# each action's turn, from 0 to the action, as a span of sweep indices
 _ACTION_IN_SWEEP = np.array([int(np.argmin(np.abs(_SWEEP - angle))) for angle in ACTIONS])
-# From the arbiter's command to the wheels: the wait for the next 50 Hz drive frame and the
-# motors' lag. The body turns on at its present rate for this long.
-COMMAND_DELAY_S = 0.1
-# How fast a turn slows once the wheels are told to stop it: about one wheel's acceleration limit
-# across the wheel base, 2.9 rad/s². Fits of recorded stops (turns of 0.5-1.5 rad/s told to stop or
-# reverse) gave 2.3-2.9 rad/s² after 0.03-0.1 s; the vehicle holds it there (the motors' lag, the
-# tyres' grip turning 90 kg about the front axle): braking the set-points at 3 m/s² did not make it
-# faster on average, it only cut the longest coasts.
-YAW_DECEL_RPS2 = robot.MAX_WHEEL_ACCEL_MPS2 / robot.WHEEL_SEPARATION_M
-
-
-def coast_angle(yaw_rate: float) -> float:
-    """How far (rad, signed) a body turning at ``yaw_rate`` keeps turning when told to stop.
-
-    It turns on at its rate for the command's delay, then slows at ``YAW_DECEL_RPS2``:
-    1.5 rad/s coasts about 31°, 1 rad/s 16°, 0.5 rad/s 5°; the median recorded stop coasted
-    0.91 times this, nine in ten at most 1.08 times. A turn judged from rest missed this: on
-    random_cul_de_sac_1 the robot, turning right at 1.5 rad/s, was allowed to turn left there,
-    coasted on to the right first, and swung its tail into a log.
-    """
-    return yaw_rate * COMMAND_DELAY_S + yaw_rate * abs(yaw_rate) / (2 * YAW_DECEL_RPS2)
+_ROTATION_LO = np.minimum(int(np.argmin(np.abs(_SWEEP))), _ACTION_IN_SWEEP)
+_ROTATION_HI = np.maximum(int(np.argmin(np.abs(_SWEEP))), _ACTION_IN_SWEEP)
 
 
 def wrap(angle):
@@ -64,7 +43,6 @@ class Context:
     # seconds since the map last saw each stereo / colour point (None: just now)
     stereo_age: np.ndarray | None = None
     colour_age: np.ndarray | None = None
-    yaw_rate: float = 0.0  # rad/s, the body's present turn (odometry)
 
 
 def gaussian(centre: float, sigma: float) -> np.ndarray:
@@ -140,8 +118,8 @@ class _Footprint:
         front = (self.front if front is None else front) + extra
         return (x <= front) & (x >= -(self.rear + extra)) & (np.abs(y) <= self.half + extra)
 
-    def rotation_blocked(self, points: np.ndarray, extra=0.0, coast: float = 0.0) -> np.ndarray:
-        """For each action: does turning in place to it, by way of ``coast`` (rad), hit an obstacle?"""
+    def rotation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        """For each action: does turning in place to it hit an obstacle?"""
         blocked = np.zeros(len(ACTIONS), bool)
         if len(points) == 0:
             return blocked
@@ -155,13 +133,10 @@ class _Footprint:
         x = _SWEEP_COS * points[None, :, 0] + _SWEEP_SIN * points[None, :, 1]  # points seen from the turned body
         y = -_SWEEP_SIN * points[None, :, 0] + _SWEEP_COS * points[None, :, 1]
         hit = self.inside(x, y, extra=extra[None, :]).any(axis=1)
-        coasted = int(np.argmin(np.abs(_SWEEP - float(np.clip(coast, -math.pi, math.pi)))))
-        # an action is blocked when any sweep angle from 0 through the coast to it hits: count hits
-        # with a running sum rather than slice the sweep 72 times (1.5 ms of a 4 ms cycle)
-        lo = np.minimum(np.minimum(_SWEEP_ZERO, coasted), _ACTION_IN_SWEEP)
-        hi = np.maximum(np.maximum(_SWEEP_ZERO, coasted), _ACTION_IN_SWEEP)
+        # an action is blocked when any sweep angle from 0 to it hits: count hits with a running
+        # sum rather than slice the sweep 72 times (0.54 -> 0.13 ms a call, a few calls a cycle)
         hits_before = np.concatenate(([0], np.cumsum(hit)))
-        return hits_before[hi + 1] - hits_before[lo] > 0
+        return hits_before[_ROTATION_HI + 1] - hits_before[_ROTATION_LO] > 0
 
     def translation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
         if len(points) == 0:
@@ -172,8 +147,8 @@ class _Footprint:
         y = -s * points[None, :, 0] + c * points[None, :, 1]
         return self.inside(x, y, self.front + self.travel, extra).any(axis=1)
 
-    def blocked(self, points: np.ndarray, extra=0.0, coast: float = 0.0) -> np.ndarray:
-        return self.rotation_blocked(points, extra, coast) | self.translation_blocked(points, extra)
+    def blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        return self.rotation_blocked(points, extra) | self.translation_blocked(points, extra)
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
         """Does backing straight up by ``distance`` (no turn) sweep the footprint into a point?"""
@@ -204,8 +179,8 @@ class Veto:
         self.backing = _Footprint(margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
 
-    def rotation_blocked(self, points: np.ndarray, coast: float = 0.0) -> np.ndarray:
-        return self.with_margin.rotation_blocked(points, coast=coast)
+    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
+        return self.with_margin.rotation_blocked(points)
 
     def translation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.translation_blocked(points)
@@ -228,16 +203,15 @@ class Veto:
             return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
         # A point the cameras saw long ago is where the pose was then: the pose has drifted
         # since (0.20-0.33 m at 10-40 s, docs/planner.md), so its margin grows with its age.
-        coast = coast_angle(ctx.yaw_rate)
         close = self.with_margin.inside(points[:, 0], points[:, 1])
         within = self.with_margin.inside(points[:, 0], points[:, 1], extra=extra)
-        veto = self.with_margin.blocked(points[~within], extra[~within], coast)
+        veto = self.with_margin.blocked(points[~within], extra[~within])
         aged = within & ~close  # within its grown margin only: the plain margin, and never closer
         if aged.any():
-            veto |= self.with_margin.blocked(points[aged], coast=coast) | self._deeper(points[aged])
+            veto |= self.with_margin.blocked(points[aged]) | self._deeper(points[aged])
         if close.any():
             near = points[close]
-            veto |= self.bare.rotation_blocked(near, coast=coast) | self._deeper(near)
+            veto |= self.bare.rotation_blocked(near) | self._deeper(near)
         return np.zeros(len(ACTIONS)), veto
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:

@@ -133,7 +133,6 @@ class PlannerHost(Host):
         self.feedback = Feedback() if self.mode == "feedback" else None
         self.lock = threading.RLock()
         self.pose: tuple[float, float, float] | None = None
-        self.yaw_rate = 0.0  # rad/s, from the same odometry as the pose
         self.goal: tuple[float, float] | None = args.goal
         self.path: np.ndarray | None = None
         self.no_path = False
@@ -213,11 +212,10 @@ class PlannerHost(Host):
     def _on_odom(self, msg) -> None:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
         yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-        yaw_rate = msg.twist.twist.angular.z
-        if not all(math.isfinite(v) for v in (p.x, p.y, yaw, yaw_rate)):
+        if not all(math.isfinite(v) for v in (p.x, p.y, yaw)):
             self.count("dropped")
             return
-        self.pose, self.yaw_rate = (p.x, p.y, yaw), yaw_rate
+        self.pose = (p.x, p.y, yaw)
 
     def _on_goal(self, msg) -> None:
         goal = (msg.pose.position.x, msg.pose.position.y)
@@ -249,7 +247,7 @@ class PlannerHost(Host):
             self._housekeeping(now)
 
     def cycle(self, now: float) -> None:
-        pose, yaw_rate, goal = self.pose, self.yaw_rate, self.goal
+        pose, goal = self.pose, self.goal
         if pose is None or goal is None:
             return
         if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) < GOAL_TOLERANCE_M:
@@ -298,7 +296,7 @@ class PlannerHost(Host):
         goal_direction = math.remainder(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2], 2 * math.pi)
         (stereo, stereo_age), (colour, colour_age) = self._local_obstacles(pose, now)
         decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction,
-                                               stereo_age, colour_age, yaw_rate))
+                                               stereo_age, colour_age))
         if self.mode in PLANNING_MODES and self.path is None:
             decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
         if decision.reversing:

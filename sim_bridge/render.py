@@ -45,20 +45,19 @@ def _noise_texture(rng: np.random.Generator, size: int = _TEXTURE_SIZE) -> np.nd
     return np.clip(noise, -1.0, 1.0)
 
 
-# Row-wise dot products spelled out: a dot of N×3 rows with one 3-vector is three multiplies,
-# cheaper than numpy's general matmul.
+# Row-wise products spelled out: numpy hands ``N×3 @ 3`` to BLAS, whose idle
+# worker threads spin and cost a whole core in a process that renders 16
+# images a second.
 def _dot(a: np.ndarray, v) -> np.ndarray:
     return a[:, 0] * v[0] + a[:, 1] * v[1] + a[:, 2] * v[2]
 
 
 def _rotate(a: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Rows of ``a`` rotated by ``r`` (a @ r.T).
-
-    One BLAS call: 0.26 ms for a 320×240 camera's rays where three column sums took 1.3 ms.
-    Every host pins BLAS to one thread (``OPENBLAS_NUM_THREADS`` in its ``__main__``); with its
-    default worker threads the call took 3.5 ms, and they spun a whole core when idle.
-    """
-    return a @ r.T
+    """Rows of ``a`` rotated by ``r`` (a @ r.T) without BLAS."""
+    out = np.empty_like(a)
+    for i in range(3):
+        out[:, i] = a[:, 0] * r[i, 0] + a[:, 1] * r[i, 1] + a[:, 2] * r[i, 2]
+    return out
 
 
 def _baked_texture(rng: np.random.Generator) -> np.ndarray:
@@ -145,10 +144,11 @@ class Scene:
         # remap wants 2-D maps of fewer than 32767 rows: fold the samples into rows of 512
         rows = -(-n // 512)
         scale = np.float32(1 / _TEXEL_M)
-        mu = np.zeros(rows * 512, np.float32)  # the tail past n stays 0: sampled, then cut off
-        mv = np.zeros(rows * 512, np.float32)
-        np.multiply(u.reshape(-1) + np.float32(phase), scale, out=mu[:n], casting="same_kind")
-        np.multiply(v.reshape(-1) - np.float32(phase * 0.7), scale, out=mv[:n], casting="same_kind")
+        mu = (u.reshape(-1).astype(np.float32, copy=False) + np.float32(phase)) * scale
+        mv = (v.reshape(-1).astype(np.float32, copy=False) - np.float32(phase * 0.7)) * scale
+        if rows * 512 != n:
+            mu = np.pad(mu, (0, rows * 512 - n))
+            mv = np.pad(mv, (0, rows * 512 - n))
         sampled = cv2.remap(self.baked, mu.reshape(rows, 512), mv.reshape(rows, 512), cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_WRAP)
         return (sampled.reshape(-1)[:n].astype(np.float32) - np.float32(128.0)) * np.float32(1 / 128.0)
@@ -418,7 +418,6 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
     k = camera.k
     d = _rotate(camera.rays, rotation.astype(np.float32))  # unit rays in the map frame
-    d_image = d.reshape(k.height, k.width, 3)
     t, ground, sky_colour, tg = camera.ground_geometry(rotation[2], position[2])
     t = t.copy()
 
@@ -440,9 +439,6 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
     if len(scene.solids):
         local = (scene.corners - position) @ rotation  # S×8×3 in the optical frame
         near = np.hypot(scene.corners[..., 0] - position[0], scene.corners[..., 1] - position[1]).min(axis=1)
-        # distance from the camera to each solid's bounding box: no ray meets the solid sooner
-        outside = np.maximum(np.maximum(scene.corners.min(axis=1) - position, position - scene.corners.max(axis=1)), 0)
-        reach = np.sqrt((outside ** 2).sum(axis=1))
         in_front = local[..., 2] > _NEAR
         with np.errstate(divide="ignore", invalid="ignore"):
             us = k.fx * local[..., 0] / local[..., 2] + k.cx
@@ -461,17 +457,7 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
                 continue
             u0, u1, v0, v1 = box
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
-        # Only rays that reach past the solid's bounding box can hit it nearer than what they hit
-        # already: the ground in front of a log, or a solid before this one, hides the rest.
-        behind = t[idx] > reach[index]
-        if not behind.any():
-            continue
-        if behind.mean() > 0.6:  # most of the box: slicing its rows beats gathering them by index
-            rays = d_image[v0:v1 + 1, u0:u1 + 1].reshape(-1, 3)
-        else:
-            idx = idx[behind]
-            rays = d[idx]
-        ts, shade_hits = _intersect(position, rays, solid)
+        ts, shade_hits = _intersect(position, d[idx], solid)
         closer = ts < t[idx]
         if not np.any(closer):
             continue

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from lagr import robot
 from planner_host.arbiter import Arbiter, Feedback, controllers_for
-from planner_host.controllers import ACTIONS, Context, Veto, coast_angle
+from planner_host.controllers import ACTIONS, Context, Veto
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import Mapper
 from planner_host.planner import GridPlanner
@@ -161,23 +161,6 @@ def test_controller_weights_come_from_configuration():
                          ({"follow-plan": {"weight": "big"}}, "must be a number")):
         with pytest.raises(ValueError, match=message):
             controllers_for("feedback", bad)
-
-
-def test_a_turn_is_judged_from_where_the_present_turn_coasts_to():
-    # random_cul_de_sac_1: turning right at 1.5 rad/s, the robot was allowed to turn left; it
-    # coasted on to the right first (command delay, wheel ramp) and swung its tail into a log
-    rock = np.array([(-0.6, 0.6)])  # left-rear: a right turn of 15° sweeps the tail's margin into it
-    veto = Veto("stereo")
-    left = index_of(30)
-
-    def vetoed(yaw_rate):
-        return veto.evaluate(Context((0.0, 0.0, 0.0), rock, np.zeros((0, 2)), None, None, yaw_rate=yaw_rate))[1]
-
-    assert not vetoed(0.0)[left], "from rest, turning left away from the rock is free"
-    assert vetoed(-1.5)[left], "turning right, the coast reaches the rock before the left turn begins"
-    assert not vetoed(1.5)[left], "already turning left, the coast only helps"
-    assert math.degrees(coast_angle(-1.5)) == pytest.approx(-31, abs=2)  # recorded: 27-33°
-    assert coast_angle(0.0) == 0.0
 
 
 def test_a_robot_already_inside_its_margin_may_back_out_but_not_go_deeper():

@@ -82,19 +82,6 @@ def test_acceleration_limit_and_clamping(buses):
         speeds.append(frame["LeftSpeed"])
     steps = [b - a for a, b in zip(speeds, speeds[1:], strict=False)]
     assert max(steps) <= 1.5 * 0.02 + 0.002, "acceleration limited to 1.5 m/s²"
-    for _ in range(10):  # told to stop: it brakes at twice the rate, 3 m/s², but no faster
-        core.command(0.0, 0.0, clock.t)
-        clock.t += 0.02
-        core.tick()
-    braking = [frame["LeftSpeed"] for frame in drive_frames(vehicle_bus)]
-    steps = [a - b for a, b in zip(braking, braking[1:], strict=False)]
-    assert max(steps) <= 3.0 * 0.02 + 0.002 and max(steps) >= 3.0 * 0.02 - 0.002, "braking limited to 3 m/s²"
-    assert braking[-1] >= 0.0, "braking stops at standstill, not past it"
-    shaper = CommandShaper()
-    shaper.output, shaper.target, shaper.last_command_time = (0.5, -0.5), (-0.5, 0.5), 0.0
-    assert shaper.step(0.0, 0.1)[:2] == pytest.approx((0.2, -0.2)), "reversing brakes at 3 m/s² first"
-    assert shaper.step(0.0, 0.1)[:2] == pytest.approx((0.0, 0.0)), "to standstill, not through it"
-    assert shaper.step(0.0, 0.1)[:2] == pytest.approx((-0.15, 0.15)), "then speeds up at 1.5 m/s²"
     shaper = CommandShaper()
     shaper.accept(3.0, 0.0, 0.0, 0.0)
     assert shaper.target == pytest.approx((1.3, 1.3))

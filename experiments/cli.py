@@ -9,7 +9,8 @@ results table (Markdown and CSV), one representative figure per mode and a
 vote plot at a vetoed moment are written to ``OUT``. Finished runs are not
 run again: rerun the same command to resume. ``lagr experiment drift RUN.mcap...``
 measures, from recordings, how far the pose drifts against what the robot saw
-a while ago (experiments/pose_drift.py).
+a while ago (experiments/pose_drift.py); ``lagr experiment coast RUN.mcap...``
+how far the robot turns on when told to stop turning (experiments/turn_coast.py).
 """
 
 from __future__ import annotations
@@ -141,9 +142,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if argv[:1] == ["drift"]:
         from experiments import pose_drift
         return pose_drift.main(argv[1:])
+    if argv[:1] == ["coast"]:
+        from experiments import turn_coast
+        return turn_coast.main(argv[1:])
     p = argparse.ArgumentParser(prog="lagr experiment", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="which", required=True, metavar="EXPERIMENT")
     sub.add_parser("drift", help="pose drift against truth at given lags, from recordings (--help for more)")
+    sub.add_parser("coast", help="how far the robot turns on when told to stop, from recordings (--help for more)")
     paper = sub.add_parser("paper", help="the paper's four modes on cul_de_sac")
     suite = sub.add_parser("suite", help="every mode and the pessimistic baseline on more worlds")
     for q in (paper, suite):

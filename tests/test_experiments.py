@@ -117,3 +117,37 @@ def test_pose_drift_is_the_change_of_the_pose_error_over_the_lag(tmp_path, capsy
         pose_drift.main([str(empty)])
     assert exit_info.value.code == 2
     assert "needs <ns>/lowlevel/odom" in capsys.readouterr().err
+
+
+def test_turn_coast_measures_how_far_a_stopped_turn_carries_on(tmp_path, capsys):
+    from experiments import turn_coast
+
+    keys = Keys()
+    recording = tmp_path / "run.mcap"
+    sink = McapSink(recording)
+    yaw = 0.0
+    for i in range(200):  # 2 s at 100 Hz: a 1.2 rad/s turn, told to stop at 1.0 s, slows at 3 rad/s²
+        t = i * 0.01
+        rate = 1.2 if t < 1.1 else max(0.0, 1.2 - 3.0 * (t - 1.1))  # 0.1 s before it starts to slow
+        yaw += rate * 0.01
+        truth = messages.default("lagr_msgs/msg/SimTruth", header=messages.header(t, "map"), yaw=yaw, omega=rate)
+        sink.write(keys.truth("state"), "lagr_msgs/msg/SimTruth", messages.encode(truth), int(t * 1e9))
+        if i % 10 == 0:
+            cmd = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(t, "base_link"))
+            cmd.twist.angular.z = 1.2 if t < 1.0 else 0.0
+            sink.write(keys.cmd(), "geometry_msgs/msg/TwistStamped", messages.encode(cmd), int(t * 1e9))
+    sink.close()
+    found = turn_coast.coasts(*turn_coast.read_run(recording))
+    assert len(found) == 1, "one stop, however many stop commands follow it"
+    expected = 1.2 * 0.1 + 1.2 ** 2 / (2 * 3.0)  # 0.36 rad
+    assert found[0].time_s == pytest.approx(1.0) and found[0].angle == pytest.approx(expected, abs=0.03)
+    assert turn_coast.main([str(recording)]) == 0
+    out = capsys.readouterr().out
+    assert "1 stopped or reversed turns" in out and "| 1-1.5 rad/s | 1 |" in out
+
+    empty = tmp_path / "empty.mcap"
+    McapSink(empty).close()
+    with pytest.raises(SystemExit) as exit_info:
+        turn_coast.main([str(empty)])
+    assert exit_info.value.code == 2
+    assert "needs <ns>/sim/truth/state" in capsys.readouterr().err

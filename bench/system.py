@@ -5,11 +5,15 @@ run of ``cul_de_sac`` in lock-step (every host acknowledging every 10 ms
 tick), start-up not counted. ``system.wall_s_per_run``: the wall time of that
 run from ``lagr up`` to the summary. ``system.peak_rss_mb``: the hosts' peak
 resident memory (VmHWM) added up — an upper bound on the peak of the sum.
+``system.cpu_cores``: the cores all hosts used together while the mission ran
+(their CPU seconds over the wall seconds from the first tick): below the
+machine's cores, lock-step waits on latency, not on CPU.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import subprocess
 import tempfile
@@ -45,8 +49,13 @@ def run(quick: bool = False) -> list[Figure]:
     outcomes = ", ".join(f"{s['outcome']} after {s['sim_time_s']:.0f} s" for s in summaries)
     note = f"cul_de_sac feedback, lock-step, median of {len(runs)}: {outcomes}; rtf " + \
         ", ".join(f"{r:.2f}" for r in rtfs)
+    cores = [s.get("cpu_cores", {}).get("total", 0.0) for s in summaries]
+    busiest = max(summaries, key=lambda s: s.get("cpu_cores", {}).get("total", 0.0)).get("cpu_cores", {})
     return [
         Figure("system.rtf_lockstep", statistics.median(rtfs), "x", ">= 3", note=note),
+        Figure("system.cpu_cores", statistics.median(cores), "cores",
+               note=f"of {os.cpu_count()}; " + ", ".join(f"{c:.2f}" for c in cores) + "; busiest run, per host: " +
+               ", ".join(f"{k} {v:.2f}" for k, v in busiest.items() if k != "total")),
         Figure("system.wall_s_per_run", statistics.median(walls), "s",
                note="start-up, run, stop, summary and figure; " + ", ".join(f"{w:.0f}" for w in walls)),
         Figure("system.peak_rss_mb", peaks.get("total", 0.0), "MB", note=f"largest run, per host: {hosts}"),

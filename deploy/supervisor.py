@@ -11,6 +11,7 @@ escalates to SIGKILL so the whole robot is down within the grace period.
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
 import time
@@ -102,6 +103,20 @@ class Supervisor:
             except (OSError, ValueError, IndexError):
                 pass
         return peaks
+
+    def cpu_seconds(self) -> dict[str, float]:
+        """Each running host's CPU time so far (user + system), in seconds (Linux)."""
+        with self._lock:
+            running = [(name, h.child.proc.pid) for name, h in self._hosts.items() if h.child.proc.poll() is None]
+        used = {}
+        for name, pid in running:
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+                used[name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+            except (OSError, ValueError, IndexError):
+                pass
+        return used
 
     def names(self) -> list[str]:
         with self._lock:

@@ -123,6 +123,7 @@ class Launch:
         self.session = None
         self.interrupted = threading.Event()
         self.started_at = time.monotonic()
+        self._cpu_from: tuple[float, dict[str, float]] | None = None  # (wall, each host's CPU s) at the first tick
 
     def mission_options(self) -> MissionOptions:
         a = self.args
@@ -199,6 +200,8 @@ class Launch:
             self.monitor.check_liveness()
             self.console.progress(self.monitor.progress_line())
             sim = self.monitor.state.sim_time_s
+            if sim > 0.0 and self._cpu_from is None:  # the hosts' start-up is not the mission's CPU
+                self._cpu_from = (time.monotonic(), self.supervisor.cpu_seconds())
             if sim > last_sim:
                 last_sim, last_advance = sim, time.monotonic()
             elif time.monotonic() - last_advance > STALL_AFTER_S:
@@ -212,6 +215,10 @@ class Launch:
 
     def stop(self) -> dict:
         self.peak_rss_mb = self.supervisor.peak_rss_mb()  # before they exit
+        if self._cpu_from is not None:
+            (t0, before), now = self._cpu_from, self.supervisor.cpu_seconds()
+            wall = max(time.monotonic() - t0, 1e-9)
+            self.cpu_cores = {h: round((now[h] - before[h]) / wall, 3) for h in now if h in before}
         t0 = time.monotonic()
         codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router"))
         if self.monitor is not None:
@@ -230,6 +237,9 @@ class Launch:
             summary["recording"] = str(self.args.record)
         peaks = getattr(self, "peak_rss_mb", {})
         summary["peak_rss_mb"] = {**peaks, "total": round(sum(peaks.values()), 1)}
+        # cores the hosts used while the mission ran (CPU seconds over wall seconds, from the first tick)
+        cores = getattr(self, "cpu_cores", {})
+        summary["cpu_cores"] = {**cores, "total": round(sum(cores.values()), 3)}
         summary["restarts"] = {name: self.supervisor.restarts(name) for name in self.supervisor.names()
                                if self.supervisor.restarts(name)}
         self.summary_path.parent.mkdir(parents=True, exist_ok=True)

@@ -55,6 +55,9 @@ def test_lagr_up_open_field_reaches_the_goal_in_lockstep(tmp_path):
     assert 24.0 <= summary["path_length_m"] <= 40.0, "a plausible drive to a goal 25 m away"
     assert summary["world"] == "open_field" and summary["mode"] == "feedback" and summary["seed"] == 0
     assert 0.0 <= summary["pose_error_m"]["median"] <= summary["pose_error_m"]["max"] < 1.0, "the pose tracks truth"
+    cores = summary["cpu_cores"]
+    assert {"sim", "lowlevel", "planner", "eye/left", "eye/right"} <= set(cores), cores
+    assert 0.05 < cores["total"] <= (os.cpu_count() or 2) + 0.1, "the hosts' CPU while the mission ran"
     assert figure_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "run" / "map.npz").exists(), "the planner saved its map into the run directory"
     out = result.stdout

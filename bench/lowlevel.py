@@ -29,9 +29,8 @@ import can
 import zenoh
 
 from bench.figures import Figure, percentile
-from bench.sim import CLK_TCK, _cpu_ticks
 from bench.zenoh_floor import subscriber_cpu
-from deploy.processes import Child, python_module, router_process
+from deploy.processes import Child, cpu_seconds, python_module, router_process
 from lagr import can_db, messages
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
@@ -125,12 +124,12 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
                 bus = ZenohBus("vehicle", session=session)
                 bus.add_listener(lambda f: len(keep_frames) < 2000 and keep_frames.append(f))
             time.sleep(1.0)
-            ticks0, t0 = _cpu_ticks(host.proc.pid), time.monotonic()
+            cpu0, t0 = cpu_seconds(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
                 # stamped in the host's clock, or its freshness check drops them
                 pub.put(_twist(0.4, 0.2, sim_time[0] if clock == "sim" else time.time()))
                 time.sleep(0.1)
-            ticks1, t1 = _cpu_ticks(host.proc.pid), time.monotonic()
+            cpu1, t1 = cpu_seconds(host.proc.pid), time.monotonic()
             sub.undeclare()
         finally:
             if bus is not None:
@@ -138,7 +137,7 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
             session.close()
             host.stop()
             sim.stop()
-    return (ticks1 - ticks0) / CLK_TCK / (t1 - t0)
+    return (cpu1 - cpu0) / (t1 - t0)
 
 
 def _bus_cycle_us(frames: list, gap_s: float) -> float:

@@ -3,20 +3,17 @@ simulator's share of a core at real time with cameras on."""
 
 from __future__ import annotations
 
-import os
 import statistics
 import time
 
 import numpy as np
 
 from bench.figures import Figure
-from deploy.processes import Child, python_module, router_process
+from deploy.processes import Child, cpu_seconds, python_module, router_process
 from sim_bridge.cameras import CameraRig
 from sim_bridge.render import Scene
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.world import load_world
-
-CLK_TCK = os.sysconf("SC_CLK_TCK")
 
 
 def _render_ms(world_name: str, repeat: int) -> float:
@@ -43,24 +40,18 @@ def _physics_rtf(seconds: float) -> float:
     return seconds / (time.perf_counter() - start)
 
 
-def _cpu_ticks(pid: int) -> int:
-    with open(f"/proc/{pid}/stat") as fh:
-        fields = fh.read().rsplit(")", 1)[1].split()
-    return int(fields[11]) + int(fields[12])  # utime + stime
-
-
 def _cpu_share_rtf1(wall_s: float) -> float:
     with router_process() as endpoint:
         child = Child(python_module("sim_bridge", "--connect", endpoint, "--world", "cul_de_sac"), name="sim")
         try:
             child.wait_for_line("started", 30)
             time.sleep(1.0)  # let start-up (imports, scene set-up) pass before measuring
-            ticks0, t0 = _cpu_ticks(child.proc.pid), time.monotonic()
+            cpu0, t0 = cpu_seconds(child.proc.pid), time.monotonic()
             time.sleep(wall_s)
-            ticks1, t1 = _cpu_ticks(child.proc.pid), time.monotonic()
+            cpu1, t1 = cpu_seconds(child.proc.pid), time.monotonic()
         finally:
             child.stop()
-    return (ticks1 - ticks0) / CLK_TCK / (t1 - t0)
+    return (cpu1 - cpu0) / (t1 - t0)
 
 
 def run(quick: bool = False) -> list[Figure]:

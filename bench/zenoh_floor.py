@@ -9,12 +9,11 @@ its own frames echoed).
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
 
-from deploy.processes import router_process
+from deploy.processes import cpu_seconds, router_process
 from lagr.session import open_client
 
 SUB = r'''
@@ -41,11 +40,6 @@ def _measure(ep: str, rate: float, seconds: float) -> float:
         pub = session.declare_publisher("bench/x")
         payload = bytes(40)  # a CanFrame's CDR is about this size
 
-        def ticks() -> int:
-            with open(f"/proc/{p.pid}/stat") as f:
-                fields = f.read().split(")")[1].split()
-            return int(fields[11]) + int(fields[12])
-
         period, nxt = 1.0 / rate, time.monotonic()
 
         def send_for(duration: float) -> None:
@@ -57,9 +51,9 @@ def _measure(ep: str, rate: float, seconds: float) -> float:
                 time.sleep(max(0.0, nxt - time.monotonic()))
 
         send_for(2.0)  # settle
-        a, t0 = ticks(), time.monotonic()
+        a, t0 = cpu_seconds(p.pid), time.monotonic()
         send_for(seconds)
-        return (ticks() - a) / os.sysconf("SC_CLK_TCK") / (time.monotonic() - t0)
+        return (cpu_seconds(p.pid) - a) / (time.monotonic() - t0)
     finally:
         p.kill()
         session.close()

@@ -11,14 +11,13 @@ escalates to SIGKILL so the whole robot is down within the grace period.
 
 from __future__ import annotations
 
-import os
 import signal
 import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from deploy.processes import Child
+from deploy.processes import Child, cpu_seconds
 
 BACKOFF_FIRST_S = 0.5
 BACKOFF_MAX_S = 8.0
@@ -111,11 +110,9 @@ class Supervisor:
         used = {}
         for name, pid in running:
             try:
-                with open(f"/proc/{pid}/stat") as f:
-                    fields = f.read().rsplit(")", 1)[1].split()
-                used[name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+                used[name] = cpu_seconds(pid)
             except (OSError, ValueError, IndexError):
-                pass
+                pass  # it exited meanwhile
         return used
 
     def names(self) -> list[str]:

@@ -133,7 +133,10 @@ def build_config_dict(options: SessionOptions, default_mode: str = "client") -> 
 
 
 def build_config(options: SessionOptions, default_mode: str = "client") -> zenoh.Config:
-    data = build_config_dict(options, default_mode)
+    return _zenoh_config(build_config_dict(options, default_mode), options)
+
+
+def _zenoh_config(data: dict, options: SessionOptions) -> zenoh.Config:
     try:
         return zenoh.Config.from_json5(json.dumps(data))
     except Exception as exc:
@@ -143,13 +146,13 @@ def build_config(options: SessionOptions, default_mode: str = "client") -> zenoh
 
 def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh.Session:
     """Open a session; raise RouterUnreachable naming the endpoints on failure."""
-    config = build_config(options, default_mode)
-    if build_config_dict(options, default_mode)["mode"] != "router":  # a router has a link per host
+    data = build_config_dict(options, default_mode)
+    config = _zenoh_config(data, options)
+    if data["mode"] != "router":  # a router has a link per host
         os.environ.setdefault("ZENOH_RUNTIME", RUNTIME_DEFAULT)
     try:
         return zenoh.open(config)
     except zenoh.ZError as exc:
-        data = build_config_dict(options, default_mode)
         endpoints = data.get("connect", {}).get("endpoints") or data.get("listen", {}).get("endpoints") or []
         where = ", ".join(map(str, endpoints)) or "(no endpoint)"
         if data["mode"] == "router" or "listen" in str(exc).lower() or "bind" in str(exc).lower():

@@ -23,8 +23,8 @@ _SWEEP = np.arange(-math.pi, math.pi + 1e-9, SWEEP_STEP)  # the turns a rotation
 _SWEEP_COS, _SWEEP_SIN = np.cos(_SWEEP)[:, None], np.sin(_SWEEP)[:, None]
 # each action's turn, from 0 to the action, as a span of sweep indices
 _ACTION_IN_SWEEP = np.array([int(np.argmin(np.abs(_SWEEP - angle))) for angle in ACTIONS])
-_ROTATION_LO = np.minimum(int(np.argmin(np.abs(_SWEEP))), _ACTION_IN_SWEEP)
-_ROTATION_HI = np.maximum(int(np.argmin(np.abs(_SWEEP))), _ACTION_IN_SWEEP)
+_SWEEP_ZERO = int(np.argmin(np.abs(_SWEEP)))
+_ROTATION_LO, _ROTATION_HI = np.minimum(_SWEEP_ZERO, _ACTION_IN_SWEEP), np.maximum(_SWEEP_ZERO, _ACTION_IN_SWEEP)
 
 
 def wrap(angle):

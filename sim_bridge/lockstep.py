@@ -39,8 +39,7 @@ class LockstepCoordinator:
         self._next: dict[str, int] = {}  # host -> the sim time (ns) it needs a tick again
         self.malformed = 0
         self.waited_s = 0.0
-        self.waited_for: Counter[str] = Counter()  # wall seconds each host held ticks up
-        self._waits: dict[str, list[float]] = {}  # each host's waits, wall seconds
+        self._waits: dict[str, list[float]] = {}  # wall seconds each host held up each tick it held up
         # wall seconds each host held up the ticks at each 10 ms phase of the 100 ms (x.x0 ... x.x9)
         self._phase_waits: Counter[tuple[str, int]] = Counter()
         self._liveliness = session.liveliness().declare_subscriber(
@@ -118,7 +117,6 @@ class LockstepCoordinator:
         phase = (tick_ns // 10_000_000) % 10
         for host in last:
             share = (time.monotonic() - start) / len(last)
-            self.waited_for[host] += share
             self._waits.setdefault(host, []).append(share)
             self._phase_waits[host, phase] += share
         return newly_dropped
@@ -131,12 +129,11 @@ class LockstepCoordinator:
         and x.x5): ``planner 3.7 s (885 waits, median 3.1 ms, 2.1 s at x.x1)``.
         """
         parts = []
-        for host, total in self.waited_for.most_common():
-            waits = sorted(self._waits.get(host, []))
-            phase, at = max(((p, s) for (h, p), s in self._phase_waits.items() if h == host),
-                            key=lambda item: item[1], default=(0, 0.0))
-            median = waits[len(waits) // 2] * 1e3 if waits else 0.0
-            parts.append(f"{host} {total:.1f} s ({len(waits)} waits, median {median:.1f} ms, {at:.1f} s at x.x{phase})")
+        for host, waits in sorted(self._waits.items(), key=lambda item: -sum(item[1])):
+            phase, at = max(((p, s) for (h, p), s in self._phase_waits.items() if h == host), key=lambda item: item[1])
+            median = sorted(waits)[len(waits) // 2] * 1e3
+            parts.append(f"{host} {sum(waits):.1f} s ({len(waits)} waits, median {median:.1f} ms, "
+                         f"{at:.1f} s at x.x{phase})")
         return f"waited {self.waited_s:.1f} s wall for answers ({', '.join(parts) or 'none'})"
 
     def close(self) -> None:

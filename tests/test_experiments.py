@@ -111,12 +111,17 @@ def test_pose_drift_is_the_change_of_the_pose_error_over_the_lag(tmp_path, capsy
     assert pose_drift.main([str(recording), "--lags", "10"]) == 0
     assert "| 0.10 |" in capsys.readouterr().out
 
+    _rejects_an_empty_recording(pose_drift.main, tmp_path, capsys, "needs <ns>/lowlevel/odom")
+
+
+def _rejects_an_empty_recording(main, tmp_path, capsys, message: str) -> None:
+    """A recording without what the tool reads is a usage error (exit 2) that says what it needs."""
     empty = tmp_path / "empty.mcap"
     McapSink(empty).close()
     with pytest.raises(SystemExit) as exit_info:
-        pose_drift.main([str(empty)])
+        main([str(empty)])
     assert exit_info.value.code == 2
-    assert "needs <ns>/lowlevel/odom" in capsys.readouterr().err
+    assert message in capsys.readouterr().err
 
 
 def test_turn_coast_measures_how_far_a_stopped_turn_carries_on(tmp_path, capsys):
@@ -145,9 +150,4 @@ def test_turn_coast_measures_how_far_a_stopped_turn_carries_on(tmp_path, capsys)
     out = capsys.readouterr().out
     assert "1 stopped or reversed turns" in out and "| 1-1.5 rad/s | 1 |" in out
 
-    empty = tmp_path / "empty.mcap"
-    McapSink(empty).close()
-    with pytest.raises(SystemExit) as exit_info:
-        turn_coast.main([str(empty)])
-    assert exit_info.value.code == 2
-    assert "needs <ns>/sim/truth/state" in capsys.readouterr().err
+    _rejects_an_empty_recording(turn_coast.main, tmp_path, capsys, "needs <ns>/sim/truth/state")

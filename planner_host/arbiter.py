@@ -6,15 +6,13 @@ goes into the map where the plan runs into the kinematic obstruction.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from lagr import robot
-from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, sweep_spans, wrap
-from planner_host.turn_model import TurnModel, VehicleObserver
+from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, wrap
 
 MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic")
 
@@ -87,20 +85,6 @@ class Arbiter:
         self.controllers = controllers_for(mode, settings)
         self.drive = drive or DriveParams()
         self._rotation_veto = [c for c in self.controllers if isinstance(c, Veto)]
-        d = self.drive
-        self.turn_model = TurnModel(turn_gain=d.turn_gain, max_yaw_rate=d.max_yaw_rate, max_speed=d.max_speed,
-                                    drive_within_rad=d.drive_within_rad)
-        self.vehicle = VehicleObserver(self.turn_model)
-
-    def commanded(self, now: float, v: float, omega: float) -> None:
-        """What was sent to the low-level computer at ``now``: the turn model starts from where it leaves the wheels."""
-        self.vehicle.commanded(now, v, omega)
-
-    def turn_spans(self, now: float, yaw_rate: float) -> tuple[np.ndarray, np.ndarray]:
-        """Per action, the headings its turn sweeps (sweep index spans), from the vehicle's state at ``now``."""
-        lo, hi = self.turn_model.swept(ACTIONS, self.vehicle.advance(now), yaw_rate)
-        # the turn from standstill is always swept: the model only adds what the body does beyond it
-        return sweep_spans(np.minimum(lo, np.minimum(ACTIONS, 0.0)), np.maximum(hi, np.maximum(ACTIONS, 0.0)))
 
     @staticmethod
     def _plan_vetoed(plan_direction: float, vetoed: np.ndarray) -> bool:
@@ -119,11 +103,7 @@ class Arbiter:
     def names(self) -> list[str]:
         return [c.name for c in self.controllers]
 
-    def decide(self, ctx: Context, now: float | None = None) -> Decision:
-        """The cycle's decision; with ``now``, every turn is judged over the headings the turn model says
-        it sweeps from the vehicle's present state (else from standstill, unless ``ctx.spans`` says)."""
-        if now is not None and ctx.spans is None:
-            ctx = dataclasses.replace(ctx, spans=self.turn_spans(now, ctx.yaw_rate))
+    def decide(self, ctx: Context) -> Decision:
         results = [c.evaluate(ctx) for c in self.controllers]
         votes = np.array([r[0] for r in results])
         vetoes = np.array([r[1] for r in results])
@@ -139,7 +119,7 @@ class Arbiter:
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
         safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
         for veto in self._rotation_veto:
-            safe &= ~veto.rotation_blocked(self._points(ctx, veto), ctx.spans)
+            safe &= ~veto.rotation_blocked(self._points(ctx, veto))
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
             _, omega = self._turn_then_drive(float(ACTIONS[index]))

@@ -19,24 +19,12 @@ from lagr import robot
 
 ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
 SWEEP_STEP = np.deg2rad(2.5)
-# The turns a rotation check looks at: two full turns either way, since a turn toward an action
-# behind the robot runs on past it (planner_host.turn_model).
-_SWEEP = np.arange(-2 * math.pi, 2 * math.pi + 1e-9, SWEEP_STEP)
+_SWEEP = np.arange(-math.pi, math.pi + 1e-9, SWEEP_STEP)  # the turns a rotation check looks at
 _SWEEP_COS, _SWEEP_SIN = np.cos(_SWEEP)[:, None], np.sin(_SWEEP)[:, None]
-_SWEEP_ZERO = int(np.argmin(np.abs(_SWEEP)))
-# each action's turn from standstill, from 0 to the action, as a span of sweep indices
+# each action's turn, from 0 to the action, as a span of sweep indices
 _ACTION_IN_SWEEP = np.array([int(np.argmin(np.abs(_SWEEP - angle))) for angle in ACTIONS])
-FROM_REST = (np.minimum(_SWEEP_ZERO, _ACTION_IN_SWEEP), np.maximum(_SWEEP_ZERO, _ACTION_IN_SWEEP))
-SPAN_PAD = np.deg2rad(5.0)  # what the turn model missed at worst in a recorded coast (3°), and a little
-
-
-def sweep_spans(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Heading spans (rad from now, per action) as sweep index spans, padded where they leave 0."""
-    lo = np.where(lo < -SWEEP_STEP / 2, lo - SPAN_PAD, 0.0)
-    hi = np.where(hi > SWEEP_STEP / 2, hi + SPAN_PAD, 0.0)
-    last = len(_SWEEP) - 1
-    return (np.clip(_SWEEP_ZERO + np.floor(lo / SWEEP_STEP).astype(int), 0, last),
-            np.clip(_SWEEP_ZERO + np.ceil(hi / SWEEP_STEP).astype(int), 0, last))
+_SWEEP_ZERO = int(np.argmin(np.abs(_SWEEP)))
+_ROTATION_LO, _ROTATION_HI = np.minimum(_SWEEP_ZERO, _ACTION_IN_SWEEP), np.maximum(_SWEEP_ZERO, _ACTION_IN_SWEEP)
 
 
 def wrap(angle):
@@ -55,10 +43,6 @@ class Context:
     # seconds since the map last saw each stereo / colour point (None: just now)
     stereo_age: np.ndarray | None = None
     colour_age: np.ndarray | None = None
-    yaw_rate: float = 0.0  # rad/s, measured
-    # per action, the headings its turn passes through, as sweep index spans (sweep_spans); the
-    # arbiter sets them from its turn model; None: a turn from standstill, from 0 to the action
-    spans: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def gaussian(centre: float, sigma: float) -> np.ndarray:
@@ -134,9 +118,8 @@ class _Footprint:
         front = (self.front if front is None else front) + extra
         return (x <= front) & (x >= -(self.rear + extra)) & (np.abs(y) <= self.half + extra)
 
-    def rotation_blocked(self, points: np.ndarray, extra=0.0, spans=None) -> np.ndarray:
-        """For each action: does turning in place through its span of headings (``spans``, sweep
-        indices; default from 0 to the action) hit an obstacle?"""
+    def rotation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        """For each action: does turning in place to it hit an obstacle?"""
         blocked = np.zeros(len(ACTIONS), bool)
         if len(points) == 0:
             return blocked
@@ -146,17 +129,14 @@ class _Footprint:
         points, extra = points[keep], extra[keep]
         if len(points) == 0:
             return blocked
-        lo, hi = FROM_REST if spans is None else spans
-        first, last = int(lo.min()), int(hi.max()) + 1  # only the turns some span reaches
-        cos, sin = _SWEEP_COS[first:last], _SWEEP_SIN[first:last]
-        # hit[j]: the body, turned by sweep angle first + j, contains a point
-        x = cos * points[None, :, 0] + sin * points[None, :, 1]  # points seen from the turned body
-        y = -sin * points[None, :, 0] + cos * points[None, :, 1]
+        # hit[j]: the body, turned by sweep angle j, contains a point
+        x = _SWEEP_COS * points[None, :, 0] + _SWEEP_SIN * points[None, :, 1]  # points seen from the turned body
+        y = -_SWEEP_SIN * points[None, :, 0] + _SWEEP_COS * points[None, :, 1]
         hit = self.inside(x, y, extra=extra[None, :]).any(axis=1)
-        # an action is blocked when any sweep angle of its span hits: count hits with a running
+        # an action is blocked when any sweep angle from 0 to it hits: count hits with a running
         # sum rather than slice the sweep 72 times (0.54 -> 0.13 ms a call, a few calls a cycle)
         hits_before = np.concatenate(([0], np.cumsum(hit)))
-        return hits_before[hi + 1 - first] - hits_before[lo - first] > 0
+        return hits_before[_ROTATION_HI + 1] - hits_before[_ROTATION_LO] > 0
 
     def translation_blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
         if len(points) == 0:
@@ -167,8 +147,8 @@ class _Footprint:
         y = -s * points[None, :, 0] + c * points[None, :, 1]
         return self.inside(x, y, self.front + self.travel, extra).any(axis=1)
 
-    def blocked(self, points: np.ndarray, extra=0.0, spans=None) -> np.ndarray:
-        return self.rotation_blocked(points, extra, spans) | self.translation_blocked(points, extra)
+    def blocked(self, points: np.ndarray, extra=0.0) -> np.ndarray:
+        return self.rotation_blocked(points, extra) | self.translation_blocked(points, extra)
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
         """Does backing straight up by ``distance`` (no turn) sweep the footprint into a point?"""
@@ -199,8 +179,8 @@ class Veto:
         self.backing = _Footprint(margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
 
-    def rotation_blocked(self, points: np.ndarray, spans=None) -> np.ndarray:
-        return self.with_margin.rotation_blocked(points, spans=spans)
+    def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
+        return self.with_margin.rotation_blocked(points)
 
     def translation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.translation_blocked(points)
@@ -225,14 +205,13 @@ class Veto:
         # since (0.20-0.33 m at 10-40 s, docs/planner.md), so its margin grows with its age.
         close = self.with_margin.inside(points[:, 0], points[:, 1])
         within = self.with_margin.inside(points[:, 0], points[:, 1], extra=extra)
-        spans = ctx.spans
-        veto = self.with_margin.blocked(points[~within], extra[~within], spans)
+        veto = self.with_margin.blocked(points[~within], extra[~within])
         aged = within & ~close  # within its grown margin only: the plain margin, and never closer
         if aged.any():
-            veto |= self.with_margin.blocked(points[aged], spans=spans) | self._deeper(points[aged])
+            veto |= self.with_margin.blocked(points[aged]) | self._deeper(points[aged])
         if close.any():
             near = points[close]
-            veto |= self.bare.rotation_blocked(near, spans=spans) | self._deeper(near)
+            veto |= self.bare.rotation_blocked(near) | self._deeper(near)
         return np.zeros(len(ACTIONS)), veto
 
     def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:

@@ -133,7 +133,6 @@ class PlannerHost(Host):
         self.feedback = Feedback() if self.mode == "feedback" else None
         self.lock = threading.RLock()
         self.pose: tuple[float, float, float] | None = None
-        self.yaw_rate = 0.0  # rad/s, from the pose's twist
         self.goal: tuple[float, float] | None = args.goal
         self.path: np.ndarray | None = None
         self.no_path = False
@@ -217,8 +216,6 @@ class PlannerHost(Host):
             self.count("dropped")
             return
         self.pose = (p.x, p.y, yaw)
-        omega = msg.twist.twist.angular.z
-        self.yaw_rate = omega if math.isfinite(omega) else 0.0
 
     def _on_goal(self, msg) -> None:
         goal = (msg.pose.position.x, msg.pose.position.y)
@@ -250,7 +247,7 @@ class PlannerHost(Host):
             self._housekeeping(now)
 
     def cycle(self, now: float) -> None:
-        pose, goal, yaw_rate = self.pose, self.goal, self.yaw_rate
+        pose, goal = self.pose, self.goal
         if pose is None or goal is None:
             return
         if math.hypot(goal[0] - pose[0], goal[1] - pose[1]) < GOAL_TOLERANCE_M:
@@ -299,7 +296,7 @@ class PlannerHost(Host):
         goal_direction = math.remainder(math.atan2(goal[1] - pose[1], goal[0] - pose[0]) - pose[2], 2 * math.pi)
         (stereo, stereo_age), (colour, colour_age) = self._local_obstacles(pose, now)
         decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction,
-                                               stereo_age, colour_age, yaw_rate), now)
+                                               stereo_age, colour_age))
         if self.mode in PLANNING_MODES and self.path is None:
             decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
         if decision.reversing:
@@ -370,7 +367,6 @@ class PlannerHost(Host):
         msg = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(now, "base_link"))
         msg.twist.linear.x, msg.twist.angular.z = float(v), float(omega)
         self.pub_cmd.put(msg)
-        self.arbiter.commanded(now, float(v), float(omega))
 
     def _publish_votes(self, now: float, d: Decision, plan_direction: float | None) -> None:
         self.pub_votes.put(messages.default(

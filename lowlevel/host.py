@@ -37,12 +37,6 @@ TWIST_COVARIANCE = np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1)
 IMU_ORIENTATION_COVARIANCE = np.diag([1e-4, 1e-4, 1e-2]).reshape(-1)
 
 
-def quaternion_z(yaw: float):
-    q = messages.default("geometry_msgs/msg/Quaternion")
-    q.z, q.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    return q
-
-
 class LowLevel(Host):
     """The LAGR low-level computer: the only host on the vehicle's CAN bus."""
 
@@ -73,6 +67,12 @@ class LowLevel(Host):
         self.pub_imu = self.publisher(self.keys.imu(), "sensor_msgs/msg/Imu")
         self.pub_gps = self.publisher(self.keys.gps(), "sensor_msgs/msg/NavSatFix")
         self.pub_hazard = self.publisher(self.keys.hazard(), "lagr_msgs/msg/Hazard")
+        # One pose and one IMU message, refilled at each publish (a put encodes at once): building
+        # an Odometry afresh, ten nested messages and two covariance arrays, took longer than
+        # encoding it, 50 times a second.
+        self._odom = messages.default("nav_msgs/msg/Odometry", child_frame_id="base_link")
+        self._odom.twist.covariance = TWIST_COVARIANCE
+        self._imu = messages.default("sensor_msgs/msg/Imu", orientation_covariance=IMU_ORIENTATION_COVARIANCE)
         initial_pose, datum = self.args.initial_pose, self.args.datum
         saved = load_state(self.args.state_file) if self.args.state_file and not self.args.fresh_state else None
         if saved is not None:
@@ -158,21 +158,21 @@ class LowLevel(Host):
 
     def _publish_odom(self, t: float, pose) -> None:
         x, y, yaw = pose.pose
-        msg = messages.default("nav_msgs/msg/Odometry", header=messages.header(t, "map"), child_frame_id="base_link")
+        msg = self._odom
+        msg.header = messages.header(t, "map")
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-        msg.pose.pose.orientation = quaternion_z(yaw)
+        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
         msg.pose.covariance = pose.covariance_6x6().reshape(-1)
         msg.twist.twist.linear.x = pose.v
         msg.twist.twist.angular.z = pose.omega
-        msg.twist.covariance = TWIST_COVARIANCE
         self.pub_odom.put(msg)
 
     def _publish_imu(self, t: float, gyro, accel, yaw: float) -> None:
-        msg = messages.default("sensor_msgs/msg/Imu", header=messages.header(t, "base_link"))
-        msg.orientation = quaternion_z(yaw)
+        msg = self._imu
+        msg.header = messages.header(t, "base_link")
+        msg.orientation.z, msg.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
         msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = gyro
         msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = accel
-        msg.orientation_covariance = IMU_ORIENTATION_COVARIANCE
         self.pub_imu.put(msg)
 
     def _publish_gps(self, t: float, lat: float, lon: float, alt: float, status: dict) -> None:

@@ -25,6 +25,12 @@ from sim_bridge.world import Bush, Log, Rock, Tree, World
 GRAVITY = 9.81
 
 
+def _clip(x: float, lo: float, hi: float) -> float:
+    """``np.clip`` for one float, to the bit, without numpy's call cost (the step runs 200 times a
+    sim second on the tick's critical path)."""
+    return min(max(x, lo), hi)
+
+
 @dataclass
 class VehicleParams:
     """Physical constants of the simulated vehicle (SI units)."""
@@ -113,7 +119,7 @@ class Vehicle:
         self.collisions = 0  # rising edges of contact
         self.contact_points: list[tuple[float, float]] = []
         self.contact_obstacles: set[int] = set()
-        self._prev_velocity = np.zeros(2)
+        self._prev_velocity = (0.0, 0.0)
         self.accel_body = np.zeros(2)
 
     # --- state -----------------------------------------------------------------
@@ -141,8 +147,8 @@ class Vehicle:
 
     def set_wheel_targets(self, left: float, right: float) -> None:
         top = self.params.top_speed
-        self.left.target = float(np.clip(left, -top, top)) if math.isfinite(left) else 0.0
-        self.right.target = float(np.clip(right, -top, top)) if math.isfinite(right) else 0.0
+        self.left.target = _clip(left, -top, top) if math.isfinite(left) else 0.0
+        self.right.target = _clip(right, -top, top) if math.isfinite(right) else 0.0
 
     # --- physics -----------------------------------------------------------------
 
@@ -155,11 +161,11 @@ class Vehicle:
         v_long = c * v_world.x + s * v_world.y
         v_lat = -s * v_world.x + c * v_world.y
         # tyre: longitudinal force from slip, capped by grip
-        traction = float(np.clip(p.tyre_stiffness * (wheel.speed - v_long), -grip, grip))
-        lateral = float(np.clip(-p.lateral_stiffness * v_lat, -grip, grip))
+        traction = _clip(p.tyre_stiffness * (wheel.speed - v_long), -grip, grip)
+        lateral = _clip(-p.lateral_stiffness * v_lat, -grip, grip)
         # motor: lag toward the set-point, force-limited, feeding the traction it must hold
         demand = p.wheel_inertia * (wheel.target - wheel.speed) / p.motor_lag_s + traction
-        wheel.force = float(np.clip(demand, -p.motor_force_max, p.motor_force_max))
+        wheel.force = _clip(demand, -p.motor_force_max, p.motor_force_max)
         wheel.traction = traction
         if abs(traction) < grip:
             # implicit in the tyre force: the stiff tyre stays stable at the physics step
@@ -189,10 +195,10 @@ class Vehicle:
         self.space.step(dt)
         self.time += dt
         self._update_contacts()
-        velocity_now = np.array(self.body.velocity)
-        accel_world = (velocity_now - self._prev_velocity) / dt
-        self._prev_velocity = velocity_now
-        self.accel_body = np.array([c * accel_world[0] + s * accel_world[1], -s * accel_world[0] + c * accel_world[1]])
+        vx, vy = self.body.velocity
+        ax, ay = (vx - self._prev_velocity[0]) / dt, (vy - self._prev_velocity[1]) / dt
+        self._prev_velocity = (vx, vy)
+        self.accel_body = np.array([c * ax + s * ay, -s * ax + c * ay])
 
     def _update_contacts(self) -> None:
         points: list[tuple[float, float]] = []

@@ -45,22 +45,25 @@ FRAME_TYPE = "lagr_msgs/msg/CanFrame"
 BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
 _BATCH_ENCODING = messages.encoding_for(BATCH_TYPE)
 _QUEUE_LIMIT = 10_000
+_CAN_FRAME = messages.msg_class(FRAME_TYPE)
 
 
 def frame_to_msg(frame: can.Message) -> Any:
-    data = np.zeros(8, dtype=np.uint8)
+    """A python-can frame as ``lagr_msgs/CanFrame`` (data zero-padded to 8 bytes, read-only).
+
+    Every field is given, so the class is called straight rather than through
+    ``messages.default``: 2.5 against 5.9 µs, for every frame the vehicle and the
+    low-level host send (550 a second).
+    """
     payload = bytes(frame.data or b"")[:8]
-    data[: len(payload)] = np.frombuffer(payload, dtype=np.uint8)
-    stamp = frame.timestamp or time.time()
-    return messages.default(
-        FRAME_TYPE,
-        header=messages.header(stamp, frame.channel if isinstance(frame.channel, str) else ""),
+    return _CAN_FRAME(
+        header=messages.header(frame.timestamp or time.time(), frame.channel if isinstance(frame.channel, str) else ""),
         id=frame.arbitration_id,
         is_rtr=bool(frame.is_remote_frame),
         is_extended=bool(frame.is_extended_id),
         is_error=bool(frame.is_error_frame),
         dlc=int(frame.dlc),
-        data=data,
+        data=np.frombuffer(payload.ljust(8, b"\0"), dtype=np.uint8),
     )
 
 

@@ -49,12 +49,14 @@ class _Layout:
     message: cantools.database.can.Message
     checksummed: bool
     ranges: tuple[tuple[str, float, float], ...]  # (signal, minimum, maximum) of the bounded signals
+    counted: bool  # carries a rolling ``Counter`` signal
 
 
 def _layout(message: cantools.database.can.Message) -> _Layout:
     ranges = tuple((sig.name, sig.minimum, sig.maximum) for sig in message.signals
                    if sig.minimum is not None and sig.maximum is not None)
-    return _Layout(message, message.name in _CHECKSUMMED, ranges)
+    counted = any(sig.name == "Counter" for sig in message.signals)
+    return _Layout(message, message.name in _CHECKSUMMED, ranges, counted)
 
 
 @cache
@@ -73,6 +75,11 @@ def message_names() -> list[str]:
 
 def frame_id(name: str) -> int:
     return _by_name()[name].message.frame_id
+
+
+def has_counter(name: str) -> bool:
+    """Does DBC message ``name`` carry a rolling ``Counter``?"""
+    return _by_name()[name].counted
 
 
 def cycle_time_s(name: str) -> float:

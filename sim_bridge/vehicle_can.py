@@ -42,9 +42,6 @@ class VehicleCanSide:
         self.rc_speeds = (0.0, 0.0)
         self._commanded = (0.0, 0.0)
         self._next_due = {name: 0.0 for name in FEEDBACK}
-        # the frames that carry a rolling counter, looked up once (send_due runs 50 times a sim second)
-        self._counted = frozenset(name for name in FEEDBACK if "Counter" in
-                                  {s.name for s in can_db.database().get_message_by_name(name).signals})
         self.sent = 0
 
     def poll(self, now: float) -> None:
@@ -110,7 +107,7 @@ class VehicleCanSide:
         frames = []
         for name in due:
             signals = dict(values[name])
-            if name in self._counted:
+            if can_db.has_counter(name):
                 signals["Counter"] = self.counters.next(name)
             frames.append(can_db.encode(name, signals, timestamp=now))
             period = can_db.cycle_time_s(name)

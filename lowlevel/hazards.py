@@ -69,6 +69,7 @@ class HazardDetector:
         self.counts = {BUMPER: 0, MOTOR_CURRENT: 0, WHEEL_SLIP: 0}
         self.grip = 1.0  # robot motion over wheel travel in the last window (1 = no slip)
         self.unexplained_m = 0.0  # wheel travel the robot did not make in the last window, while slipping
+        self.slip_since: float | None = None  # start of the window that found the slip, while slipping
 
     @staticmethod
     def front_point(pose: tuple[float, float, float]) -> tuple[float, float]:
@@ -133,6 +134,7 @@ class HazardDetector:
             window = samples
         self.grip = min(1.0, moved / travel) if slipping else 1.0
         self.unexplained_m = max(0.0, travel - moved) if slipping else 0.0
+        self.slip_since = float(window[0, 0]) if slipping else None
         if slipping:
             ratio = 1.0 - moved / travel if travel > 0 else 1.0
             where = window[:, 5:7].mean(axis=0)

@@ -23,6 +23,7 @@ straight for a few metres and aligns its heading with the GPS track.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +58,9 @@ class PoseParams:
     # A skid-steered body turns by only part of what its wheels' difference says: the heading
     # change over an unwatched stretch (a restart), from the wheels alone, is this uncertain.
     unseen_turn_sigma: float = 0.5  # fraction of the wheels' turn
+    # The receiver's bias as estimated at each fix is kept this long, so that what an unseen slip
+    # taught the filter can be taken back once slip is found (longer than the slip windows).
+    bias_memory_s: float = 8.0
 
 
 class PoseFilter:
@@ -75,6 +79,7 @@ class PoseFilter:
         self._align_from: tuple[np.ndarray, np.ndarray, float] | None = None
         self._turned = 0.0
         self._calm = 0
+        self._bias_memory: deque[tuple[float, np.ndarray, np.ndarray]] = deque()  # (t, bias, its covariance)
         self._F = np.eye(self.n)  # predict's Jacobian and noise, refilled at each step
         self._Q = np.zeros((self.n, self.n))
 
@@ -195,8 +200,11 @@ class PoseFilter:
         R = np.array([[p.wheel_rate_noise ** 2]])
         return self._update(np.array([gyro_rate - wheel_rate]), np.array([self.x[3]]), H, R, gate=None)
 
-    def observe_gps(self, gx: float, gy: float) -> bool:
-        """A GPS fix in map coordinates; False if it was gated out."""
+    def observe_gps(self, gx: float, gy: float, stamp: float | None = None) -> bool:
+        """A GPS fix in map coordinates; False if it was gated out. With ``stamp`` the receiver's
+        bias as it stood before the fix is remembered for :meth:`forget_bias_since`."""
+        if stamp is not None:
+            self._remember_bias(stamp)
         if not self.initialised:
             self.x[:2] = (gx, gy)
             self.P[0, 0] = self.P[1, 1] = self.params.gps_sigma ** 2 + self.params.gps_bias_sigma ** 2
@@ -215,6 +223,34 @@ class PoseFilter:
         else:
             self.gps_rejected += 1
         return ok
+
+    def _remember_bias(self, stamp: float) -> None:
+        memory = self._bias_memory
+        memory.append((stamp, self.x[4:6].copy(), self.P[4:6, 4:6].copy()))
+        while stamp - memory[0][0] > self.params.bias_memory_s:
+            memory.popleft()
+
+    def forget_bias_since(self, since: float, now: float) -> bool:
+        """Take the receiver's bias back to its estimate at ``since`` (decayed to ``now``).
+
+        Slip is found only after a window of it; until then the wheels' over-travel put the
+        position ahead of the fixes, and the filter took the difference for the receiver's bias
+        (in ``mud_field`` 0.8 m of it, which then held the pose a metre off for the rest of the
+        run). The bias from before the window is the receiver's; what came after is the mud's.
+        Its correlation with the position is dropped, so the next fixes, with the position
+        widened, move the position. False when nothing is remembered from before ``since``.
+        """
+        before = [entry for entry in self._bias_memory if entry[0] <= since]
+        if not before:
+            return False
+        then, bias, cov = before[-1]
+        p = self.params
+        decay = math.exp(-max(0.0, now - then) / p.gps_bias_tau_s)
+        self.x[4:6] = bias * decay
+        self.P[4:6, :] = 0.0
+        self.P[:, 4:6] = 0.0
+        self.P[4:6, 4:6] = cov * decay ** 2 + np.eye(2) * p.gps_bias_sigma ** 2 * (1 - decay ** 2)
+        return True
 
     def _try_align(self, gps: np.ndarray) -> None:
         start_gps, start_est, turned = self._align_from if self._align_from else (gps, self.x[:2].copy(), 0.0)

@@ -7,6 +7,7 @@ import math
 import uuid
 
 import can
+import numpy as np
 import pytest
 
 from lagr import can_db, robot
@@ -399,3 +400,46 @@ def test_after_a_slip_the_gps_fixes_move_the_pose_back_rather_than_learn_a_bias(
     # without the widening: 1.1 m at 4 s and 0.37 m left at the end, taken for GPS bias
     assert max(errors[200:]) < 0.6, f"{max(errors[200:]):.2f} m off after the slip was found"
     assert errors[-1] < 0.3, f"{errors[-1]:.2f} m off at the end"
+
+
+def _drive_through_mud(core: LowLevelCore, clock: FakeTime, datum: tuple[float, float],
+                       receiver_bias_m: float, seconds: float = 30.0) -> list[float]:
+    """Mud at 0.8 m/s: for 6 s the robot makes 65 % of the wheels' travel, mild enough that
+    only the 6 s window finds it (as in mud_field, seed 2); the receiver reads ``receiver_bias_m`` east of
+    the truth, with 0.3 m of white noise. Returns the position error at every encoder frame."""
+    from lagr import geo
+
+    rng = np.random.default_rng(3)
+    truth = wheels = 0.0
+    errors = []
+    for i in range(int(50 * seconds)):
+        in_mud = 250 <= i < 550
+        wheels += 0.02 * 0.8
+        truth += 0.02 * 0.8 * (0.65 if in_mud else 1.0)
+        clock.t += 0.02
+        frame = _encoders(wheels, wheels)
+        frame.timestamp = clock.t
+        core.on_frame(frame)
+        if i % 10 == 0:
+            gx, gy = truth + receiver_bias_m + rng.normal(0, 0.3), rng.normal(0, 0.3)
+            lat, lon = geo.enu_to_latlon(gx, gy, *datum)
+            core.on_frame(can_db.encode("GPS_POSITION", {"Latitude": lat, "Longitude": lon}))
+        errors.append(math.hypot(core.pose.pose[0] - truth, core.pose.pose[1]))
+    return errors
+
+
+def test_the_bias_an_unseen_slip_taught_the_filter_is_taken_back_when_the_slip_is_found(buses):
+    """Until slip is found the pose runs ahead of the fixes and the filter takes the difference
+    for the receiver's bias. mud_field seed 2: 0.8 m of it held the pose a metre off for the
+    rest of the run, and the robot stopped 1.01 m short of the goal believing it had arrived."""
+    host_bus, _ = buses
+    datum = (33.7756, -84.3963)
+    clock = FakeTime()
+    core = LowLevelCore(host_bus, clock, datum=datum, initial_pose=(0.0, 0.0, 0.0))
+    errors = _drive_through_mud(core, clock, datum, receiver_bias_m=-0.3)
+    assert core.hazards.counts[WHEEL_SLIP] >= 1, "the slip was found"
+    assert max(errors[:250]) < 0.3, "before the mud the pose is good"
+    after = errors[50 * 14:]  # from 3 s after the mud
+    # without taking the bias back: 0.49 m at worst, and a bias of -0.61 m
+    assert max(after) < 0.35, f"{max(after):.2f} m off after the slip was found"
+    assert abs(core.pose.x[4] - -0.3) < 0.15, f"the receiver's bias is its own, not {core.pose.x[4]:.2f} m"

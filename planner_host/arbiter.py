@@ -77,6 +77,12 @@ class DriveParams:
     drive_within_rad: float = math.radians(40.0)
     reverse_speed: float = 0.25  # backing out of a dead end: slow, the cameras look ahead
     reverse_clear_m: float = 0.5  # ... only while this much room behind is free
+    # Near obstacles the body turns slowly. From a turn at ω it turns on ω × 0.4 s (a planner
+    # cycle, the message path, the motors' lag) + ω² / 11.6 rad/s² (the low-level host's
+    # wheel ramps) after it is told to stop: 35° from 1.5 rad/s, 15° from 0.6 rad/s. A sweep
+    # judged from standstill does not see that run-on; at the lower rate it stays small.
+    near_m: float = 0.5  # an obstacle within this of the circle the grown body turns in ...
+    near_yaw_rate: float = 0.6  # ... caps the turn at this
 
 
 class Arbiter:
@@ -114,7 +120,7 @@ class Arbiter:
         if not vetoed.all():
             index = int(np.argmax(np.where(vetoed, -np.inf, total)))
             heading_error = float(ACTIONS[index])
-            v, omega = self._turn_then_drive(heading_error)
+            v, omega = self._turn_then_drive(heading_error, self._yaw_rate_cap(ctx))
             return Decision(index, votes, vetoes, total, vetoed, v, omega, plan_index, plan_vetoed)
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
         safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
@@ -122,7 +128,7 @@ class Arbiter:
             safe &= ~veto.rotation_blocked(self._points(ctx, veto))
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
-            _, omega = self._turn_then_drive(float(ACTIONS[index]))
+            _, omega = self._turn_then_drive(float(ACTIONS[index]), self._yaw_rate_cap(ctx))
             return Decision(index, votes, vetoes, total, vetoed, 0.0, omega, plan_index, plan_vetoed)
         # Wedged: obstacles beside the body block every turn and the way ahead is shut. The way
         # it came in is behind it; back straight out while that stays clear (the map remembers
@@ -138,9 +144,20 @@ class Arbiter:
     def _points(ctx: Context, veto: Veto) -> np.ndarray:
         return ctx.stereo if veto.source == "stereo" else ctx.colour
 
-    def _turn_then_drive(self, heading_error: float) -> tuple[float, float]:
+    def _yaw_rate_cap(self, ctx: Context) -> float:
+        """The fastest turn allowed here: slow when any vetoing source sees an obstacle near the
+        circle the grown body turns in (see ``DriveParams.near_m``)."""
         d = self.drive
-        omega = float(np.clip(d.turn_gain * heading_error, -d.max_yaw_rate, d.max_yaw_rate))
+        for veto in self._rotation_veto:
+            points = self._points(ctx, veto)
+            if len(points) and float(np.hypot(points[:, 0], points[:, 1]).min()) <= veto.turn_radius + d.near_m:
+                return min(d.near_yaw_rate, d.max_yaw_rate)
+        return d.max_yaw_rate
+
+    def _turn_then_drive(self, heading_error: float, max_yaw_rate: float | None = None) -> tuple[float, float]:
+        d = self.drive
+        cap = d.max_yaw_rate if max_yaw_rate is None else max_yaw_rate
+        omega = float(np.clip(d.turn_gain * heading_error, -cap, cap))
         if abs(heading_error) >= d.drive_within_rad:
             return 0.0, omega
         v = d.max_speed * math.cos(heading_error * (math.pi / 2) / d.drive_within_rad)

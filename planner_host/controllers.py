@@ -178,6 +178,7 @@ class Veto:
         self.bare = _Footprint(0.0, travel_m)
         self.backing = _Footprint(margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
+        self.turn_radius = math.hypot(max(self.front, self.rear), self.half)  # of the grown body about its axis
 
     def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.rotation_blocked(points)

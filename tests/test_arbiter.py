@@ -348,3 +348,18 @@ def test_hazards_round_a_pessimistic_robot_wall_it_in_and_forgetting_those_near_
     assert planner.plan((0.0, 0.0)) is not None
     assert mapper.hazard[grid.index(5.0, 3.0)[::-1]], "a hazard out of reach is kept"
     assert not mapper.hazard[grid.index(0.2, 0.0)[::-1]]
+
+
+def test_near_obstacles_the_robot_turns_slowly_so_its_run_on_stays_small():
+    """A turn at 1.5 rad/s runs on about 35° after the stop; near an obstacle the body turns
+    at 0.6 rad/s (about 15°), in the open at full rate."""
+    arbiter = Arbiter("planner-reactive")
+    behind = math.radians(120.0)
+    in_open = arbiter.decide(ctx(plan=behind))
+    assert in_open.omega == pytest.approx(arbiter.drive.max_yaw_rate)
+    beside_the_tail = [(-1.3, -0.6)]  # clear of the turn, but within 0.5 m of the circle it sweeps
+    near = arbiter.decide(ctx(stereo=beside_the_tail, plan=behind))
+    assert not near.vetoed[near.index]
+    assert near.omega == pytest.approx(arbiter.drive.near_yaw_rate)
+    far = arbiter.decide(ctx(stereo=[(-3.0, -0.6)], plan=behind))
+    assert far.omega == pytest.approx(arbiter.drive.max_yaw_rate)

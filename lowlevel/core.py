@@ -89,7 +89,6 @@ class LowLevelCore:
         self.lock = threading.RLock()
         self._ticks: tuple[int, int] | None = None
         self._unseen = False  # the first encoder frame after resume() spans the time we were down
-        self._slipping = False  # the hazard detector saw slip at the last fix
         self._resumed_at = -math.inf
         self._last_encoder_time: float | None = None
         self._last_send: float | None = None
@@ -226,10 +225,9 @@ class LowLevelCore:
             # position back rather than teach the filter a GPS bias. In mud, without this, a
             # metre of spun travel stayed in the pose for two minutes. When it is first found,
             # the bias the filter learnt in the window, the mud's, is taken back too.
-            if not self._slipping:
+            if self.hazards.slip_began:
                 self.pose.forget_bias_since(self.hazards.slip_since, now)
             self.pose.widen(self.hazards.unexplained_m, 0.0)
-        self._slipping = self.hazards.unexplained_m > 0.0
         self.pose.observe_gps(gx, gy, now)
         self.out.gps(now, lat, lon, self.state.gps_status.get("Altitude", 0.0), self.state.gps_status)
 

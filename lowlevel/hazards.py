@@ -70,6 +70,7 @@ class HazardDetector:
         self.grip = 1.0  # robot motion over wheel travel in the last window (1 = no slip)
         self.unexplained_m = 0.0  # wheel travel the robot did not make in the last window, while slipping
         self.slip_since: float | None = None  # start of the window that found the slip, while slipping
+        self.slip_began = False  # slip found at the last fix and not at the one before
 
     @staticmethod
     def front_point(pose: tuple[float, float, float]) -> tuple[float, float]:
@@ -118,6 +119,7 @@ class HazardDetector:
 
     def gps(self, gx: float, gy: float, pose, now: float) -> list[Hazard]:
         p = self.params
+        self.slip_began = False
         self._gps.append((now, gx, gy, self._wheel_travel, self._yaw_mismatch, pose[0], pose[1]))
         while self._gps and now - self._gps[0][0] > max(p.slip_window_s, p.slip_long_window_s):
             self._gps.popleft()
@@ -134,6 +136,7 @@ class HazardDetector:
             window = samples
         self.grip = min(1.0, moved / travel) if slipping else 1.0
         self.unexplained_m = max(0.0, travel - moved) if slipping else 0.0
+        self.slip_began = slipping and self.slip_since is None
         self.slip_since = float(window[0, 0]) if slipping else None
         if slipping:
             ratio = 1.0 - moved / travel if travel > 0 else 1.0

@@ -154,10 +154,9 @@ class Arbiter:
                 return min(d.near_yaw_rate, d.max_yaw_rate)
         return d.max_yaw_rate
 
-    def _turn_then_drive(self, heading_error: float, max_yaw_rate: float | None = None) -> tuple[float, float]:
+    def _turn_then_drive(self, heading_error: float, max_yaw_rate: float) -> tuple[float, float]:
         d = self.drive
-        cap = d.max_yaw_rate if max_yaw_rate is None else max_yaw_rate
-        omega = float(np.clip(d.turn_gain * heading_error, -cap, cap))
+        omega = float(np.clip(d.turn_gain * heading_error, -max_yaw_rate, max_yaw_rate))
         if abs(heading_error) >= d.drive_within_rad:
             return 0.0, omega
         v = d.max_speed * math.cos(heading_error * (math.pi / 2) / d.drive_within_rad)

@@ -119,6 +119,11 @@ class MissionMonitor:
 
     def _on_truth(self, m) -> None:
         s, r = self.state, self.rules
+        if s.outcome is not None:
+            # The mission ended at the sample that decided it. Stopping the hosts takes wall time,
+            # and the robot's last moments in it depend on how busy the machine is: counting them
+            # made the time to the goal of one lock-step run 79.6, 81.4 or 83.1 s.
+            return
         t = messages.seconds(m.header.stamp)
         if t + 1e-6 < s.sim_time_s:
             self.emit(f"{'launcher':<9}| sim time went back from {s.sim_time_s:.1f} to {t:.1f} s "
@@ -157,6 +162,8 @@ class MissionMonitor:
     def _on_odom(self, m) -> None:
         """How far the robot's own pose estimate is from the truth (what its map is drawn with)."""
         s = self.state
+        if s.outcome is not None:
+            return
         t = messages.seconds(m.header.stamp)
         if t < self._last_pose_error_t:  # the clock went back (a replay restarted)
             self._last_pose_error_t = -math.inf

@@ -1,9 +1,6 @@
-import os
+from lagr.thread_pools import settle_thread_pools
 
-# One BLAS thread per host: idle OpenBLAS workers spin, and every host is its
-# own process with its own rate loops, so extra BLAS threads only steal cores.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("OMP_NUM_THREADS", "1")
+settle_thread_pools()  # before numpy and OpenCV load
 
 from eye.host import main  # noqa: E402
 

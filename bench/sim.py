@@ -40,9 +40,14 @@ def _physics_rtf(seconds: float) -> float:
     return seconds / (time.perf_counter() - start)
 
 
-def _cpu_share_rtf1(wall_s: float) -> float:
+# OpenCV's default: pool threads spin on sched_yield before they sleep (lagr/thread_pools.py settles it)
+OPENCV_SPINNING = {"OPENCV_THREAD_POOL_ACTIVE_WAIT_WORKER": "2000", "OPENCV_THREAD_POOL_ACTIVE_WAIT_MAIN": "10000"}
+
+
+def _cpu_share_rtf1(wall_s: float, env: dict[str, str] | None = None) -> float:
     with router_process() as endpoint:
-        child = Child(python_module("sim_bridge", "--connect", endpoint, "--world", "cul_de_sac"), name="sim")
+        child = Child(python_module("sim_bridge", "--connect", endpoint, "--world", "cul_de_sac"), name="sim",
+                      env=env)
         try:
             child.wait_for_line("started", 30)
             time.sleep(1.0)  # let start-up (imports, scene set-up) pass before measuring
@@ -60,7 +65,11 @@ def run(quick: bool = False) -> list[Figure]:
     forest = _render_ms("forest", repeat)
     open_field = _render_ms("open_field", repeat)
     physics = _physics_rtf(10.0 if quick else 60.0)
-    share = _cpu_share_rtf1(3.0 if quick else 10.0)
+    settled, spinning = [], []
+    for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits both
+        settled.append(_cpu_share_rtf1(3.0 if quick else 10.0))
+        spinning.append(_cpu_share_rtf1(3.0 if quick else 10.0, env=OPENCV_SPINNING))
+    share = statistics.median(settled)
     return [
         Figure("sim.render_ms", cul, "ms", "<= 8", note=f"320x240, median of {repeat} on cul_de_sac; "
                f"forest {forest:.1f} ms, open_field {open_field:.1f} ms"),
@@ -68,6 +77,8 @@ def run(quick: bool = False) -> list[Figure]:
         Figure("sim.camera_share", 4 * 4 * cul / 1000.0, "cores", "<= 0.15",
                note="four cameras at 4 Hz at the cul_de_sac render cost"),
         Figure("sim.physics_rtf", physics, "x", ">= 50", note="vehicle + contacts at 200 Hz, no cameras, no I/O"),
-        Figure("sim.cpu_share_rtf1", share, "cores", note="cul_de_sac at RTF 1: physics, CAN, 4 cameras at 4 Hz, "
-               "truth and clock publishing"),
+        Figure("sim.cpu_share_rtf1", share, "cores", peer="OpenCV pool spinning",
+               peer_value=statistics.median(spinning),
+               note="cul_de_sac at RTF 1: physics, CAN, 4 cameras at 4 Hz, truth and clock publishing; median of "
+                    "alternating runs; peer: OpenCV's pool threads spinning between jobs (its default)"),
     ]

@@ -121,8 +121,7 @@ class MissionMonitor:
         s, r = self.state, self.rules
         if s.outcome is not None:
             # The mission ended at the sample that decided it. Stopping the hosts takes wall time,
-            # and the robot's last moments in it depend on how busy the machine is: counting them
-            # made the time to the goal of one lock-step run 79.6, 81.4 or 83.1 s.
+            # and whatever truth still comes meanwhile depends on how busy the machine is.
             return
         t = messages.seconds(m.header.stamp)
         if t + 1e-6 < s.sim_time_s:

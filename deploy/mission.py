@@ -112,17 +112,21 @@ class MissionMonitor:
             except messages.DecodeError:
                 self.malformed += 1
                 return
-            with self.lock:
-                handler(msg)
+            self._take(handler, msg)
 
         return on_sample
 
+    def _take(self, handler: Callable, msg) -> None:
+        """Hand a decoded sample to its handler, until the mission is decided."""
+        with self.lock:
+            # The mission ended at the sample that decided it. Stopping the hosts takes wall time,
+            # and whatever truth, pose, plan or feedback still comes meanwhile depends on how busy
+            # the machine is.
+            if self.state.outcome is None:
+                handler(msg)
+
     def _on_truth(self, m) -> None:
         s, r = self.state, self.rules
-        if s.outcome is not None:
-            # The mission ended at the sample that decided it. Stopping the hosts takes wall time,
-            # and whatever truth still comes meanwhile depends on how busy the machine is.
-            return
         t = messages.seconds(m.header.stamp)
         if t + 1e-6 < s.sim_time_s:
             self.emit(f"{'launcher':<9}| sim time went back from {s.sim_time_s:.1f} to {t:.1f} s "
@@ -161,8 +165,6 @@ class MissionMonitor:
     def _on_odom(self, m) -> None:
         """How far the robot's own pose estimate is from the truth (what its map is drawn with)."""
         s = self.state
-        if s.outcome is not None:
-            return
         t = messages.seconds(m.header.stamp)
         if t < self._last_pose_error_t:  # the clock went back (a replay restarted)
             self._last_pose_error_t = -math.inf

@@ -1,7 +1,7 @@
 """The launcher's mission monitor ends the mission at the truth sample that decides it.
 
 Stopping the hosts after the goal takes wall time, and the simulator's truth keeps
-coming meanwhile: what the summary says (time to the goal, path length) must be
+coming meanwhile: what the summary says (time to the goal, path length, feedback points) must be
 that sample's, not the moment the hosts happened to stop.
 """
 
@@ -29,7 +29,9 @@ def test_the_summary_is_the_moment_the_goal_was_reached_not_when_the_hosts_stopp
         goal_x = world.goal[0]
         # 1 m/s along x toward the goal: within its 1 m at t = goal_x - 1, then on while the hosts stop
         for step in range(int(goal_x) + 5):
-            monitor._on_truth(_truth(float(step), float(step)))
+            monitor._take(monitor._on_truth, _truth(float(step), float(step)))
+            if step == int(goal_x):  # the planner's feedback, heard while the hosts stop
+                monitor._take(monitor._on_feedback, messages.default("lagr_msgs/msg/FeedbackPoint"))
         summary = monitor.summary(world.name, "feedback", 0, 1.0)
     finally:
         monitor.close()
@@ -37,3 +39,4 @@ def test_the_summary_is_the_moment_the_goal_was_reached_not_when_the_hosts_stopp
     assert summary["outcome"] == "goal"
     assert summary["sim_time_s"] == pytest.approx(goal_x - 1.0)
     assert summary["path_length_m"] == pytest.approx(goal_x - 1.0)
+    assert summary["feedback_points"] == 0

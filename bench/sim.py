@@ -10,6 +10,7 @@ import numpy as np
 
 from bench.figures import Figure
 from deploy.processes import Child, cpu_seconds, python_module, router_process
+from lagr.thread_pools import OPENCV_SPINNING
 from sim_bridge.cameras import CameraRig
 from sim_bridge.render import Scene
 from sim_bridge.vehicle import Vehicle
@@ -40,10 +41,6 @@ def _physics_rtf(seconds: float) -> float:
     return seconds / (time.perf_counter() - start)
 
 
-# OpenCV's default: pool threads spin on sched_yield before they sleep (lagr/thread_pools.py settles it)
-OPENCV_SPINNING = {"OPENCV_THREAD_POOL_ACTIVE_WAIT_WORKER": "2000", "OPENCV_THREAD_POOL_ACTIVE_WAIT_MAIN": "10000"}
-
-
 def _cpu_share_rtf1(wall_s: float, env: dict[str, str] | None = None) -> float:
     with router_process() as endpoint:
         child = Child(python_module("sim_bridge", "--connect", endpoint, "--world", "cul_de_sac"), name="sim",
@@ -66,9 +63,10 @@ def run(quick: bool = False) -> list[Figure]:
     open_field = _render_ms("open_field", repeat)
     physics = _physics_rtf(10.0 if quick else 60.0)
     settled, spinning = [], []
+    share_s = 3.0 if quick else 10.0
     for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits both
-        settled.append(_cpu_share_rtf1(3.0 if quick else 10.0))
-        spinning.append(_cpu_share_rtf1(3.0 if quick else 10.0, env=OPENCV_SPINNING))
+        settled.append(_cpu_share_rtf1(share_s))
+        spinning.append(_cpu_share_rtf1(share_s, env=OPENCV_SPINNING))
     share = statistics.median(settled)
     return [
         Figure("sim.render_ms", cul, "ms", "<= 8", note=f"320x240, median of {repeat} on cul_de_sac; "

@@ -24,6 +24,8 @@ POOL_ENVIRONMENT = {
     "OPENCV_THREAD_POOL_ACTIVE_WAIT_WORKER": "0",
     "OPENCV_THREAD_POOL_ACTIVE_WAIT_MAIN": "0",
 }
+# OpenCV's own default, for measuring against: its pool spins this many rounds before it sleeps
+OPENCV_SPINNING = {"OPENCV_THREAD_POOL_ACTIVE_WAIT_WORKER": "2000", "OPENCV_THREAD_POOL_ACTIVE_WAIT_MAIN": "10000"}
 
 
 def settle_thread_pools() -> None:

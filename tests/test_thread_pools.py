@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from lagr.thread_pools import POOL_ENVIRONMENT
+from lagr.thread_pools import OPENCV_SPINNING, POOL_ENVIRONMENT
 
 # 200 parallel blurs with idle gaps between them, as a renderer works: the CPU of the pool's threads
 POOL_CPU = """
@@ -64,11 +64,10 @@ def _clean_env() -> dict[str, str]:
 
 @pytest.mark.timeout(120)
 def test_a_settled_opencv_pool_does_not_spin_between_jobs():
-    spinning = {"OPENCV_THREAD_POOL_ACTIVE_WAIT_WORKER": "2000", "OPENCV_THREAD_POOL_ACTIVE_WAIT_MAIN": "10000"}
     settled, default = [], []
     for _ in range(3):  # alternate, so a busy moment of the machine falls on both
         settled.append(_pool_cpu({}))
-        default.append(_pool_cpu(spinning))
+        default.append(_pool_cpu(OPENCV_SPINNING))
     # here: 0.10 s against 0.27-0.29 s of pool CPU for the same 200 blurs
     assert statistics.median(settled) < 0.7 * statistics.median(default), (settled, default)
 

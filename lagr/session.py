@@ -182,6 +182,22 @@ def wait_for_subscribers(publisher: zenoh.Publisher, timeout_s: float = 10.0) ->
         listener.undeclare()
 
 
+def congestion_control(lossless: bool) -> zenoh.CongestionControl:
+    """What a publisher does when a queue on the way is full: wait (``lossless``) or drop the sample.
+
+    A subscriber runs its handler on the receiving thread (``in_arrival_order``), so a slow
+    handler holds up its link; once the router's queue and the sockets' buffers towards it are
+    full, Zenoh's default drops what does not fit (a handler stalled while 50 MB were sent lost
+    51-60 of 200 samples here, the buffers holding about 37 MB: ``tests/test_lossless.py``; at
+    a mission's start, with a new link's buffers still small, an eye lost the clock tick behind
+    the first stereo pair, and the run took another course). In lock-step nothing may be lost,
+    and the simulator waits for a slow host anyway, so every publisher there waits. Free-running
+    and on a robot, a stalled observer (a recorder or a viewer on a slow link) must not hold up
+    the control loop: samples are dropped there.
+    """
+    return zenoh.CongestionControl.BLOCK if lossless else zenoh.CongestionControl.DROP
+
+
 def in_arrival_order(callback: Callable[[zenoh.Sample], Any]) -> zenoh.handlers.Callback:
     """``callback`` as a subscriber handler that runs on the thread the samples arrive on.
 

@@ -1,8 +1,8 @@
 """Lock-step makes a run repeatable: the same mission twice is the same run to
 the last bit.
 
-Both runs are the whole robot (``lagr up``, every host its own process, cameras
-and stereo on), recorded to MCAP and read back with the ``mcap`` reader: the
+Both runs, at the same time on the same cores, are the whole robot (``lagr up``,
+every host its own process, cameras and stereo on), recorded to MCAP and read back with the ``mcap`` reader: the
 vehicle's true track, the pose, every command and every vote must be equal
 stamp by stamp. Only wall-time figures (the measured real-time factor, the
 1 Hz status, the map the planner publishes every few wall seconds) may differ.
@@ -11,6 +11,7 @@ stamp by stamp. Only wall-time figures (the measured real-time factor, the
 from __future__ import annotations
 
 import subprocess
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -52,9 +53,11 @@ def track(path: Path) -> dict[str, dict[float, tuple]]:
 @pytest.mark.timeout(480)
 def test_the_same_mission_twice_in_lockstep_is_the_same_run(tmp_path):
     dirs = [tmp_path / "a", tmp_path / "b"]
-    # One after the other. Two at once on CI's two cores, under the rest of the suite, parted once at
-    # 23.7 s (docs/architecture.md#repeatable-runs: a sample Zenoh dropped under load, suspected).
-    results = [run(d) for d in dirs]
+    # Both at once, so each runs on a loaded machine. Before lock-step's publishers waited for a full
+    # queue, Zenoh dropped a sample now and then under load and the runs parted (once at 23.7 s on CI;
+    # docs/architecture.md#repeatable-runs).
+    with ThreadPoolExecutor(2) as pool:
+        results = list(pool.map(run, dirs))
     for code, text in results:
         assert code == 12, f"expected the {SIM_SECONDS} s timeout (exit 12), got {code}:\n{text}"
     a, b = (track(d / "run.mcap") for d in dirs)

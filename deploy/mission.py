@@ -32,7 +32,7 @@ from sim_bridge.world import World, footprint_clearance
 
 OUTCOMES = ("goal", "collision", "stuck", "timeout")
 SILENT_AFTER_S = 3.0
-COUNTERS = ("in", "out", "dropped", "malformed", "rejected", "handler_errors")
+COUNTERS = ("in", "out", "dropped", "malformed", "rejected", "handler_errors", "clock_ticks_missed")
 POSE_ERROR_PERIOD_S = 0.2
 CLEARANCE_PERIOD_S = 0.1
 

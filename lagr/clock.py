@@ -24,6 +24,12 @@ from lagr.session import in_arrival_order
 
 JumpCallback = Callable[[float, float], None]
 
+# The simulator publishes its clock every tick of its physics, 10 ms of sim time, in lock-step and
+# free-running alike: a longer step between two samples is a sample lost on the way.
+CLOCK_PERIOD_S = 0.01
+_CLOCK_PERIOD_NS = round(CLOCK_PERIOD_S * 1e9)
+# A step forward longer than this is a jump (a replay starting later), not lost ticks.
+_LOST_TICKS_MAX_S = 1.0
 # How often a waiter looks at its stop event even when no clock sample comes.
 _POLL_S = 0.05
 # Backwards steps smaller than this are jitter, not a jump.
@@ -187,7 +193,10 @@ class SimClock(Clock):
     """Follows ``rosgraph_msgs/Clock`` samples on ``<ns>/clock``.
 
     ``feed`` takes one decoded time; :meth:`attach` subscribes a Zenoh
-    session. Malformed clock samples are counted in ``malformed`` and ignored.
+    session. Malformed clock samples are counted in ``malformed`` and ignored;
+    ticks that never came (a step of more than one ``CLOCK_PERIOD_S`` between
+    two samples, up to a second) are counted in ``ticks_missed``: Zenoh dropped
+    them on the way, and with them perhaps other samples of that link.
     """
 
     def __init__(self) -> None:
@@ -196,6 +205,7 @@ class SimClock(Clock):
         self._time: float | None = None
         self.malformed = 0
         self.samples = 0
+        self.ticks_missed = 0
         self._subscriber = None
         self._time_ns = 0
         self._targets: dict[int, float] = {}  # waiting thread -> the time it waits for
@@ -226,7 +236,10 @@ class SimClock(Clock):
         jumped_from = None
         with self._cond:
             self.samples += 1
+            previous_ns = self._time_ns if self._time is not None else None
             self._time_ns = int(round(t * 1e9)) if stamp_ns is None else stamp_ns
+            if previous_ns is not None and 0 < self._time_ns - previous_ns <= _LOST_TICKS_MAX_S * 1e9:
+                self.ticks_missed += max(0, round((self._time_ns - previous_ns) / _CLOCK_PERIOD_NS) - 1)
             if self._time is not None and t < self._time - _JUMP_TOLERANCE_S:
                 jumped_from = self._time
                 self.epoch += 1

@@ -265,6 +265,7 @@ class Host:
         values.update({name: str(value) for name, value in sorted(counters.items())})
         if isinstance(self.clock, SimClock):
             values["clock_malformed"] = str(self.clock.malformed)
+            values["clock_ticks_missed"] = str(self.clock.ticks_missed)
         values["clock_epoch"] = str(self.clock.epoch)
         values["time_s"] = f"{self.clock.now():.3f}"
         values.update(self.status_values())

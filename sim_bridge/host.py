@@ -23,7 +23,7 @@ import numpy as np
 
 from lagr import images, messages
 from lagr.can_zenoh import ZenohBus
-from lagr.clock import SimClock
+from lagr.clock import CLOCK_PERIOD_S, SimClock
 from lagr.host import Host, HostError, non_negative, positive
 from lagr.keys import PAIRS
 from sim_bridge.camera_pipeline import CameraPipeline
@@ -36,7 +36,7 @@ from sim_bridge.vehicle import Vehicle
 from sim_bridge.vehicle_can import VehicleCanSide
 from sim_bridge.world import WorldError, load_world
 
-TICK_S = 0.01
+TICK_S = CLOCK_PERIOD_S  # the clock every host follows is published every tick
 
 
 def camera_size(text: str) -> tuple[int, int]:

@@ -3,12 +3,14 @@ time, and a backwards jump is reported instead of hanging a loop."""
 
 from __future__ import annotations
 
+import math
 import threading
+from itertools import pairwise
 
 import pytest
 
 from lagr import messages
-from lagr.clock import SimClock, WallClock
+from lagr.clock import CLOCK_PERIOD_S, SimClock, WallClock
 
 
 def test_wall_clock_rate_loop_runs_at_rate():
@@ -18,9 +20,12 @@ def test_wall_clock_rate_loop_runs_at_rate():
         ticks.append(t)
         if len(ticks) == 11:
             break
-    # Ticks keep to a fixed 20 ms schedule: none comes early, and a late one (a busy
-    # machine) is made up by the next, so the average period stays 20 ms.
-    assert all(t - ticks[0] >= i * 0.02 - 0.002 for i, t in enumerate(ticks)), ticks
+    # Ticks keep to a fixed 20 ms schedule on whole multiples of the period: none comes
+    # early (two in one 20 ms slot), and a late one (a busy machine) is made up by the
+    # next, so the average period stays 20 ms. (Measured from the first tick instead,
+    # a first tick that came late made the next, on time, look early.)
+    slots = [math.floor(t / 0.02 + 1e-6) for t in ticks]
+    assert all(b > a for a, b in pairwise(slots)), ticks
     assert 0.18 <= ticks[-1] - ticks[0] <= 0.30, ticks
 
 
@@ -81,6 +86,19 @@ def test_backwards_jump_is_reported_and_wakes_loops():
     assert result == [False]
     assert jumps == [(100.0, 5.0)]
     assert clock.epoch == 1
+
+
+def test_clock_ticks_that_never_came_are_counted_and_jumps_are_not():
+    clock = SimClock()
+    for tick in (1, 2, 3, 5, 6, 9):  # 4, 7 and 8 lost on the way
+        clock.feed(round(tick * CLOCK_PERIOD_S, 9))
+    assert clock.ticks_missed == 3
+    clock.feed(30.0)  # a replay starting later on: a jump, not lost ticks
+    clock.feed(30.01)
+    clock.feed(2.0)  # and a restart
+    clock.feed(2.01)
+    assert clock.ticks_missed == 3
+    assert clock.samples == 10
 
 
 def test_rate_loop_restarts_after_a_jump():

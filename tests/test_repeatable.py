@@ -10,6 +10,7 @@ stamp by stamp. Only wall-time figures (the measured real-time factor, the
 
 from __future__ import annotations
 
+import json
 import subprocess
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -60,6 +61,10 @@ def test_the_same_mission_twice_in_lockstep_is_the_same_run(tmp_path):
         results = list(pool.map(run, dirs))
     for code, text in results:
         assert code == 12, f"expected the {SIM_SECONDS} s timeout (exit 12), got {code}:\n{text}"
+    for d in dirs:  # lock-step loses nothing: every host heard every tick of the clock
+        counters = json.loads((d / "run" / "summary.json").read_text())["host_counters"]
+        assert set(counters) >= {"sim", "lowlevel", "eye/left", "eye/right", "planner"}, counters
+        assert all(c.get("clock_ticks_missed") == 0 for h, c in counters.items() if h != "router"), counters
     a, b = (track(d / "run.mcap") for d in dirs)
     for topic in COMPARED:
         assert len(a[topic]) >= SIM_SECONDS, f"{topic}: only {len(a[topic])} samples recorded"

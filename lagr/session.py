@@ -189,7 +189,7 @@ def congestion_control(lossless: bool) -> zenoh.CongestionControl:
     handler holds up its link; once the router's queue and the sockets' buffers towards it are
     full, Zenoh's default drops what does not fit (a handler stalled while 50 MB were sent lost
     51-60 of 200 samples here, the buffers holding about 37 MB: ``tests/test_lossless.py``; at
-    a mission's start, with a new link's buffers still small, an eye lost the clock tick behind
+    a mission's start, with a new link's buffers still small, an eye lost the clock tick after
     the first stereo pair, and the run took another course). In lock-step nothing may be lost,
     and the simulator waits for a slow host anyway, so every publisher there waits. Free-running
     and on a robot, a stalled observer (a recorder or a viewer on a slow link) must not hold up

@@ -21,9 +21,7 @@ Options (keyword arguments or a python-can config file): ``ns`` (default
 default ``$LAGR_ZENOH_CONNECT`` or ``tcp/127.0.0.1:7447``), ``session`` (an
 open Zenoh session to share, so frames keep their order with the host's
 other traffic; buses that share one without ``receive_own_messages`` do not
-hear each other), ``receive_own_messages``, ``can_filters``, ``lossless``
-(sends wait for a full queue on the way instead of dropping the frame, as in
-lock-step: :func:`lagr.session.congestion_control`).
+hear each other), ``receive_own_messages``, ``can_filters``.
 """
 
 from __future__ import annotations
@@ -41,7 +39,7 @@ import zenoh
 
 from lagr import messages
 from lagr.keys import Keys
-from lagr.session import DEFAULT_ROUTER, congestion_control, in_arrival_order, open_client
+from lagr.session import DEFAULT_ROUTER, in_arrival_order, open_client
 
 FRAME_TYPE = "lagr_msgs/msg/CanFrame"
 BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
@@ -96,7 +94,6 @@ class ZenohBus(can.BusABC):
         connect: str | list[str] | None = None,
         session: zenoh.Session | None = None,
         connect_timeout: float = 10.0,
-        lossless: bool = False,
         **kwargs: Any,
     ) -> None:
         self.channel = str(channel or "vehicle")
@@ -124,9 +121,7 @@ class ZenohBus(can.BusABC):
         # built once: a sender at 50 Hz should not make them for every frame
         self._frame_encoding = zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
         self._batch_encoding = zenoh.Encoding(_BATCH_ENCODING)
-        # lossless (lock-step): a send waits for a full queue instead of losing the frame
-        self._publisher = session.declare_publisher(self.key, encoding=self._frame_encoding,
-                                                    congestion_control=congestion_control(lossless))
+        self._publisher = session.declare_publisher(self.key, encoding=self._frame_encoding)
         # A bus that does not want its own frames back need not be sent them: Zenoh would deliver
         # each to this session's subscriber only to be dropped here, at a receiver's full cost
         # per sample. (So two such buses sharing one session do not hear each other; give each

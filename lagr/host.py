@@ -13,9 +13,10 @@ Subscriptions made with :meth:`Host.subscribe` decode with the shared codec;
 a malformed sample is counted and dropped, so is one that decodes but is
 implausible (:mod:`lagr.validate`: non-finite numbers, oversized arrays,
 absurd stamps; counted as ``rejected``), and an exception in a handler is
-logged and counted, never fatal. In lock-step (``--lockstep``) every publisher
-waits when a queue on the way is full instead of dropping the sample
-(:func:`lagr.session.congestion_control`).
+logged and counted, never fatal. In lock-step (``--lockstep``) the host's
+session is lossless: every publisher on it, the Zenoh CAN bus's too, waits when
+a queue on the way is full instead of dropping the sample
+(``SessionOptions.lossless``).
 """
 
 from __future__ import annotations
@@ -42,7 +43,6 @@ from lagr.session import (
     SessionConfigError,
     SessionOptions,
     add_session_arguments,
-    congestion_control,
     in_arrival_order,
     open_session,
 )
@@ -107,8 +107,7 @@ class TypedPublisher:
         self.typename = typename
         self._host = host
         self._publisher = host.session.declare_publisher(
-            key, encoding=zenoh.Encoding(messages.encoding_for(typename)),
-            congestion_control=congestion_control(host.lossless),
+            key, encoding=zenoh.Encoding(messages.encoding_for(typename))
         )
 
     def put(self, msg: Any) -> None:
@@ -137,8 +136,6 @@ class Host:
         self.keys = Keys.resolve(args.ns)
         self.name = self.host_name(args)
         self.log = logging.getLogger(self.name)
-        # In lock-step a publisher waits for a full queue rather than drop (lagr.session.congestion_control)
-        self.lossless = bool(getattr(args, "lockstep_participant", False))
         self.stop_event = threading.Event()
         self.counters: Counter[str] = Counter()
         self._counter_lock = threading.Lock()
@@ -226,6 +223,8 @@ class Host:
 
     def start(self) -> None:
         options = SessionOptions.from_args(self.args)
+        # In lock-step nothing may be lost, and the simulator waits for a slow host anyway.
+        options.lossless = bool(getattr(self.args, "lockstep_participant", False))
         self.session = open_session(options, self.default_mode)
         if self.args.clock == "sim":
             clock = SimClock()

@@ -31,6 +31,22 @@ MODES = ("client", "peer", "router")
 RUNTIME_DEFAULT = "(rx: (worker_threads: 1))"
 
 
+# What every publisher of a lossless session does when a queue on the way is full: wait, where
+# Zenoh's default drops the sample. A subscriber runs its handler on the receiving thread
+# (``in_arrival_order``), so a slow handler holds up its link; once the router's queue and the
+# sockets' buffers towards it are full, the default drops what does not fit (a handler stalled
+# while 50 MB were sent lost 51-60 of 200 samples here, the buffers holding about 37 MB:
+# ``tests/test_lossless.py``; at a mission's start, with a new link's buffers still small, an eye
+# lost the clock tick after the first stereo pair, and the run took another course). In lock-step
+# nothing may be lost, and the simulator waits for a slow host anyway. Free-running and on a robot
+# a stalled observer (a recorder, a viewer on a slow link) must not hold up the control loop, so
+# samples are dropped there. Set in the session's config, it covers every publisher the host
+# declares, the CAN bus's included, and wins over what a publisher asks for; a config file's own
+# ``qos.publication`` rules stay, but on the keys they share with it Zenoh 1.10 applied this one
+# (a file's priority for ``a/**`` was not applied).
+LOSSLESS_PUBLICATION = {"key_exprs": ["**"], "config": {"congestion_control": "block"}}
+
+
 class SessionConfigError(ValueError):
     """A Zenoh config file or override that cannot be used."""
 
@@ -48,6 +64,9 @@ class SessionOptions:
     connect: list[str] = field(default_factory=list)
     listen: list[str] = field(default_factory=list)
     connect_timeout_s: float = 10.0
+    # Every publisher of the session waits when a queue on the way is full instead of dropping
+    # the sample (LOSSLESS_PUBLICATION); lock-step hosts are so.
+    lossless: bool = False
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> SessionOptions:
@@ -129,6 +148,12 @@ def build_config_dict(options: SessionOptions, default_mode: str = "client") -> 
     if not isinstance(multicast, dict):
         raise SessionConfigError("Zenoh config: 'scouting.multicast' must be an object")
     multicast["enabled"] = False  # never multicast, whatever the file says
+    if options.lossless:
+        qos = data.setdefault("qos", {})
+        publication = qos.setdefault("publication", []) if isinstance(qos, dict) else None
+        if not isinstance(publication, list):
+            raise SessionConfigError("Zenoh config: 'qos.publication' must be a list")
+        publication.append(LOSSLESS_PUBLICATION)
     return data
 
 
@@ -180,22 +205,6 @@ def wait_for_subscribers(publisher: zenoh.Publisher, timeout_s: float = 10.0) ->
         return matched.wait(timeout_s)
     finally:
         listener.undeclare()
-
-
-def congestion_control(lossless: bool) -> zenoh.CongestionControl:
-    """What a publisher does when a queue on the way is full: wait (``lossless``) or drop the sample.
-
-    A subscriber runs its handler on the receiving thread (``in_arrival_order``), so a slow
-    handler holds up its link; once the router's queue and the sockets' buffers towards it are
-    full, Zenoh's default drops what does not fit (a handler stalled while 50 MB were sent lost
-    51-60 of 200 samples here, the buffers holding about 37 MB: ``tests/test_lossless.py``; at
-    a mission's start, with a new link's buffers still small, an eye lost the clock tick after
-    the first stereo pair, and the run took another course). In lock-step nothing may be lost,
-    and the simulator waits for a slow host anyway, so every publisher there waits. Free-running
-    and on a robot, a stalled observer (a recorder or a viewer on a slow link) must not hold up
-    the control loop: samples are dropped there.
-    """
-    return zenoh.CongestionControl.BLOCK if lossless else zenoh.CongestionControl.DROP
 
 
 def in_arrival_order(callback: Callable[[zenoh.Sample], Any]) -> zenoh.handlers.Callback:

@@ -47,11 +47,9 @@ def bus_config(args: argparse.Namespace) -> dict:
     return config
 
 
-def open_bus(args: argparse.Namespace, session=None, ns: str | None = None, lossless: bool = False) -> can.BusABC:
-    """The bus ``bus_config`` describes; on the Zenoh bus, the host's own session (and, ``lossless``, in
-    lock-step, sends that wait for a full queue instead of dropping)."""
+def open_bus(args: argparse.Namespace, session=None, ns: str | None = None) -> can.BusABC:
     config = bus_config(args)
-    extra = {"session": session, "ns": ns, "lossless": lossless} if config["interface"] == "zenoh" else {}
+    extra = {"session": session, "ns": ns} if config["interface"] == "zenoh" else {}
     try:
         return can.Bus(**config, **extra)
     except (can.CanError, ValueError, OSError, ImportError) as exc:

@@ -60,7 +60,7 @@ class LowLevel(Host):
     def setup(self) -> None:
         try:
             self.bus_description = bus_config(self.args)
-            self.bus = open_bus(self.args, session=self.session, ns=self.keys.ns, lossless=self.lossless)
+            self.bus = open_bus(self.args, session=self.session, ns=self.keys.ns)
         except can.CanInitializationError as exc:
             raise HostError(str(exc)) from None
         self.pub_odom = self.publisher(self.keys.odom(), "nav_msgs/msg/Odometry")

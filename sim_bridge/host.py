@@ -98,7 +98,7 @@ class SimBridge(Host):
         self.rng = np.random.default_rng(args.seed)
         self.vehicle = Vehicle(self.world)
         self.sensors = Sensors(self.world, self.vehicle, self.rng)
-        self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns, lossless=self.lossless)
+        self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
         self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors, batch=not args.can_frame_samples)
         width, height = args.camera_size
         self.rig = CameraRig(RigParams(width=width, height=height))

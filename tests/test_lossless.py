@@ -4,8 +4,9 @@ A host handles samples on the thread they arrive on (``in_arrival_order``), so
 a slow handler holds up its link and the router's queue towards it fills.
 Zenoh's default then drops what does not fit; in lock-step a lost clock tick,
 CAN batch or patch changes the run, so there every publisher waits instead
-(``lagr.session.congestion_control``). Free-running it still drops, so a
-stalled viewer cannot hold up a robot's control loop.
+(``SessionOptions.lossless``: the session's config says so for every
+publisher on it). Free-running it still drops, so a stalled viewer cannot
+hold up a robot's control loop.
 """
 
 from __future__ import annotations
@@ -13,11 +14,12 @@ from __future__ import annotations
 import argparse
 import threading
 
+import pytest
 import zenoh
 
 from lagr.can_zenoh import ZenohBus
 from lagr.host import Host
-from lagr.session import congestion_control, in_arrival_order, wait_for_subscribers
+from lagr.session import SessionOptions, in_arrival_order, open_session, wait_for_subscribers
 from lowlevel.bus import add_bus_arguments, open_bus
 
 SAMPLES = 200
@@ -25,10 +27,24 @@ SIZE = 250_000  # 50 MB in all: more than the router's queue and both sockets' b
 STALL_S = 3.0
 
 
-def _deliver(client, lossless: bool) -> set[int]:
+@pytest.fixture
+def session(router):
+    """``session(lossless)``: a client session as a host opens it, lock-step's (lossless) or not."""
+    sessions = []
+
+    def make(lossless: bool) -> zenoh.Session:
+        sessions.append(open_session(SessionOptions(connect=[router], lossless=lossless)))
+        return sessions[-1]
+
+    yield make
+    for s in sessions:
+        s.close()
+
+
+def _deliver(session, client, lossless: bool) -> set[int]:
     """Publish SAMPLES samples to a subscriber whose handler stalls on the first one until the
     publisher is done (or STALL_S has passed), as a busy host's handler holds up its link."""
-    sender, receiver = client(), client()
+    sender, receiver = session(lossless), client()
     got: set[int] = set()
     released, marker = threading.Event(), threading.Event()
 
@@ -41,7 +57,7 @@ def _deliver(client, lossless: bool) -> set[int]:
         released.wait(STALL_S + 5)
 
     subscriber = receiver.declare_subscriber("test/lossless", in_arrival_order(handler))
-    publisher = sender.declare_publisher("test/lossless", congestion_control=congestion_control(lossless))
+    publisher = sender.declare_publisher("test/lossless")
     # sent after the data on the same link, and never dropped: when it comes, all that will come has
     end = sender.declare_publisher("test/lossless", congestion_control=zenoh.CongestionControl.BLOCK)
     try:
@@ -66,43 +82,33 @@ def _deliver(client, lossless: bool) -> set[int]:
     return got
 
 
-def test_a_lossless_publisher_reaches_a_slow_subscriber_with_every_sample(client):
-    got = _deliver(client, lossless=True)
+def test_a_lossless_sessions_publisher_reaches_a_slow_subscriber_with_every_sample(session, client):
+    got = _deliver(session, client, lossless=True)
     assert got == set(range(SAMPLES)), f"{SAMPLES - len(got)} of {SAMPLES} samples lost"
 
 
-def test_zenohs_default_drops_samples_a_slow_subscriber_cannot_take(client):
+def test_zenohs_default_drops_samples_a_slow_subscriber_cannot_take(session, client):
     # Why lock-step needs the other: the same traffic with drops allowed loses samples.
-    got = _deliver(client, lossless=False)
+    got = _deliver(session, client, lossless=False)
     assert len(got) < SAMPLES
 
 
-def _host(argv: list[str]) -> Host:
-    return Host(Host.build_parser().parse_args(argv))
-
-
-def test_every_publisher_of_a_lockstep_host_waits_and_a_free_running_ones_drop(client):
-    session = client()
+def test_a_lockstep_hosts_publishers_and_can_bus_wait_and_a_free_running_ones_drop(router):
+    parser = argparse.ArgumentParser()
+    add_bus_arguments(parser)
     for argv, expected in ((["--clock", "sim", "--lockstep"], zenoh.CongestionControl.BLOCK),
                            (["--clock", "sim"], zenoh.CongestionControl.DROP),
                            ([], zenoh.CongestionControl.DROP)):
-        host = _host(argv)
-        host.session = session
-        publisher = host.publisher("test/lossless/host", "std_msgs/msg/String")
+        host = Host(Host.build_parser().parse_args([*argv, "--connect", router]))
+        host.start()
         try:
-            assert publisher._publisher.congestion_control == expected, argv
+            publisher = host.publisher("test/lossless/host", "std_msgs/msg/String")
+            bus = open_bus(parser.parse_args([]), session=host.session, ns=host.keys.ns)
+            try:
+                assert isinstance(bus, ZenohBus)
+                assert publisher._publisher.congestion_control == expected, argv
+                assert bus._publisher.congestion_control == expected, argv
+            finally:
+                bus.shutdown()
         finally:
-            publisher.undeclare()
-
-
-def test_the_zenoh_can_bus_of_a_lockstep_host_waits_too(client):
-    session = client()
-    parser = argparse.ArgumentParser()
-    add_bus_arguments(parser)
-    for lossless, expected in ((True, zenoh.CongestionControl.BLOCK), (False, zenoh.CongestionControl.DROP)):
-        bus = open_bus(parser.parse_args([]), session=session, ns="lagr", lossless=lossless)
-        try:
-            assert isinstance(bus, ZenohBus)
-            assert bus._publisher.congestion_control == expected
-        finally:
-            bus.shutdown()
+            host.close()

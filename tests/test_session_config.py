@@ -10,7 +10,7 @@ import pytest
 import zenoh
 
 from deploy.configs import HOST_CONFIGS, config_dir
-from lagr.session import SessionConfigError, SessionOptions, build_config, build_config_dict
+from lagr.session import LOSSLESS_PUBLICATION, SessionConfigError, SessionOptions, build_config, build_config_dict
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -52,6 +52,19 @@ def test_overrides_win_over_the_file(tmp_path):
     data = build_config_dict(SessionOptions(config_file=path, connect=["tcp/127.0.0.1:2"], mode="peer"))
     assert data["connect"]["endpoints"] == ["tcp/127.0.0.1:2"]
     assert data["mode"] == "peer"
+
+
+def test_a_lossless_session_keeps_the_files_publication_rules_and_adds_its_own(tmp_path):
+    path = tmp_path / "q.json5"
+    path.write_text("{qos: {publication: [{key_exprs: ['a/**'], config: {priority: 'data_high'}}]}}")
+    data = build_config_dict(SessionOptions(config_file=path, lossless=True))
+    own = {"key_exprs": ["a/**"], "config": {"priority": "data_high"}}
+    assert data["qos"]["publication"] == [own, LOSSLESS_PUBLICATION]
+    assert isinstance(build_config(SessionOptions(config_file=path, lossless=True)), zenoh.Config)
+    assert "qos" not in build_config_dict(SessionOptions())
+    path.write_text("{qos: {publication: {}}}")
+    with pytest.raises(SessionConfigError, match="qos.publication"):
+        build_config(SessionOptions(config_file=path, lossless=True))
 
 
 def test_defaults_match_the_shipped_client_config():

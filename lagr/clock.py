@@ -28,8 +28,8 @@ JumpCallback = Callable[[float, float], None]
 # free-running alike: a longer step between two samples is a sample lost on the way.
 CLOCK_PERIOD_S = 0.01
 _CLOCK_PERIOD_NS = round(CLOCK_PERIOD_S * 1e9)
-# A step forward longer than this is a jump (a replay starting later), not lost ticks.
-_LOST_TICKS_MAX_S = 1.0
+# A step forward longer than this (1 s) is a jump (a replay starting later), not lost ticks.
+_LOST_TICKS_MAX_NS = 1_000_000_000
 # How often a waiter looks at its stop event even when no clock sample comes.
 _POLL_S = 0.05
 # Backwards steps smaller than this are jitter, not a jump.
@@ -236,10 +236,11 @@ class SimClock(Clock):
         jumped_from = None
         with self._cond:
             self.samples += 1
-            previous_ns = self._time_ns if self._time is not None else None
+            previous_ns = self._time_ns
             self._time_ns = int(round(t * 1e9)) if stamp_ns is None else stamp_ns
-            if previous_ns is not None and 0 < self._time_ns - previous_ns <= _LOST_TICKS_MAX_S * 1e9:
-                self.ticks_missed += max(0, round((self._time_ns - previous_ns) / _CLOCK_PERIOD_NS) - 1)
+            step_ns = self._time_ns - previous_ns
+            if self._time is not None and 0 < step_ns <= _LOST_TICKS_MAX_NS:
+                self.ticks_missed += max(0, round(step_ns / _CLOCK_PERIOD_NS) - 1)
             if self._time is not None and t < self._time - _JUMP_TOLERANCE_S:
                 jumped_from = self._time
                 self.epoch += 1

@@ -4,12 +4,15 @@ Latency: the benchmark publishes ``TwistStamped`` commands on Zenoh whose
 turn direction flips every time; the first DRIVE_CMD whose wheel speeds
 move toward the new command is the one that carries it, and its stamp
 (the host's send time, same machine clock) minus the publish time is the
-latency. CPU: the host's share of one core while it runs against the
-simulator at real time (50 Hz drive frames and pose, 410 feedback frames a
-second, commands at 10 Hz), the feedback frames batched one sample per bus
-cycle (the default) and, side by side, one sample per frame
-(``--can-frame-samples``), and on the system clock as on a robot (no clock
-samples to follow); the median of alternating repeats of each.
+latency, from the fourth command on; measured with the host and the router at a real-time priority
+(``--rt-priority``, as the low-level computer's systemd unit runs them) and,
+side by side in alternating repeats, at the default scheduling. CPU: the
+host's share of one core while it runs against the simulator at real time
+(50 Hz drive frames and pose, 410 feedback frames a second, commands at
+10 Hz), the feedback frames batched one sample per bus cycle (the default)
+and, side by side, one sample per frame (``--can-frame-samples``), and on the
+system clock as on a robot (no clock samples to follow); the median of
+alternating repeats of each.
 
 Why the share is what it is: ``lowlevel.bus_cycle_us`` runs one bus cycle's
 frames through the host's core in this process, idle 20 ms before each cycle
@@ -21,9 +24,14 @@ woken CPU) than warm: the host's share is set by how much code each of its
 
 from __future__ import annotations
 
+import os
 import statistics
+import subprocess
+import sys
 import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import can
 import zenoh
@@ -31,13 +39,18 @@ import zenoh
 from bench.figures import Figure, percentile
 from bench.zenoh_floor import subscriber_cpu
 from deploy.processes import Child, cpu_seconds, python_module, router_process
-from lagr import can_db, messages
+from lagr import can_db, messages, realtime
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
 from lagr.session import open_client, wait_for_subscribers
 
 KEYS = Keys()
 TWIST = "geometry_msgs/msg/TwistStamped"
+RT_PRIORITY = "50"  # the systemd units' (deploy/systemd)
+# Not counted: the first command after the host starts takes 12-15 ms (its route and code paths are
+# set up then), a start-up cost that would otherwise be one in every run's worst few.
+WARM_UP = 3
+COMMAND_SOURCE_PRIORITY = 60
 
 
 def _twist(v: float, omega: float, t: float) -> bytes:
@@ -54,9 +67,26 @@ def _carrying(frames: list[tuple[float, float]], start: int, direction: float) -
     return None
 
 
-def _latency(count: int) -> list[float]:
-    with router_process() as endpoint:
-        host = Child(python_module("lowlevel", "--connect", endpoint), name="lowlevel")
+@contextmanager
+def _cores_busy(busy: bool) -> Iterator[None]:
+    """Every core kept busy by a spinning process at the ordinary priority, while the block runs."""
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)
+                if busy]
+    try:
+        yield
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
+
+
+def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
+    """Command-to-frame latencies (ms); ``rt``: host and router at RT_PRIORITY; ``busy``: every core
+    busy meanwhile, and this process, the command source (the planner, on a computer of its own on
+    a robot), at a real-time priority above theirs, so what is measured is the host's own wait."""
+    scheduling = ["--rt-priority", RT_PRIORITY] if rt else []
+    with router_process(args=scheduling) as endpoint, _cores_busy(busy):
+        host = Child(python_module("lowlevel", "--connect", endpoint, *scheduling), name="lowlevel")
         session = open_client(endpoint)
         bus = ZenohBus("vehicle", session=session)
         frames: list[tuple[float, float]] = []
@@ -79,8 +109,10 @@ def _latency(count: int) -> list[float]:
             pub = session.declare_publisher(KEYS.cmd(), encoding=zenoh.Encoding(messages.encoding_for(TWIST)),
                                             express=True)
             wait_for_subscribers(pub)
+            if busy:
+                realtime.set_priority(COMMAND_SOURCE_PRIORITY)  # this process's threads, Zenoh's too
             time.sleep(0.3)
-            for i in range(count):
+            for i in range(-WARM_UP, count):
                 omega = 1.0 if i % 2 else -1.0
                 direction = -1.0 if omega > 0 else 1.0  # sign of the left wheel's target
                 with lock:
@@ -90,10 +122,11 @@ def _latency(count: int) -> list[float]:
                 with lock:
                     lock.wait_for(lambda s=start, d=direction: _carrying(frames, s, d) is not None, 1.0)
                     carried = _carrying(frames, start, direction)
-                if carried is not None:
+                if carried is not None and i >= 0:
                     latencies.append((carried - sent) * 1e3)
                 time.sleep(0.1)
         finally:
+            realtime.reset()
             stop.set()
             thread.join(2)
             bus.shutdown()
@@ -166,7 +199,16 @@ def _bus_cycle_us(frames: list, gap_s: float) -> float:
 
 
 def run(quick: bool = False) -> list[Figure]:
-    latencies = _latency(60 if quick else 300)
+    rt = realtime.permitted()
+    latencies, default_latencies, busy_latencies, busy_default = [], [], [], []
+    for _ in range(1 if quick else 2):  # alternate, so a noisy spell hits both
+        if rt:
+            latencies += _latency(60 if quick else 150, rt=True)
+            busy_latencies += _latency(60 if quick else 150, rt=True, busy=True)
+            busy_default += _latency(60 if quick else 150, busy=True)
+        default_latencies += _latency(60 if quick else 150)
+    if not rt:
+        latencies = default_latencies
     wall = 3.0 if quick else 10.0
     batched, per_frame, system_clock, frames = [], [], [], []
     for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits all
@@ -175,10 +217,20 @@ def run(quick: bool = False) -> list[Figure]:
         system_clock.append(_cpu_share(wall, clock="wall"))
     # the floor: a Python process that only receives the samples the host hears (bench.zenoh_floor)
     floor = subscriber_cpu(250.0, wall)
+    scheduling = (f"host and router at --rt-priority {RT_PRIORITY}" if rt else
+                  "default scheduling: this process may not ask for a real-time priority")
     return [
         Figure("lowlevel.cmd_to_can_p50_ms", percentile(latencies, 0.5), "ms",
-               note=f"Zenoh command -> DRIVE_CMD sent, n={len(latencies)}"),
-        Figure("lowlevel.cmd_to_can_p99_ms", percentile(latencies, 0.99), "ms", "<= 2"),
+               peer="default scheduling" if rt else "", peer_value=percentile(default_latencies, 0.5) if rt else None,
+               note=f"Zenoh command -> DRIVE_CMD sent, n={len(latencies)}; {scheduling}"),
+        Figure("lowlevel.cmd_to_can_p99_ms", percentile(latencies, 0.99), "ms", "<= 2",
+               peer="default scheduling" if rt else "",
+               peer_value=percentile(default_latencies, 0.99) if rt else None),
+        *([Figure("lowlevel.cmd_to_can_p99_busy_ms", percentile(busy_latencies, 0.99), "ms", "<= 2",
+                  peer="default scheduling", peer_value=percentile(busy_default, 0.99),
+                  note=f"the same with every core kept busy by spinning processes, the command source above "
+                       f"them (n={len(busy_latencies)}); peer: host and router at the default scheduling")]
+          if rt else []),
         Figure("lowlevel.cpu_share", statistics.median(batched), "cores", "<= 0.05", peer="a sample per frame",
                peer_value=statistics.median(per_frame),
                note="against the simulator at real time, its feedback frames one Zenoh sample per bus cycle; "

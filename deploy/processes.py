@@ -130,10 +130,10 @@ def python_module(module: str, *args: str) -> list[str]:
 
 
 @contextmanager
-def router_process(port: int | None = None, timeout_s: float = 15.0) -> Iterator[str]:
-    """A ``lagr router`` on a free loopback port; yields its endpoint."""
+def router_process(port: int | None = None, timeout_s: float = 15.0, args: Sequence[str] = ()) -> Iterator[str]:
+    """A ``lagr router`` on a free loopback port (with ``args``, such as ``--rt-priority``); yields its endpoint."""
     endpoint = tcp_endpoint(port or free_port())
-    child = Child(python_module("deploy.router", "--listen", endpoint), name="router")
+    child = Child(python_module("deploy.router", "--listen", endpoint, *args), name="router")
     try:
         child.wait_for_line(READY_MARK, timeout_s)
         yield endpoint

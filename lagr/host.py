@@ -16,7 +16,8 @@ absurd stamps; counted as ``rejected``), and an exception in a handler is
 logged and counted, never fatal. In lock-step (``--lockstep``) the host's
 session is lossless: every publisher on it, the Zenoh CAN bus's too, waits when
 a queue on the way is full instead of dropping the sample
-(``SessionOptions.lossless``).
+(``SessionOptions.lossless``). ``--rt-priority N`` runs the host's threads,
+Zenoh's among them, at real-time priority N (:mod:`lagr.realtime`).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from typing import Any
 
 import zenoh
 
-from lagr import messages, validate
+from lagr import messages, realtime, validate
 from lagr.clock import Clock, SimClock, WallClock
 from lagr.keys import KeyExprError, Keys
 from lagr.session import (
@@ -146,6 +147,7 @@ class Host:
         self._status_publisher: TypedPublisher | None = None
         self._token = None
         self.started_at = time.monotonic()
+        self.scheduling = "other"
 
     # --- what subclasses override ------------------------------------------
 
@@ -222,6 +224,9 @@ class Host:
     # --- machinery ---------------------------------------------------------
 
     def start(self) -> None:
+        # Before the session opens: the threads Zenoh starts then inherit the priority.
+        realtime.set_priority(getattr(self.args, "rt_priority", 0))
+        self.scheduling = realtime.describe()
         options = SessionOptions.from_args(self.args)
         # In lock-step nothing may be lost, and the simulator waits for a slow host anyway.
         options.lossless = bool(getattr(self.args, "lockstep_participant", False))
@@ -267,6 +272,7 @@ class Host:
             values["clock_ticks_missed"] = str(self.clock.ticks_missed)
         values["clock_epoch"] = str(self.clock.epoch)
         values["time_s"] = f"{self.clock.now():.3f}"
+        values["scheduling"] = self.scheduling
         values.update(self.status_values())
         kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
         status = messages.default(
@@ -356,7 +362,22 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
         action="store_true",
         help="take part in the simulator's lock-step (needs --clock sim): sim time waits for this host",
     )
+    parser.add_argument(
+        "--rt-priority",
+        type=_rt_priority,
+        default=0,
+        metavar="N",
+        help="run every thread at real-time (SCHED_FIFO) priority N, 1-99; needs root or CAP_SYS_NICE "
+        "(default 0: off)",
+    )
     add_session_arguments(parser, default_mode)
+
+
+def _rt_priority(text: str) -> int:
+    try:
+        return realtime.parse_priority(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def configure_logging(level: str) -> None:
@@ -377,7 +398,7 @@ def run_host(host: Host) -> int:
     try:
         try:
             host.start()
-        except (RouterUnreachable, SessionConfigError, HostError) as exc:
+        except (RouterUnreachable, SessionConfigError, HostError, realtime.RealtimeError) as exc:
             print(f"{host.name}: {exc}", file=sys.stderr)
             return EXIT_UNREACHABLE if isinstance(exc, RouterUnreachable) else EXIT_USAGE
         try:

@@ -93,3 +93,6 @@ def test_systemd_unit_starts_a_real_host_command(unit):
     exec_start = re.sub(r"\$\{(\w+)\}", lambda m: env[m.group(1)], parser["Service"]["ExecStart"])
     for instance in (["left", "right"] if "@" in unit else [""]):
         check_command(shlex.split(exec_start.replace("%i", instance)))
+    if "--rt-priority" in exec_start and parser["Service"].get("User", "root") != "root":
+        # a user's host asking for SCHED_FIFO without the capability stops at start
+        assert "CAP_SYS_NICE" in parser["Service"].get("AmbientCapabilities", "")

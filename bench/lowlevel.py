@@ -47,8 +47,9 @@ from lagr.session import open_client, wait_for_subscribers
 KEYS = Keys()
 TWIST = "geometry_msgs/msg/TwistStamped"
 RT_PRIORITY = "50"  # the systemd units' (deploy/systemd)
-# Not counted: the first command after the host starts takes 12-15 ms (its route and code paths are
-# set up then), a start-up cost that would otherwise be one in every run's worst few.
+# Not counted: start-up, not the steady state. The first command after the host started took 7-43 ms
+# while rosbags built its type's codec (now built at setup, messages.prepare); it still sometimes
+# takes several (7.5 ms in one of four runs), which would be one of every run's worst few.
 WARM_UP = 3
 COMMAND_SOURCE_PRIORITY = 60
 

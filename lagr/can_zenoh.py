@@ -118,6 +118,8 @@ class ZenohBus(can.BusABC):
         # send() may run on any thread (the low-level host's loop and its CAN
         # callbacks) while shutdown() undeclares: the lock keeps them apart.
         self._send_lock = threading.Lock()
+        messages.prepare(FRAME_TYPE)  # now, not on the first frame's time
+        messages.prepare(BATCH_TYPE)
         # built once: a sender at 50 Hz should not make them for every frame
         self._frame_encoding = zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
         self._batch_encoding = zenoh.Encoding(_BATCH_ENCODING)

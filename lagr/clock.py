@@ -220,6 +220,7 @@ class SimClock(Clock):
         self.acks = 0
 
     def attach(self, session, key: str) -> None:
+        messages.prepare("rosgraph_msgs/msg/Clock")
         self._subscriber = session.declare_subscriber(key, in_arrival_order(self._on_sample))
 
     def _on_sample(self, sample) -> None:

@@ -107,6 +107,7 @@ class TypedPublisher:
         self.key = key
         self.typename = typename
         self._host = host
+        messages.prepare(typename)
         self._publisher = host.session.declare_publisher(
             key, encoding=zenoh.Encoding(messages.encoding_for(typename))
         )
@@ -190,6 +191,7 @@ class Host:
 
     def subscribe(self, key: str, typename: str, handler: Callable[[Any], None]) -> Any:
         """Call ``handler(msg)`` for every valid ``typename`` sample on ``key``."""
+        messages.prepare(typename)  # not on the first sample's time
 
         def on_sample(sample: zenoh.Sample) -> None:
             self.count("in")

@@ -113,3 +113,34 @@ def test_encoding_names_the_type():
 def test_time_helpers():
     assert messages.seconds(messages.time_msg(12.345678901)) == pytest.approx(12.345678901)
     assert messages.time_msg(float("nan")).sec == 0
+
+
+def test_prepare_builds_the_codec_and_names_an_unknown_type():
+    store = messages.typestore()
+    typename = "geometry_msgs/msg/PointStamped"
+    store.cache.pop(typename, None)
+    messages.prepare(typename)
+    assert typename in store.cache  # the generated (de)serialisers, which the first sample would build
+    with pytest.raises(messages.DecodeError, match="unknown message type"):
+        messages.prepare("lagr_msgs/msg/NoSuchThing")
+
+
+def test_a_hosts_subscriptions_publishers_clock_and_can_bus_are_prepared_at_setup(router):
+    from lagr.can_zenoh import BATCH_TYPE, FRAME_TYPE, ZenohBus
+    from lagr.host import Host
+
+    store = messages.typestore()
+    types = ("geometry_msgs/msg/TwistStamped", "nav_msgs/msg/Odometry", "rosgraph_msgs/msg/Clock",
+             FRAME_TYPE, BATCH_TYPE)
+    for typename in types:
+        store.cache.pop(typename, None)
+    host = Host(Host.build_parser().parse_args(["--clock", "sim", "--connect", router]))
+    host.start()
+    try:
+        host.subscribe("test/prepare/cmd", types[0], lambda msg: None)
+        host.publisher("test/prepare/odom", types[1])
+        bus = ZenohBus("prepare", session=host.session)
+        bus.shutdown()
+        assert [t for t in types if t not in store.cache] == []
+    finally:
+        host.close()

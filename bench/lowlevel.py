@@ -4,9 +4,10 @@ Latency: the benchmark publishes ``TwistStamped`` commands on Zenoh whose
 turn direction flips every time; the first DRIVE_CMD whose wheel speeds
 move toward the new command is the one that carries it, and its stamp
 (the host's send time, same machine clock) minus the publish time is the
-latency, from the fourth command on; measured with the host and the router at a real-time priority
-(``--rt-priority``, as the low-level computer's systemd unit runs them) and,
-side by side in alternating repeats, at the default scheduling. CPU: the
+latency, from the fourth command on. It is measured with the host and the
+router at a real-time priority (``--rt-priority``, as the shipped systemd
+units run them) and, side by side in alternating repeats, at the default
+scheduling; then both again with every core kept busy. CPU: the
 host's share of one core while it runs against the simulator at real time
 (50 Hz drive frames and pose, 410 feedback frames a second, commands at
 10 Hz), the feedback frames batched one sample per bus cycle (the default)

@@ -72,8 +72,8 @@ def _carrying(frames: list[tuple[float, float]], start: int, direction: float) -
 @contextmanager
 def _cores_busy(busy: bool) -> Iterator[None]:
     """Every core kept busy by a spinning process at the ordinary priority, while the block runs."""
-    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)
-                if busy]
+    spinners = ([subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
+                if busy else [])
     try:
         yield
     finally:
@@ -128,7 +128,8 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
                     latencies.append((carried - sent) * 1e3)
                 time.sleep(0.1)
         finally:
-            realtime.reset()
+            if busy:
+                realtime.reset()
             stop.set()
             thread.join(2)
             bus.shutdown()

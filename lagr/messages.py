@@ -146,7 +146,7 @@ def prepare(typename: str) -> None:
 
     rosbags generates them the first time a type is encoded or decoded, 10-17 ms a type on this
     machine. A host prepares what it subscribes to and publishes while it sets up, so that its
-    first sample of each is not late: the low-level host's first command reached the bus 12-15 ms
+    first sample of each is not late: the low-level host's first command reached the bus 7-43 ms
     after it was sent, against about 1 ms for every later one. DecodeError for an unknown type.
     """
     store = typestore()

@@ -50,6 +50,15 @@ def _threads() -> list[int]:
         return [0]  # no /proc: the calling thread, which the threads it starts inherit from
 
 
+def _schedule_every_thread(policy: int, priority: int) -> None:
+    param = os.sched_param(priority)
+    for tid in _threads():
+        try:
+            os.sched_setscheduler(tid, policy, param)
+        except ProcessLookupError:
+            continue  # a thread that ended since the listing
+
+
 def set_priority(priority: int) -> None:
     """Every thread of this process, and every thread it starts, in SCHED_FIFO at ``priority``."""
     if priority == 0:
@@ -58,29 +67,21 @@ def set_priority(priority: int) -> None:
         raise RealtimeError("real-time priority needs Linux (os.SCHED_FIFO is not available here)")
     if not 1 <= priority <= os.sched_get_priority_max(os.SCHED_FIFO):
         raise RealtimeError(f"real-time priority {priority} is outside 1..{os.sched_get_priority_max(os.SCHED_FIFO)}")
-    param = os.sched_param(priority)
-    for tid in _threads():
-        try:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, param)
-        except PermissionError:
-            raise RealtimeError(
-                f"cannot run at real-time priority {priority}: not permitted. It needs root or the "
-                "CAP_SYS_NICE capability (systemd: AmbientCapabilities=CAP_SYS_NICE; Docker: "
-                "cap_add: [SYS_NICE]); or leave out --rt-priority"
-            ) from None
-        except ProcessLookupError:
-            continue  # a thread that ended since the listing
+    try:
+        _schedule_every_thread(os.SCHED_FIFO, priority)
+    except PermissionError:
+        raise RealtimeError(
+            f"cannot run at real-time priority {priority}: not permitted. It needs root or the "
+            "CAP_SYS_NICE capability (systemd: AmbientCapabilities=CAP_SYS_NICE; Docker: "
+            "cap_add: [SYS_NICE]); or leave out --rt-priority"
+        ) from None
 
 
 def reset() -> None:
     """Every thread of this process back to the ordinary scheduling (SCHED_OTHER)."""
     if not hasattr(os, "SCHED_OTHER"):
         return
-    for tid in _threads():
-        try:
-            os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
-        except ProcessLookupError:
-            continue
+    _schedule_every_thread(os.SCHED_OTHER, 0)
 
 
 def permitted() -> bool:

@@ -31,6 +31,9 @@ def _fifo_permitted() -> bool:
                                                         capture_output=True).returncode == 0
 
 
+FIFO_PERMITTED = _fifo_permitted()  # tried, not judged from capabilities: a container may still refuse
+
+
 def test_priority_values():
     assert realtime.parse_priority("0") == 0
     assert realtime.parse_priority("99") == 99
@@ -54,7 +57,7 @@ def test_bad_value_is_a_usage_error(value):
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.skipif(not _fifo_permitted(), reason="this machine does not allow SCHED_FIFO")
+@pytest.mark.skipif(not FIFO_PERMITTED, reason="this machine does not allow SCHED_FIFO")
 def test_every_thread_runs_at_the_priority(router, client):
     session = client()
     status: dict[str, str] = {}
@@ -93,7 +96,7 @@ def test_not_permitted_stops_the_host_with_a_clear_message():
 
 
 @pytest.mark.timeout(60)
-@pytest.mark.skipif(not _fifo_permitted(), reason="this machine does not allow SCHED_FIFO")
+@pytest.mark.skipif(not FIFO_PERMITTED, reason="this machine does not allow SCHED_FIFO")
 def test_reset_puts_every_thread_back():
     code = """
 import os, threading

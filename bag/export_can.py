@@ -16,7 +16,7 @@ import can
 
 from bag.mcap_io import read_messages
 from lagr import messages
-from lagr.can_zenoh import BATCH_TYPE, FRAME_TYPE, msg_to_frame
+from lagr.can_cdr import BATCH_TYPE, FRAME_TYPE, msg_to_frame
 
 SUFFIXES = (".asc", ".blf")
 

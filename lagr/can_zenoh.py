@@ -29,57 +29,20 @@ from __future__ import annotations
 import os
 import queue
 import threading
-import time
 import uuid
 from typing import Any
 
 import can
-import numpy as np
 import zenoh
 
-from lagr import messages
+from lagr import can_cdr, messages
+from lagr.can_cdr import BATCH_TYPE, FRAME_TYPE
 from lagr.keys import Keys
 from lagr.session import DEFAULT_ROUTER, in_arrival_order, open_client
 
-FRAME_TYPE = "lagr_msgs/msg/CanFrame"
-BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
 _BATCH_ENCODING = messages.encoding_for(BATCH_TYPE)
+_FRAME_ENCODING = messages.encoding_for(FRAME_TYPE)
 _QUEUE_LIMIT = 10_000
-_CAN_FRAME = messages.msg_class(FRAME_TYPE)
-
-
-def frame_to_msg(frame: can.Message) -> Any:
-    """A python-can frame as ``lagr_msgs/CanFrame`` (data zero-padded to 8 bytes, read-only).
-
-    Every field is given, so the class is called straight rather than through
-    ``messages.default``: 2.5 against 5.9 µs, for every frame the vehicle and the
-    low-level host send (550 a second).
-    """
-    payload = bytes(frame.data or b"")[:8]
-    return _CAN_FRAME(
-        header=messages.header(frame.timestamp or time.time(), frame.channel if isinstance(frame.channel, str) else ""),
-        id=frame.arbitration_id,
-        is_rtr=bool(frame.is_remote_frame),
-        is_extended=bool(frame.is_extended_id),
-        is_error=bool(frame.is_error_frame),
-        dlc=int(frame.dlc),
-        data=np.frombuffer(payload.ljust(8, b"\0"), dtype=np.uint8),
-    )
-
-
-def msg_to_frame(msg: Any, channel: str, is_rx: bool = True) -> can.Message:
-    dlc = min(int(msg.dlc), 8)
-    return can.Message(
-        timestamp=messages.seconds(msg.header.stamp),
-        arbitration_id=int(msg.id),
-        is_extended_id=bool(msg.is_extended),
-        is_remote_frame=bool(msg.is_rtr),
-        is_error_frame=bool(msg.is_error),
-        dlc=dlc,
-        data=bytes(np.asarray(msg.data, dtype=np.uint8)[:dlc]),
-        channel=channel,
-        is_rx=is_rx,
-    )
 
 
 class ZenohBus(can.BusABC):
@@ -118,10 +81,8 @@ class ZenohBus(can.BusABC):
         # send() may run on any thread (the low-level host's loop and its CAN
         # callbacks) while shutdown() undeclares: the lock keeps them apart.
         self._send_lock = threading.Lock()
-        messages.prepare(FRAME_TYPE)  # now, not on the first frame's time
-        messages.prepare(BATCH_TYPE)
         # built once: a sender at 50 Hz should not make them for every frame
-        self._frame_encoding = zenoh.Encoding(messages.encoding_for(FRAME_TYPE))
+        self._frame_encoding = zenoh.Encoding(_FRAME_ENCODING)
         self._batch_encoding = zenoh.Encoding(_BATCH_ENCODING)
         self._publisher = session.declare_publisher(self.key, encoding=self._frame_encoding)
         # A bus that does not want its own frames back need not be sent them: Zenoh would deliver
@@ -141,15 +102,15 @@ class ZenohBus(can.BusABC):
             return
         encoding = str(sample.encoding)
         try:
-            if encoding == _BATCH_ENCODING:
-                msgs = messages.decode_sample(sample.payload.to_bytes(), encoding, BATCH_TYPE).frames
-            else:
-                msgs = [messages.decode_sample(sample.payload.to_bytes(), encoding, FRAME_TYPE)]
+            if encoding != _BATCH_ENCODING and encoding != _FRAME_ENCODING:
+                raise messages.DecodeError(f"expected a CAN frame or batch, sample is encoded as {encoding!r}")
+            frames = can_cdr.decode_frames(sample.payload.to_bytes(), encoding == _BATCH_ENCODING, self.channel,
+                                           is_rx=not own)
         except messages.DecodeError:
             self.malformed += 1
             return
-        for msg in msgs:
-            self._deliver(msg_to_frame(msg, self.channel, is_rx=not own))
+        for frame in frames:
+            self._deliver(frame)
 
     def _deliver(self, frame: can.Message) -> None:
         if self._listeners:
@@ -178,7 +139,7 @@ class ZenohBus(can.BusABC):
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self._check(msg)
-        self._put(messages.encode(frame_to_msg(msg)), self._frame_encoding)
+        self._put(can_cdr.encode_frame(msg), self._frame_encoding)
 
     def send_batch(self, frames: list[can.Message]) -> None:
         """Send ``frames`` as one ``CanFrameBatch`` sample (one bus cycle's frames, in order).
@@ -190,8 +151,7 @@ class ZenohBus(can.BusABC):
             return
         for msg in frames:
             self._check(msg)
-        batch = messages.default(BATCH_TYPE, frames=[frame_to_msg(msg) for msg in frames])
-        self._put(messages.encode(batch), self._batch_encoding)
+        self._put(can_cdr.encode_batch(frames), self._batch_encoding)
 
     @staticmethod
     def _check(msg: can.Message) -> None:

@@ -14,6 +14,7 @@ instead of sleeping until the old time comes round again.
 from __future__ import annotations
 
 import math
+import struct
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -34,6 +35,10 @@ _LOST_TICKS_MAX_NS = 1_000_000_000
 _POLL_S = 0.05
 # Backwards steps smaller than this are jitter, not a jump.
 _JUMP_TOLERANCE_S = 1e-6
+_CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
+_CLOCK_ENCODING = messages.encoding_for(_CLOCK_TYPE)
+_CDR_LE = b"\x00\x01\x00\x00"
+_CLOCK_CDR = struct.Struct("<4siI")  # CDR encapsulation, clock.sec, clock.nanosec
 
 
 def _stamp_seconds(ns: int) -> float:
@@ -220,18 +225,23 @@ class SimClock(Clock):
         self.acks = 0
 
     def attach(self, session, key: str) -> None:
-        messages.prepare("rosgraph_msgs/msg/Clock")
+        messages.prepare(_CLOCK_TYPE)
         self._subscriber = session.declare_subscriber(key, in_arrival_order(self._on_sample))
 
     def _on_sample(self, sample) -> None:
-        try:
-            msg = messages.decode_sample(
-                sample.payload.to_bytes(), str(sample.encoding), "rosgraph_msgs/msg/Clock"
-            )
-        except messages.DecodeError:
-            self.malformed += 1
-            return
-        self.feed(messages.seconds(msg.clock), msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
+        payload = sample.payload.to_bytes()
+        # Every host hears 100 of these a second. The simulator's are 12 bytes of little-endian
+        # CDR, read here in one unpack; anything else (padded, big-endian, garbage) by rosbags.
+        if len(payload) == _CLOCK_CDR.size and payload[:4] == _CDR_LE and str(sample.encoding) == _CLOCK_ENCODING:
+            _, sec, nanosec = _CLOCK_CDR.unpack(payload)
+        else:
+            try:
+                clock = messages.decode_sample(payload, str(sample.encoding), _CLOCK_TYPE).clock
+            except messages.DecodeError:
+                self.malformed += 1
+                return
+            sec, nanosec = clock.sec, clock.nanosec
+        self.feed(sec + nanosec * 1e-9, sec * 1_000_000_000 + nanosec)
 
     def feed(self, t: float, stamp_ns: int | None = None) -> None:
         jumped_from = None

@@ -94,7 +94,7 @@ def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_co
     import zenoh
 
     from lagr import messages
-    from lagr.can_zenoh import BATCH_TYPE, frame_to_msg
+    from lagr.can_cdr import BATCH_TYPE, frame_to_msg
     from lagr.keys import Keys
     from lagr.session import open_client
 

@@ -254,3 +254,44 @@ def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time(hz, start):
         clock.close()
         thread.join(2.0)
     assert times["published"] == pytest.approx(times["took"] + 0.1, abs=1e-9)
+
+
+def test_clock_samples_of_every_cdr_form_are_read_and_garbage_is_counted(client):
+    from lagr.keys import Keys
+    from lagr.session import wait_for_subscribers
+
+    sender, receiver = client(), client()
+    clock = SimClock()
+    clock.attach(receiver, Keys().clock())
+    typename = "rosgraph_msgs/msg/Clock"
+    publisher = sender.declare_publisher(Keys().clock())
+    encoding = messages.encoding_for(typename)
+    give_up = threading.Event()
+    stop = threading.Timer(10.0, give_up.set)
+
+    def cdr(t: float, little_endian: bool = True) -> bytes:
+        msg = messages.default(typename, clock=messages.time_msg(t))
+        return bytes(messages.typestore().serialize_cdr(msg, typename, little_endian=little_endian))
+
+    sent = [
+        (cdr(1.25), encoding),  # what the simulator sends: the one-unpack path
+        (cdr(2.5, little_endian=False), encoding),  # the rest go through rosbags
+        (cdr(3.75) + b"\0\0", encoding),  # padded
+        (cdr(4.0), "application/cdr;std_msgs/msg/String"),  # the right bytes under another type: malformed
+        (b"junk", encoding),
+        (cdr(5.5), encoding),
+    ]
+    try:
+        assert wait_for_subscribers(publisher)
+        for payload, enc in sent:
+            publisher.put(payload, encoding=enc)
+        stop.start()
+        assert clock.wait_until(5.5, give_up), "the last clock sample did not come"  # one link: in order
+        assert clock.malformed == 2
+        assert clock.samples == 4
+        assert clock.epoch == 0  # 1.25, 2.5, 3.75, 5.5: a misread one would have been a jump
+        assert clock.now() == 5.5
+    finally:
+        stop.cancel()
+        publisher.undeclare()
+        clock.close()

@@ -125,13 +125,11 @@ def test_prepare_builds_the_codec_and_names_an_unknown_type():
         messages.prepare("lagr_msgs/msg/NoSuchThing")
 
 
-def test_a_hosts_subscriptions_publishers_clock_and_can_bus_are_prepared_at_setup(router):
-    from lagr.can_zenoh import BATCH_TYPE, FRAME_TYPE, ZenohBus
+def test_a_hosts_subscriptions_publishers_and_clock_are_prepared_at_setup(router):
     from lagr.host import Host
 
     store = messages.typestore()
-    types = ("geometry_msgs/msg/TwistStamped", "nav_msgs/msg/Odometry", "rosgraph_msgs/msg/Clock",
-             FRAME_TYPE, BATCH_TYPE)
+    types = ("geometry_msgs/msg/TwistStamped", "nav_msgs/msg/Odometry", "rosgraph_msgs/msg/Clock")
     for typename in types:
         store.cache.pop(typename, None)
     host = Host(Host.build_parser().parse_args(["--clock", "sim", "--connect", router]))
@@ -139,8 +137,6 @@ def test_a_hosts_subscriptions_publishers_clock_and_can_bus_are_prepared_at_setu
     try:
         host.subscribe("test/prepare/cmd", types[0], lambda msg: None)
         host.publisher("test/prepare/odom", types[1])
-        bus = ZenohBus("prepare", session=host.session)
-        bus.shutdown()
         assert [t for t in types if t not in store.cache] == []
     finally:
         host.close()

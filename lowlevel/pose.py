@@ -195,10 +195,15 @@ class PoseFilter:
         self._calm = self._calm + 1 if calm else 0
         if self._calm < p.calm_samples:
             return False
-        H = np.zeros((1, self.n))
-        H[0, 3] = 1.0
-        R = np.array([[p.wheel_rate_noise ** 2]])
-        return self._update(np.array([gyro_rate - wheel_rate]), np.array([self.x[3]]), H, R, gate=None)
+        # _update with H picking the bias alone, in scalars: S = P33 + R, K = P[:, 3] / S. On a
+        # robot standing or driving straight this runs at every encoder frame, where the general
+        # form's matrix inverse took longer than the rest of the frame's work.
+        column = self.P[:, 3].copy()
+        gain = column / (column[3] + p.wheel_rate_noise ** 2)
+        self.x = self.x + gain * (gyro_rate - wheel_rate - self.x[3])
+        self.P = self.P - np.outer(gain, column)
+        self.P = 0.5 * (self.P + self.P.T)
+        return True
 
     def observe_gps(self, gx: float, gy: float, stamp: float | None = None) -> bool:
         """A GPS fix in map coordinates; False if it was gated out. With ``stamp`` the receiver's

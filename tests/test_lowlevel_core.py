@@ -219,6 +219,24 @@ def test_pose_filter_dead_reckons_and_estimates_gyro_bias():
     assert f.x[3] == pytest.approx(bias, abs=0.002)
 
 
+def test_the_gyro_bias_update_in_scalars_is_the_general_kalman_update():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        scalar, general = PoseFilter(), PoseFilter()
+        a = rng.normal(size=(6, 6))
+        scalar.P, scalar.x = a @ a.T + np.eye(6) * 0.1, rng.normal(size=6)
+        general.P, general.x = scalar.P.copy(), scalar.x.copy()
+        scalar._calm = general._calm = scalar.params.calm_samples
+        gyro, wheel = scalar.x[3] + 0.001, 0.0  # calm: the robot is not turning
+        assert scalar.observe_wheel_yaw_rate(gyro, wheel)
+        H = np.zeros((1, 6))
+        H[0, 3] = 1.0
+        general._update(np.array([gyro - wheel]), np.array([general.x[3]]), H,
+                        np.array([[general.params.wheel_rate_noise ** 2]]), gate=None)
+        np.testing.assert_allclose(scalar.x, general.x, rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(scalar.P, general.P, rtol=1e-9, atol=1e-12)
+
+
 def test_pose_filter_rejects_a_gps_outlier():
     f = PoseFilter()
     f.set_pose(0.0, 0.0, 0.0)

@@ -162,7 +162,7 @@ class LowLevel(Host):
         msg.header = messages.header(t, "map")
         msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
         msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        msg.pose.covariance = pose.covariance_6x6().reshape(-1)
+        msg.pose.covariance = pose.odometry_covariance()
         msg.twist.twist.linear.x = pose.v
         msg.twist.twist.angular.z = pose.omega
         self.pub_odom.put(msg)

@@ -237,6 +237,18 @@ def test_the_gyro_bias_update_in_scalars_is_the_general_kalman_update():
         np.testing.assert_allclose(scalar.P, general.P, rtol=1e-9, atol=1e-12)
 
 
+def test_the_odometry_covariance_puts_x_y_and_yaw_where_nav_msgs_wants_them():
+    f = PoseFilter()
+    f.P = np.arange(36, dtype=float).reshape(6, 6)
+    f.P = f.P + f.P.T + 1.0  # symmetric, no zero cell
+    cov = f.odometry_covariance().reshape(6, 6)
+    np.testing.assert_array_equal(cov[:2, :2], f.P[:2, :2])
+    assert cov[0, 5] == cov[5, 0] == f.P[0, 2] and cov[1, 5] == cov[5, 1] == f.P[1, 2]
+    assert cov[5, 5] == f.P[2, 2]
+    assert cov[2, 2] == cov[3, 3] == cov[4, 4] == 1e-6
+    assert np.count_nonzero(cov) == 12  # nothing else: z, roll and pitch are uncorrelated
+
+
 def test_pose_filter_rejects_a_gps_outlier():
     f = PoseFilter()
     f.set_pose(0.0, 0.0, 0.0)

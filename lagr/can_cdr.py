@@ -18,7 +18,6 @@ ours makes, is read through rosbags. Decoding raises only
 
 from __future__ import annotations
 
-import math
 import struct
 import time
 from typing import Any
@@ -69,20 +68,9 @@ def msg_to_frame(msg: Any, channel: str, is_rx: bool = True) -> can.Message:
     )
 
 
-def _stamp(t: float) -> tuple[int, int]:
-    """``(sec, nanosec)`` as :func:`lagr.messages.time_msg` makes them."""
-    if not math.isfinite(t) or t < 0:
-        return 0, 0
-    sec = int(t)
-    nanosec = int(round((t - sec) * 1e9))
-    if nanosec >= 1_000_000_000:
-        sec, nanosec = sec + 1, nanosec - 1_000_000_000
-    return sec, nanosec
-
-
 def _pack(frame: can.Message, out: list[bytes], offset: int) -> int:
     """Append ``frame``'s CDR to ``out`` (it starts at body ``offset``, a multiple of 4); the new offset."""
-    sec, nanosec = _stamp(frame.timestamp or time.time())
+    sec, nanosec = messages.stamp_parts(frame.timestamp or time.time())
     name = (frame.channel if isinstance(frame.channel, str) else "").encode() + b"\0"
     padding = -(offset + _STAMP_AND_NAME.size + len(name)) % 4
     data = bytes(frame.data or b"")[:8]

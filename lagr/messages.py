@@ -229,14 +229,21 @@ def default(typename: str, **fields: Any) -> Any:
     return cls(**{name: fields[name] if name in fields else make() for name, make in makers})
 
 
-def time_msg(t: float) -> Any:
-    """builtin_interfaces/Time for ``t`` seconds."""
+def stamp_parts(t: float) -> tuple[int, int]:
+    """``(sec, nanosec)`` of a builtin_interfaces/Time for ``t`` seconds (0 for a time that is
+    not finite or negative)."""
     if not math.isfinite(t) or t < 0:
-        t = 0.0
+        return 0, 0
     sec = int(t)
     nanosec = int(round((t - sec) * 1e9))
     if nanosec >= 1_000_000_000:
         sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return sec, nanosec
+
+
+def time_msg(t: float) -> Any:
+    """builtin_interfaces/Time for ``t`` seconds."""
+    sec, nanosec = stamp_parts(t)
     return msg_class("builtin_interfaces/msg/Time")(sec=sec, nanosec=nanosec)
 
 

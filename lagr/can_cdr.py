@@ -3,13 +3,13 @@
 ``lagr_msgs/CanFrame`` and ``lagr_msgs/CanFrameBatch`` are the Zenoh CAN bus's
 wire types (:mod:`lagr.can_zenoh`). Through rosbags' generic codec each frame
 became a message object (a header, a stamp, a numpy array) and then a
-``can.Message``: 120 µs of the low-level host's CPU for each 8-frame bus cycle it
-received, and 70 µs for each drive frame it sent, a fifth of its whole share of a
+``can.Message``: 120 µs of the low-level host's CPU for each 8-frame bus cycle
+it received and 70 µs for each drive frame it sent, a tenth of its share of a
 core. The types are fixed, so this packs and unpacks their bytes with
-:mod:`struct` in one pass: byte for byte what rosbags writes and reads
-(``tests/test_can_cdr.py`` holds them to it). Every other type, and any use of these
-types as message objects (recordings, ``bag export-can``), stays with rosbags: :func:`frame_to_msg` and
-:func:`msg_to_frame` convert between the two.
+:mod:`struct` in one pass, byte for byte what rosbags writes and reads
+(``tests/test_can_cdr.py`` holds them to it). Every other type, and these types
+as message objects (recordings, ``bag export-can``), stay with rosbags;
+:func:`frame_to_msg` and :func:`msg_to_frame` convert between the two.
 
 Little-endian CDR is written and read; a big-endian payload, which no sender of
 ours makes, is read through rosbags. Decoding raises only

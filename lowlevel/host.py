@@ -200,6 +200,8 @@ class LowLevel(Host):
         values = core.status()
         values["bus"] = f"{self.bus_description['interface']}:{self.bus_description['channel']}"
         values["bus_state"] = str(getattr(self.bus, "state", "unknown")).rsplit(".", 1)[-1]
+        if isinstance(getattr(self.bus, "malformed", None), int):  # the zenoh bus: samples that did not decode
+            values["can_samples_malformed"] = str(self.bus.malformed)
         return values
 
     def teardown(self) -> None:

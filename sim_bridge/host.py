@@ -229,6 +229,8 @@ class SimBridge(Host):
         if side is not None:
             values.update({f"can_rejected_{k}": str(v) for k, v in side.rejected.items()})
             values["watchdog_fault"] = str(side.watchdog_fault)
+        if getattr(self, "bus", None) is not None:
+            values["can_samples_malformed"] = str(self.bus.malformed)  # samples on the CAN key that did not decode
         if getattr(self, "coordinator", None) is not None:
             values["lockstep_members"] = ",".join(sorted(self.coordinator.active()))
             values["lockstep_dropped"] = ",".join(sorted(self.coordinator.dropped))

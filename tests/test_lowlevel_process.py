@@ -235,12 +235,14 @@ def test_garbage_on_the_bus_and_on_the_command_key_is_counted(router, client, ho
             bus.send(python_can.Message(arbitration_id=0x6AB, data=bytes(8), is_extended_id=False))
             bus.send(python_can.Message(arbitration_id=0x201, data=bytes(2), is_extended_id=False))
             cmd.put(b"\x00\x01\x00\x00garbage")
+        bus._put(b"\x00\x01\x00\x00\xff\xff\xff\x7f", bus._batch_encoding)  # a batch that is not one
         nan = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(0.0))
         nan.twist.linear.x = float("nan")
         cmd.put(messages.encode(nan))
         status = inbox.wait_for(lambda items: next((s for s in items if s.get("can_error_unknown_id") == "5"
                                                     and s.get("can_error_wrong_dlc") == "5"
                                                     and s.get("malformed") == "5"
+                                                    and s.get("can_samples_malformed") == "1"
                                                     and s.get("rejected") == "1"), None), 15)
         assert child.proc.poll() is None, "the host keeps running"
         assert status["bus"] == "zenoh:vehicle"

@@ -7,14 +7,15 @@ host on the Zenoh network, and so do python-can's own tools::
     python -m can.logger -i zenoh -c vehicle --connect=tcp/127.0.0.1:7447
     python -m can.player -i zenoh -c vehicle trace.asc
 
-Frames travel as ``lagr_msgs/CanFrame`` (``can_msgs/Frame`` layout, its CDR packed by
-:mod:`lagr.can_cdr`) on ``<ns>/can/<channel>``; :meth:`ZenohBus.send_batch` puts the frames of one
-bus cycle into one ``lagr_msgs/CanFrameBatch`` sample on the same key (the
-simulator sends its eight 50 Hz feedback frames so: a receiver in Python pays
-for each Zenoh sample far more than for a frame in it). Receivers take both
-and hand batched frames on one by one, in order. It stands in for a kernel ``vcan`` (not available
-here) and for python-can's ``udp_multicast`` (multicast is not allowed); on a
-robot the same host code runs on ``socketcan``.
+Frames travel as ``lagr_msgs/CanFrame`` (``can_msgs/Frame`` layout, its CDR
+packed by :mod:`lagr.can_cdr`) on ``<ns>/can/<channel>``;
+:meth:`ZenohBus.send_batch` puts the frames of one bus cycle into one
+``lagr_msgs/CanFrameBatch`` sample on the same key (the simulator sends its
+eight 50 Hz feedback frames so: a receiver in Python pays for each Zenoh
+sample far more than for a frame in it). Receivers take both and hand batched
+frames on one by one, in order. It stands in for a kernel ``vcan`` (not
+available here) and for python-can's ``udp_multicast`` (multicast is not
+allowed); on a robot the same host code runs on ``socketcan``.
 
 Options (keyword arguments or a python-can config file): ``ns`` (default
 ``$LAGR_NS`` or ``lagr``), ``connect`` (comma-separated Zenoh endpoints,

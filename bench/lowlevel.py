@@ -20,7 +20,8 @@ frames through the host's core in this process, idle 20 ms before each cycle
 as at 50 Hz, and side by side the same cycles back to back. On this machine
 the same work costs several times more CPU after 20 ms idle (cold caches, a
 woken CPU) than warm: the host's share is set by how much code each of its
-250 wake-ups a second runs, more than by what that code computes.
+wake-ups runs (about 210 a second: 160 samples heard, 50 ticks), more than by
+what that code computes.
 """
 
 from __future__ import annotations
@@ -53,6 +54,9 @@ RT_PRIORITY = "50"  # the systemd units' (deploy/systemd)
 # takes several (7.5 ms in one of four runs), which would be one of every run's worst few.
 WARM_UP = 3
 COMMAND_SOURCE_PRIORITY = 60
+# What the host hears on the sim clock (bench.zenoh_floor); 250 until Session 16, which counted the
+# host's own drive frames, no longer sent back to it.
+FLOOR_SAMPLES_PER_S = 160.0
 
 
 def _twist(v: float, omega: float, t: float) -> bytes:
@@ -219,7 +223,7 @@ def run(quick: bool = False) -> list[Figure]:
         per_frame.append(_cpu_share(wall, frame_samples=True))
         system_clock.append(_cpu_share(wall, clock="wall"))
     # the floor: a Python process that only receives the samples the host hears (bench.zenoh_floor)
-    floor = subscriber_cpu(250.0, wall)
+    floor = subscriber_cpu(FLOOR_SAMPLES_PER_S, wall)
     scheduling = (f"host and router at --rt-priority {RT_PRIORITY}" if rt else
                   "default scheduling: this process may not ask for a real-time priority")
     return [
@@ -246,6 +250,6 @@ def run(quick: bool = False) -> list[Figure]:
                note="thread CPU of one 20 ms bus cycle's 8 frames through the host's core, idle 20 ms "
                     "before each as at 50 Hz; peer: the same cycles one after another (warm caches)"),
         Figure("lowlevel.zenoh_floor", floor, "cores",
-               note="a Python process that only receives 250 Zenoh samples/s, about what the host hears with "
-                    "batched frames (100 clock ticks, 50 frame batches, its own 50 drive frames, commands)"),
+               note=f"a Python process that only receives {FLOOR_SAMPLES_PER_S:.0f} Zenoh samples/s, what the host "
+                    "hears on the sim clock (100 clock ticks, 50 frame batches, 10 commands)"),
     ]

@@ -1,10 +1,10 @@
 """The floor under ``lowlevel.cpu_share``: the CPU of a Python process whose Zenoh
 subscriber receives N samples a second and does nothing with them but copy the
-payload. The low-level host hears about 600 a second on the simulator (500 CAN
-frames, one sample each as the wire contract has it, 100 clock ticks, commands and
-its own frames echoed).
+payload. The low-level host hears about 160 a second on the simulator's clock
+(100 clock ticks, 50 batches of the vehicle's frames, 10 commands; its own
+frames are not sent back to it) and 60 on the system clock.
 
-    python3 -m bench.zenoh_floor 600
+    python3 -m bench.zenoh_floor 160
 """
 
 from __future__ import annotations
@@ -60,5 +60,5 @@ def _measure(ep: str, rate: float, seconds: float) -> float:
 
 
 if __name__ == "__main__":
-    for rate in [float(v) for v in sys.argv[1:]] or [600.0]:
+    for rate in [float(v) for v in sys.argv[1:]] or [160.0]:
         print(f"{rate:.0f} samples/s: subscriber CPU {subscriber_cpu(rate):.3f} cores")

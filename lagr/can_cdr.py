@@ -31,18 +31,30 @@ FRAME_TYPE = "lagr_msgs/msg/CanFrame"
 BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
 _CAN_FRAME = messages.msg_class(FRAME_TYPE)
 
-_ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 _COUNT = struct.Struct("<I")
 _STAMP_AND_NAME = struct.Struct("<iII")  # header.stamp.sec, .nanosec, length of header.frame_id (with its NUL)
 _BODY = struct.Struct("<I???B8s")  # id, is_rtr, is_extended, is_error, dlc, data
 _SMALLEST_FRAME = _STAMP_AND_NAME.size + 4 + _BODY.size  # a 1-byte (empty) frame_id, padded to 4
 
 
+def _header_of(frame: can.Message) -> tuple[float, str]:
+    """The stamp and frame_id a frame goes out with: now if it has no stamp, its channel if named."""
+    return frame.timestamp or time.time(), frame.channel if isinstance(frame.channel, str) else ""
+
+
+def _received(stamp: float, can_id: int, is_extended: bool, is_rtr: bool, is_error: bool, dlc: int, data: bytes,
+              channel: str, is_rx: bool) -> can.Message:
+    """The python-can frame a received CanFrame's fields make: classic CAN, at most 8 data bytes."""
+    dlc = min(dlc, 8)
+    return can.Message(timestamp=stamp, arbitration_id=can_id, is_extended_id=is_extended, is_remote_frame=is_rtr,
+                       is_error_frame=is_error, dlc=dlc, data=data[:dlc], channel=channel, is_rx=is_rx)
+
+
 def frame_to_msg(frame: can.Message) -> Any:
     """A python-can frame as a ``lagr_msgs/CanFrame`` message (data zero-padded to 8 bytes, read-only)."""
     payload = bytes(frame.data or b"")[:8]
     return _CAN_FRAME(
-        header=messages.header(frame.timestamp or time.time(), frame.channel if isinstance(frame.channel, str) else ""),
+        header=messages.header(*_header_of(frame)),
         id=frame.arbitration_id,
         is_rtr=bool(frame.is_remote_frame),
         is_extended=bool(frame.is_extended_id),
@@ -54,24 +66,15 @@ def frame_to_msg(frame: can.Message) -> Any:
 
 def msg_to_frame(msg: Any, channel: str, is_rx: bool = True) -> can.Message:
     """A ``lagr_msgs/CanFrame`` message as a python-can frame on ``channel``."""
-    dlc = min(int(msg.dlc), 8)
-    return can.Message(
-        timestamp=messages.seconds(msg.header.stamp),
-        arbitration_id=int(msg.id),
-        is_extended_id=bool(msg.is_extended),
-        is_remote_frame=bool(msg.is_rtr),
-        is_error_frame=bool(msg.is_error),
-        dlc=dlc,
-        data=bytes(np.asarray(msg.data, dtype=np.uint8)[:dlc]),
-        channel=channel,
-        is_rx=is_rx,
-    )
+    return _received(messages.seconds(msg.header.stamp), int(msg.id), bool(msg.is_extended), bool(msg.is_rtr),
+                     bool(msg.is_error), int(msg.dlc), bytes(np.asarray(msg.data, dtype=np.uint8)), channel, is_rx)
 
 
 def _pack(frame: can.Message, out: list[bytes], offset: int) -> int:
     """Append ``frame``'s CDR to ``out`` (it starts at body ``offset``, a multiple of 4); the new offset."""
-    sec, nanosec = messages.stamp_parts(frame.timestamp or time.time())
-    name = (frame.channel if isinstance(frame.channel, str) else "").encode() + b"\0"
+    stamp, frame_id = _header_of(frame)
+    sec, nanosec = messages.stamp_parts(stamp)
+    name = frame_id.encode() + b"\0"
     padding = -(offset + _STAMP_AND_NAME.size + len(name)) % 4
     data = bytes(frame.data or b"")[:8]
     out.append(_STAMP_AND_NAME.pack(sec, nanosec, len(name)))
@@ -83,14 +86,14 @@ def _pack(frame: can.Message, out: list[bytes], offset: int) -> int:
 
 def encode_frame(frame: can.Message) -> bytes:
     """``frame`` as a ``lagr_msgs/CanFrame`` payload (data zero-padded to 8 bytes)."""
-    out = [_ENCAPSULATION_LE]
+    out = [messages.CDR_LE_HEADER]
     _pack(frame, out, 0)
     return b"".join(out)
 
 
 def encode_batch(frames: list[can.Message]) -> bytes:
     """``frames`` as one ``lagr_msgs/CanFrameBatch`` payload."""
-    out = [_ENCAPSULATION_LE, _COUNT.pack(len(frames))]
+    out = [messages.CDR_LE_HEADER, _COUNT.pack(len(frames))]
     offset = _COUNT.size
     for frame in frames:
         offset = _pack(frame, out, offset)
@@ -104,18 +107,15 @@ def _unpack(body: bytes, offset: int, channel: str, is_rx: bool) -> tuple[can.Me
     offset += _STAMP_AND_NAME.size + name_length  # frame_id: the bus names the channel itself
     offset += -offset % 4
     can_id, is_rtr, is_extended, is_error, dlc, data = _BODY.unpack_from(body, offset)
-    dlc = min(dlc, 8)
-    frame = can.Message(timestamp=sec + nanosec * 1e-9, arbitration_id=can_id, is_extended_id=is_extended,
-                        is_remote_frame=is_rtr, is_error_frame=is_error, dlc=dlc, data=data[:dlc],
-                        channel=channel, is_rx=is_rx)
+    frame = _received(sec + nanosec * 1e-9, can_id, is_extended, is_rtr, is_error, dlc, data, channel, is_rx)
     return frame, offset + _BODY.size
 
 
 def decode_frames(payload: bytes, batch: bool, channel: str, is_rx: bool = True) -> list[can.Message]:
     """The python-can frames of a ``CanFrameBatch`` (``batch``) or ``CanFrame`` payload, as
-    :func:`lagr.can_zenoh.msg_to_frame` makes them; DecodeError if it is not one."""
+    :func:`msg_to_frame` makes them; DecodeError if it is not one."""
     typename = BATCH_TYPE if batch else FRAME_TYPE
-    if payload[:4] != _ENCAPSULATION_LE:  # rare: whatever the header, rosbags decides
+    if payload[:4] != messages.CDR_LE_HEADER:  # rare: whatever the header, rosbags decides
         msg = messages.decode(payload, typename)
         return [msg_to_frame(one, channel, is_rx) for one in (msg.frames if batch else [msg])]
     body = payload[4:]

@@ -37,7 +37,6 @@ _POLL_S = 0.05
 _JUMP_TOLERANCE_S = 1e-6
 _CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 _CLOCK_ENCODING = messages.encoding_for(_CLOCK_TYPE)
-_CDR_LE = b"\x00\x01\x00\x00"
 _CLOCK_CDR = struct.Struct("<4siI")  # CDR encapsulation, clock.sec, clock.nanosec
 
 
@@ -232,7 +231,8 @@ class SimClock(Clock):
         payload = sample.payload.to_bytes()
         # Every host hears 100 of these a second. The simulator's are 12 bytes of little-endian
         # CDR, read here in one unpack; anything else (padded, big-endian, garbage) by rosbags.
-        if len(payload) == _CLOCK_CDR.size and payload[:4] == _CDR_LE and str(sample.encoding) == _CLOCK_ENCODING:
+        if (len(payload) == _CLOCK_CDR.size and payload[:4] == messages.CDR_LE_HEADER
+                and str(sample.encoding) == _CLOCK_ENCODING):
             _, sec, nanosec = _CLOCK_CDR.unpack(payload)
         else:
             try:

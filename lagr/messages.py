@@ -22,6 +22,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.base import Nodetype
 
 ENCODING_PREFIX = "application/cdr;"
+# The 4-byte CDR encapsulation header of a little-endian payload, what every sender of ours writes.
+CDR_LE_HEADER = b"\x00\x01\x00\x00"
 
 # The standard types the wire contract uses, beside every lagr_msgs type.
 STANDARD_WIRE_TYPES = (

@@ -35,7 +35,7 @@ from lagr import robot
 _POSE_COVARIANCE_CELLS = np.ravel_multi_index(([0, 0, 1, 1, 0, 1, 0, 1, 2], [0, 1, 0, 1, 2, 2, 2, 2, 2]), (6, 6))
 _ODOM_COVARIANCE_CELLS = np.ravel_multi_index(([0, 0, 1, 1, 0, 1, 5, 5, 5], [0, 1, 0, 1, 5, 5, 0, 1, 5]), (6, 6))
 _ODOM_COVARIANCE_BASE = np.zeros(36)
-_ODOM_COVARIANCE_BASE[[14, 21, 28]] = 1e-6  # z, roll, pitch: a ground robot's, held flat
+_ODOM_COVARIANCE_BASE[np.ravel_multi_index(([2, 3, 4], [2, 3, 4]), (6, 6))] = 1e-6  # z, roll, pitch: held flat
 
 
 def wrap(angle: float) -> float:

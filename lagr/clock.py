@@ -9,21 +9,29 @@ A sim clock that jumps backwards (a replay restarting) is not an error: the
 clock bumps its ``epoch``, calls every registered jump callback with the old
 and new time, and wakes every waiter so rate loops restart their schedule
 instead of sleeping until the old time comes round again.
+
+``clock.run_every(50.0, tick, stop)`` calls ``tick(t)`` on the same schedule;
+on the sim clock it runs on the thread that receives the clock's samples, as
+each due sample arrives, for a loop whose work is short (the low-level host's
+50 Hz drive frame and pose), without waking a thread of its own.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import struct
 import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 
 from lagr import messages
 from lagr.session import in_arrival_order
 
 JumpCallback = Callable[[float, float], None]
+log = logging.getLogger("lagr.clock")
 
 # The simulator publishes its clock every tick of its physics, 10 ms of sim time, in lock-step and
 # free-running alike: a longer step between two samples is a sample lost on the way.
@@ -75,6 +83,39 @@ def _on_stamp(t: float) -> float:
 def _slot_time(slot: int, period: float, offset: float = 0.0) -> float:
     """Slot ``slot``'s time on a clock stamp, so a loop wakes at exactly that tick."""
     return _on_stamp(slot * period + offset)
+
+
+def _next_slot(slot: int, now: float, period: float, offset: float) -> int:
+    """The slot after ``slot``, which ran at ``now``; a loop more than a period behind skips to the present."""
+    slot += 1
+    if now - _slot_time(slot, period, offset) > period:
+        slot = _first_slot(now, period, offset) + 1
+    return slot
+
+
+def _period(hz: float, offset: float) -> float:
+    """The period of a rate loop at ``hz``; ValueError for a rate or an offset that cannot be."""
+    if hz <= 0:
+        raise ValueError(f"rate must be positive, got {hz}")
+    period = 1.0 / hz
+    if not 0.0 <= offset < period:
+        raise ValueError(f"offset must be in [0, {period:g}) s, got {offset}")
+    return period
+
+
+@dataclass(eq=False)
+class _InlineLoop:
+    """A :meth:`SimClock.run_every` loop: its schedule, and a lock held while its tick runs."""
+
+    loop: int
+    period: float
+    offset: float
+    tick: Callable[[float], None]
+    slot: int = 0
+    running: threading.Lock = field(default_factory=threading.Lock)
+
+    def due(self, now: float) -> bool:
+        return now >= _slot_time(self.slot, self.period, self.offset)
 
 
 class Clock:
@@ -145,11 +186,7 @@ class Clock:
         falls behind skips the missed ticks rather than running them back to
         back; a backwards jump restarts the schedule from the new time.
         """
-        if hz <= 0:
-            raise ValueError(f"rate must be positive, got {hz}")
-        period = 1.0 / hz
-        if not 0.0 <= offset < period:
-            raise ValueError(f"offset must be in [0, {period:g}) s, got {offset}")
+        period = _period(hz, offset)
         if not self.wait_started(stop):
             return
         loop = self._loop_register()
@@ -168,11 +205,19 @@ class Clock:
                     continue
                 now = self.now()
                 yield now
-                slot += 1
-                if now - _slot_time(slot, period, offset) > period:
-                    slot = _first_slot(now, period, offset) + 1
+                slot = _next_slot(slot, now, period, offset)
         finally:
             self._loop_unregister(loop)
+
+    def run_every(self, hz: float, tick: Callable[[float], None], stop: threading.Event,
+                  offset: float = 0.0) -> None:
+        """Call ``tick(t)`` on :meth:`every`'s schedule until ``stop`` is set, then return.
+
+        Here the calling thread runs it; :class:`SimClock` runs it on the
+        thread its samples arrive on (see there).
+        """
+        for now in self.every(hz, stop, offset):
+            tick(now)
 
     def close(self) -> None:
         pass
@@ -216,6 +261,7 @@ class SimClock(Clock):
         self._loops: dict[int, float | None] = {}  # loop -> the time it waits for (None: busy)
         self._holds: dict[int, float] = {}  # busy loop -> the end of its budget
         self._thread_loops: dict[int, int] = {}  # thread -> its rate loop
+        self._inline: tuple[_InlineLoop, ...] = ()  # run_every's loops, run by feed
         self._next_loop = 1
         self._ack: Callable[[int, int], None] | None = None
         self._ack_lock = threading.Lock()  # one answer at a time, in the order they were decided
@@ -263,8 +309,61 @@ class SimClock(Clock):
             answer_due = self._ack is not None and (self._acked_next is None or self._time_ns >= self._acked_next)
         if jumped_from is not None:
             self._report_jump(jumped_from, t)
+        for inline in self._inline:
+            if jumped_from is not None:  # the schedule starts over from the new time, as every()'s does
+                inline.slot = _first_slot(t, inline.period, inline.offset)
+            if inline.due(t):
+                self._run_inline(inline, t)
+                answer_due = self._ack is not None
         if answer_due:
             self._answer()
+
+    def run_every(self, hz: float, tick: Callable[[float], None], stop: threading.Event,
+                  offset: float = 0.0) -> None:
+        """Call ``tick(t)`` on :meth:`every`'s schedule until ``stop`` is set, then return.
+
+        The tick runs on the thread that feeds the clock (Zenoh's, for an
+        attached clock) as the sample that reaches its slot arrives, before the
+        lock-step answer for that tick; the calling thread only waits for
+        ``stop``. A loop so run wakes no thread of its own, and what it
+        publishes leaves from the thread that is awake anyway: the low-level
+        host's 50 Hz tick costs it a fifth less CPU so (``lagr bench --only
+        lowlevel``). It holds up the clock's later samples while it runs, so
+        it must be short, and must not wait for anything the clock's link
+        would bring; a tick that raises is logged, and the loop goes on.
+        """
+        period = _period(hz, offset)
+        if not self.wait_started(stop):
+            return
+        inline = _InlineLoop(self._loop_register(), period, offset, tick)
+        now = self.now()
+        inline.slot = _first_slot(now, period, offset)
+        if inline.due(now):  # the clock stands on a slot: its tick is now, on this thread, as every()'s
+            self._run_inline(inline, now)
+        with self._cond:
+            self._loops[inline.loop] = _slot_time(inline.slot, period, offset)
+            self._inline = (*self._inline, inline)
+        self._answer()
+        try:
+            stop.wait()
+        finally:
+            with self._cond:
+                self._inline = tuple(loop for loop in self._inline if loop is not inline)
+            with inline.running:  # a tick under way finishes before its owner tears down
+                self._loop_unregister(inline.loop)
+
+    def _run_inline(self, inline: _InlineLoop, now: float) -> None:
+        with inline.running:
+            with self._cond:
+                self._loops[inline.loop] = None  # busy: no lock-step answer until the tick is done
+            try:
+                inline.tick(now)
+            except Exception:  # a bug in one tick must not stop the clock
+                log.exception("a %g Hz tick failed at %.3f s", 1.0 / inline.period, now)
+            inline.slot = _next_slot(inline.slot, now, inline.period, inline.offset)
+            with self._cond:
+                if inline.loop in self._loops:
+                    self._loops[inline.loop] = _slot_time(inline.slot, inline.period, inline.offset)
 
     @property
     def started(self) -> bool:

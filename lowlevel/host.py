@@ -5,8 +5,10 @@ It wires :class:`lowlevel.core.LowLevelCore` to Zenoh: the arbiter's
 ``geometry_msgs/TwistStamped`` on ``<ns>/planner/cmd`` in, and out the pose
 (``nav_msgs/Odometry`` in ``map`` at 50 Hz on ``<ns>/lowlevel/odom``), the
 IMU and GPS republished as ``sensor_msgs/Imu`` and ``NavSatFix``, and hazards
-(``lagr_msgs/Hazard``). A reader thread takes frames off the bus; the 50 Hz
-loop (in the system clock) sends DRIVE_CMD and the pose.
+(``lagr_msgs/Hazard``). Frames come off the bus as they arrive (the Zenoh
+bus's listener, or a reader thread on any other bus); the 50 Hz tick (in the
+system clock: on the sim clock it runs as the clock's samples arrive, see
+``Clock.run_every``) sends DRIVE_CMD and the pose.
 
 On a robot::
 
@@ -18,23 +20,23 @@ from __future__ import annotations
 import argparse
 import math
 import threading
-import time
 from collections.abc import Sequence
 from pathlib import Path
 
 import can
 import numpy as np
 
-from lagr import messages
+from lagr import messages, pose_cdr
 from lagr.host import Host, HostError, float_tuple
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
 from lowlevel.state import load_state, save_state
 
-# constant, made once: the pose and IMU go out at 50 Hz (encoding only reads them)
-TWIST_COVARIANCE = np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1)
-IMU_ORIENTATION_COVARIANCE = np.diag([1e-4, 1e-4, 1e-2]).reshape(-1)
+# constant, made once: the pose and IMU go out at 50 Hz
+TWIST_COVARIANCE = tuple(np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1).tolist())
+IMU_ORIENTATION_COVARIANCE = tuple(np.diag([1e-4, 1e-4, 1e-2]).reshape(-1).tolist())
+IMU_RATE_COVARIANCES = (0.0,) * 9  # angular velocity's and linear acceleration's: not given
 
 
 class LowLevel(Host):
@@ -67,18 +69,14 @@ class LowLevel(Host):
         self.pub_imu = self.publisher(self.keys.imu(), "sensor_msgs/msg/Imu")
         self.pub_gps = self.publisher(self.keys.gps(), "sensor_msgs/msg/NavSatFix")
         self.pub_hazard = self.publisher(self.keys.hazard(), "lagr_msgs/msg/Hazard")
-        # One pose and one IMU message, refilled at each publish (a put encodes at once): building
-        # an Odometry afresh, ten nested messages and two covariance arrays, took longer than
-        # encoding it, 50 times a second.
-        self._odom = messages.default("nav_msgs/msg/Odometry", child_frame_id="base_link")
-        self._odom.twist.covariance = TWIST_COVARIANCE
-        self._imu = messages.default("sensor_msgs/msg/Imu", orientation_covariance=IMU_ORIENTATION_COVARIANCE)
+        # 50 Hz each: packed with struct, not built and encoded through rosbags (lagr.pose_cdr)
+        self._odom_cdr = pose_cdr.odometry("map", "base_link")
+        self._imu_cdr = pose_cdr.imu("base_link")
         initial_pose, datum = self.args.initial_pose, self.args.datum
         saved = load_state(self.args.state_file) if self.args.state_file and not self.args.fresh_state else None
         if saved is not None:
             initial_pose, datum = saved.pose, datum or saved.datum
             self.log.info("restored the pose (%.2f, %.2f, %.2f) from %s", *saved.pose, self.args.state_file)
-        self._last_state_save = 0.0
         self.core = LowLevelCore(
             self.bus, self.clock.now,
             Outputs(odom=self._publish_odom, imu=self._publish_imu, gps=self._publish_gps,
@@ -129,20 +127,31 @@ class LowLevel(Host):
             self.log.exception("frame 0x%X failed", frame.arbitration_id)
 
     def run(self) -> None:
-        for _ in self.clock.every(self.args.rate, self.stop_event):
-            try:
-                self.core.tick()
-            except can.CanError as exc:
-                self.count("bus_errors")
-                self.log.warning("CAN send failed: %s", exc)
+        saver = None
+        if self.args.state_file is not None:
+            saver = threading.Thread(target=self._keep_state, name="state-saver", daemon=True)
+            saver.start()
+        # On the sim clock the tick runs on the thread the clock's samples arrive on (run_every).
+        self.clock.run_every(self.args.rate, self._tick, self.stop_event)
+        if saver is not None:
+            saver.join(timeout=1.0)
+
+    def _tick(self, _now: float) -> None:
+        try:
+            self.core.tick()
+        except can.CanError as exc:
+            self.count("bus_errors")
+            self.log.warning("CAN send failed: %s", exc)
+
+    def _keep_state(self) -> None:
+        # Ten times a second (wall time): a restart then begins within 8 cm of where the robot was
+        # at 0.8 m/s. A thread of its own: a file written on the tick's thread would hold up the clock.
+        while not self.stop_event.wait(0.1):
             self._save_state()
 
     def _save_state(self) -> None:
-        now = time.monotonic()
-        # Ten times a second: a restart then begins within 8 cm of where the robot was at 0.8 m/s.
-        if self.args.state_file is None or now - self._last_state_save < 0.1 or not self.core.pose.initialised:
+        if not self.core.pose.initialised:
             return
-        self._last_state_save = now
         pose, snapshot, ticks = self.core.saved_state()
         try:
             save_state(self.args.state_file, pose, self.core.datum, self.clock.now(), snapshot, ticks)
@@ -158,22 +167,21 @@ class LowLevel(Host):
 
     def _publish_odom(self, t: float, pose) -> None:
         x, y, yaw = pose.pose
-        msg = self._odom
-        msg.header = messages.header(t, "map")
-        msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-        msg.pose.pose.orientation.z, msg.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        msg.pose.covariance = pose.odometry_covariance()
-        msg.twist.twist.linear.x = pose.v
-        msg.twist.twist.angular.z = pose.omega
-        self.pub_odom.put(msg)
+        self.pub_odom.put_encoded(self._odom_cdr.pack(
+            t,
+            x, y, 0.0, 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2),  # pose: position, orientation
+            *pose.odometry_covariance().tolist(),
+            pose.v, 0.0, 0.0, 0.0, 0.0, pose.omega,  # twist: linear, angular
+            *TWIST_COVARIANCE,
+        ))
 
     def _publish_imu(self, t: float, gyro, accel, yaw: float) -> None:
-        msg = self._imu
-        msg.header = messages.header(t, "base_link")
-        msg.orientation.z, msg.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = gyro
-        msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = accel
-        self.pub_imu.put(msg)
+        self.pub_imu.put_encoded(self._imu_cdr.pack(
+            t,
+            0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2), *IMU_ORIENTATION_COVARIANCE,
+            *gyro, *IMU_RATE_COVARIANCES,
+            *accel, *IMU_RATE_COVARIANCES,
+        ))
 
     def _publish_gps(self, t: float, lat: float, lon: float, alt: float, status: dict) -> None:
         msg = messages.default("sensor_msgs/msg/NavSatFix", header=messages.header(t, "gps"), latitude=lat,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Callable
 from itertools import pairwise
 
 import pytest
@@ -155,11 +156,14 @@ class _PlaysTheSimulator:
         self.waited_at: list[int] = []
         self.waiting_at: int | None = None
         self.tick_ns = 0
+        self.answers: list[tuple[int, int, object]] = []  # (tick, next, what witness() said then)
+        self.witness: Callable[[], object] = lambda: None
         clock.enable_lockstep(self._ack)
 
     def _ack(self, tick_ns: int, next_ns: int) -> None:
         with self.cond:
             assert next_ns > tick_ns, "an answer promises a later tick"
+            self.answers.append((tick_ns, next_ns, self.witness()))
             self.next_ns = next_ns
             self.cond.notify_all()
 
@@ -177,13 +181,18 @@ class _PlaysTheSimulator:
                     self.waiting_at = None
 
 
-def _ticks_a_10hz_loop_ran_at(offset: float = 0.0) -> tuple[list[int], _PlaysTheSimulator]:
-    """Run a 10 Hz loop for 1 s of lock-step sim time; the stamps (ns) it ran at and the simulator."""
+def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tuple[list[int], _PlaysTheSimulator]:
+    """Run a 10 Hz loop (``every``, or ``run_every`` if ``inline``) for 1 s of lock-step sim time; the
+    stamps (ns) it ran at and the simulator."""
     clock, stop = SimClock(), threading.Event()
     sim = _PlaysTheSimulator(clock)
     ran: list[int] = []
+    sim.witness = lambda: tuple(ran)
 
     def loop():
+        if inline:
+            clock.run_every(10.0, lambda t: ran.append(round(t * 1e9)), stop, offset=offset)
+            return
         for t in clock.every(10.0, stop, offset=offset):
             ran.append(round(t * 1e9))
 
@@ -211,6 +220,117 @@ def test_an_offset_loop_runs_that_long_after_each_period_and_lockstep_waits_ther
     ran, sim = _ticks_a_10hz_loop_ran_at(offset=0.01)
     assert ran[:4] == [10_000_000, 110_000_000, 210_000_000, 310_000_000]
     assert set(ran) <= set(sim.waited_at), (ran, sim.waited_at)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.01])
+def test_run_every_keeps_every_s_schedule_and_answers_lockstep_once_each_tick_ran(offset):
+    assert _ticks_a_10hz_loop_ran_at(offset, inline=True)[0][:9] == _ticks_a_10hz_loop_ran_at(offset)[0][:9]
+    ran, sim = _ticks_a_10hz_loop_ran_at(offset, inline=True)
+    assert len(ran) >= 9
+    # The tick runs inside the clock sample's delivery, so the simulator never had to wait; but every
+    # answer told it to wait at the loop's next slot, and the answer at each slot came after its tick.
+    promised = {next_ns for _, next_ns, _ in sim.answers}
+    assert set(ran[1:]) <= promised, (ran, sim.answers)
+    for stamp in ran[1:]:
+        answers_then = [seen for tick_ns, _, seen in sim.answers if tick_ns == stamp]
+        assert answers_then and stamp in answers_then[0], f"answered {stamp} before its tick ran"
+
+
+def _run_every_in_thread(clock: SimClock, hz: float, tick) -> tuple[threading.Thread, threading.Event]:
+    stop = threading.Event()
+    thread = threading.Thread(target=clock.run_every, args=(hz, tick, stop))
+    thread.start()
+    return thread, stop
+
+
+def _fed_until_registered(clock: SimClock, t: float) -> None:
+    """Feed ``t`` until a run_every loop is registered (it registers once the clock has a time)."""
+    for _ in range(1000):
+        clock.feed(t)
+        if clock._inline:
+            return
+        threading.Event().wait(0.001)
+    raise AssertionError("run_every never registered its loop")
+
+
+def test_run_every_ticks_on_the_thread_that_feeds_the_clock():
+    clock = SimClock()
+    ran: list[tuple[float, int]] = []
+    thread, stop = _run_every_in_thread(clock, 50.0, lambda t: ran.append((t, threading.get_ident())))
+    try:
+        _fed_until_registered(clock, 0.0)
+        for tick in range(1, 11):  # as the simulator's samples read: sec + nanosec * 1e-9
+            ns = tick * 10_000_000
+            clock.feed(messages.seconds(messages.time_msg(ns / 1e9)), ns)
+    finally:
+        stop.set()
+        thread.join(2.0)
+    assert not thread.is_alive(), "run_every returns once stopped"
+    assert [round(t, 9) for t, _ in ran][-5:] == [0.02, 0.04, 0.06, 0.08, 0.1]
+    # the first at 0.0, where the clock stood when the loop began, on the loop's own thread
+    assert ran[0] == (0.0, thread.ident)
+    assert {ident for _, ident in ran[1:]} == {threading.get_ident()}
+
+
+def test_run_every_restarts_after_a_jump_and_goes_on_after_a_failing_tick(caplog):
+    clock = SimClock()
+    ran: list[float] = []
+
+    def tick(t):
+        ran.append(round(t, 9))
+        if len(ran) == 1:
+            raise RuntimeError("a bug in the first tick")
+
+    thread, stop = _run_every_in_thread(clock, 10.0, tick)
+    try:
+        _fed_until_registered(clock, 100.0)
+        clock.feed(100.1)
+        clock.feed(1.0)  # a replay starting over
+        clock.feed(1.05)
+        clock.feed(1.1)
+    finally:
+        stop.set()
+        thread.join(2.0)
+    assert ran[-2:] == [1.0, 1.1], ran
+    assert "a bug in the first tick" in caplog.text
+
+
+def test_run_every_waits_for_a_running_tick_before_it_returns():
+    clock = SimClock()
+    started, release, finished = threading.Event(), threading.Event(), threading.Event()
+
+    def tick(_t):
+        started.set()
+        release.wait(10.0)
+        finished.set()
+
+    thread, stop = _run_every_in_thread(clock, 10.0, tick)
+    _fed_until_registered(clock, 0.05)
+    feeder = threading.Thread(target=clock.feed, args=(0.1,))
+    feeder.start()
+    try:
+        assert started.wait(5.0)
+        stop.set()
+        thread.join(0.2)
+        assert thread.is_alive(), "returned while its tick was still running"
+    finally:
+        release.set()
+        feeder.join(2.0)
+        thread.join(2.0)
+    assert finished.is_set() and not thread.is_alive()
+
+
+def test_wall_clock_run_every_ticks_on_the_calling_thread():
+    clock, stop = WallClock(), threading.Event()
+    ran: list[int] = []
+
+    def tick(_t):
+        ran.append(threading.get_ident())
+        if len(ran) == 3:
+            stop.set()
+
+    clock.run_every(100.0, tick, stop)
+    assert ran == [threading.get_ident()] * 3
 
 
 # (rate, first time to work at): 2.7 + 0.1 is 2.8000000000000003 in floats, which the tick at 2.8

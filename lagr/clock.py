@@ -325,10 +325,10 @@ class SimClock(Clock):
         The tick runs on the thread that feeds the clock (Zenoh's, for an
         attached clock) as the sample that reaches its slot arrives, before the
         lock-step answer for that tick; the calling thread only waits for
-        ``stop``. A loop so run wakes no thread of its own, and what it
-        publishes leaves from the thread that is awake anyway: the low-level
-        host's 50 Hz tick costs it a fifth less CPU so (``lagr bench --only
-        lowlevel``). It holds up the clock's later samples while it runs, so
+        ``stop``. A loop so run wakes no thread of its own and its answer
+        hops no thread: the low-level host's 50 Hz tick so cost it about 6 %
+        less CPU (paired runs, docs/lowlevel.md, Session 17). It holds up the
+        clock's later samples while it runs, so
         it must be short, and must not wait for anything the clock's link
         would bring; a tick that raises is logged, and the loop goes on.
         """

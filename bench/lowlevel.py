@@ -143,14 +143,15 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
 
 
 def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
-               keep_frames: list | None = None) -> float:
+               keep_frames: list | None = None, host_module: tuple[str, ...] = ("lowlevel",)) -> float:
     """The host's CPU against the simulator at real time, on the simulator's clock or (``clock="wall"``,
     as on a robot, where nothing publishes a clock) the system clock; ``keep_frames`` collects a few
-    seconds of the vehicle's frames."""
+    seconds of the vehicle's frames; ``host_module``: the module that runs the host and its first
+    arguments (``bench.lowlevel_parts`` runs an instrumented one)."""
     with router_process() as endpoint:
         sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras",
                                   *(["--can-frame-samples"] if frame_samples else [])), name="sim")
-        host = Child(python_module("lowlevel", "--connect", endpoint, "--clock", clock), name="lowlevel")
+        host = Child(python_module(*host_module, "--connect", endpoint, "--clock", clock), name="lowlevel")
         session = open_client(endpoint)
         bus = None
         try:

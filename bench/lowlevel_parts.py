@@ -1,0 +1,39 @@
+"""Where the low-level host's CPU goes, part by part (``lagr bench --only lowlevel_parts``).
+
+The host runs as in ``lowlevel.cpu_share`` (against the simulator at real time on the sim clock,
+commands at 10 Hz) but with a timing wrapper round each part of its work
+(``bench.lowlevel_parts_host``): per part its share of a core, from its calls' thread CPU apart from
+the wrapped parts they call, with calls a second and microseconds a call in the note. The wrappers
+cost microseconds of their own, so the parts add up to a little more than the host uses unwrapped;
+the last figure sets their sum against the whole process's CPU (the rest: Zenoh receiving and
+sending, and the callbacks' way in). docs/lowlevel.md, Session 19, reads one run.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+
+from bench import lowlevel
+from bench.figures import Figure
+from bench.lowlevel_parts_host import PARTS
+
+
+def run(quick: bool = False) -> list[Figure]:
+    with tempfile.TemporaryDirectory(prefix="lagr-bench-parts-") as tmp:
+        out = Path(tmp) / "parts.json"
+        process = lowlevel._cpu_share(3.0 if quick else 15.0, host_module=("bench.lowlevel_parts_host", str(out)))
+        report = json.loads(out.read_text())
+    span = report["span_s"]
+    if span <= 0:
+        raise RuntimeError("the instrumented host timed no part of its work")
+    figures = []
+    for part in PARTS:
+        calls, ns = report["calls"][part], report["ns"][part]
+        figures.append(Figure(f"lowlevel_parts.{part}", ns / 1e9 / span, "cores",
+                              note=f"{calls / span:.1f} calls/s, {ns / max(calls, 1) / 1e3:.1f} us a call"))
+    python = sum(report["ns"].values()) / 1e9 / span
+    figures.append(Figure("lowlevel_parts.all_parts", python, "cores", peer="the whole process", peer_value=process,
+                          note="the parts added up; peer: the instrumented host's CPU over the same run"))
+    return figures

@@ -143,11 +143,13 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
 
 
 def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
-               keep_frames: list | None = None, host_module: tuple[str, ...] = ("lowlevel",)) -> float:
+               keep_frames: list | None = None, host_module: tuple[str, ...] = ("lowlevel",),
+               threads: dict[str, float] | None = None) -> float:
     """The host's CPU against the simulator at real time, on the simulator's clock or (``clock="wall"``,
     as on a robot, where nothing publishes a clock) the system clock; ``keep_frames`` collects a few
     seconds of the vehicle's frames; ``host_module``: the module that runs the host and its first
-    arguments (``bench.lowlevel_parts`` runs an instrumented one)."""
+    arguments (``bench.lowlevel_parts`` runs an instrumented one); ``threads`` gets each of the host's
+    threads' share of a core over the same time, by thread name."""
     with router_process() as endpoint:
         sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras",
                                   *(["--can-frame-samples"] if frame_samples else [])), name="sim")
@@ -165,12 +167,17 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
                 bus = ZenohBus("vehicle", session=session)
                 bus.add_listener(lambda f: len(keep_frames) < 2000 and keep_frames.append(f))
             time.sleep(1.0)
+            threads0 = thread_cpu_seconds(host.proc.pid)
             cpu0, t0 = cpu_seconds(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
                 # stamped in the host's clock, or its freshness check drops them
                 pub.put(_twist(0.4, 0.2, sim_time[0] if clock == "sim" else time.time()))
                 time.sleep(0.1)
             cpu1, t1 = cpu_seconds(host.proc.pid), time.monotonic()
+            if threads is not None:
+                for (tid, name), seconds in thread_cpu_seconds(host.proc.pid).items():
+                    share = (seconds - threads0.get((tid, name), 0.0)) / (t1 - t0)
+                    threads[name] = threads.get(name, 0.0) + share
             sub.undeclare()
         finally:
             if bus is not None:
@@ -179,6 +186,21 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
             host.stop()
             sim.stop()
     return (cpu1 - cpu0) / (t1 - t0)
+
+
+def thread_cpu_seconds(pid: int) -> dict[tuple[str, str], float]:
+    """CPU seconds (user + system) of each thread of process ``pid`` so far, by (thread id, thread name)."""
+    seconds = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                stat = f.read()
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        name = stat[stat.index("(") + 1:stat.rindex(")")]
+        fields = stat[stat.rindex(")") + 2:].split()
+        seconds[tid, name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return seconds
 
 
 def _bus_cycle_us(frames: list, gap_s: float) -> float:

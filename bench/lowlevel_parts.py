@@ -5,8 +5,9 @@ commands at 10 Hz) but with a timing wrapper round each part of its work
 (``bench.lowlevel_parts_host``): per part its share of a core, from its calls' thread CPU apart from
 the wrapped parts they call, with calls a second and microseconds a call in the note. The wrappers
 cost microseconds of their own, so the parts add up to a little more than the host uses unwrapped;
-the last figure sets their sum against the whole process's CPU (the rest: Zenoh receiving and
-sending, and the callbacks' way in). docs/lowlevel.md, Session 19, reads one run.
+two figures set their sum, and the CPU of Zenoh's receiving thread that runs them, against the
+whole process's (the rest: Zenoh receiving and sending, and the callbacks' way in). docs/lowlevel.md,
+Session 19, reads one run.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from bench.lowlevel_parts_host import PARTS
 def run(quick: bool = False) -> list[Figure]:
     with tempfile.TemporaryDirectory(prefix="lagr-bench-parts-") as tmp:
         out = Path(tmp) / "parts.json"
-        process = lowlevel._cpu_share(3.0 if quick else 15.0, host_module=("bench.lowlevel_parts_host", str(out)))
+        threads: dict[str, float] = {}
+        process = lowlevel._cpu_share(3.0 if quick else 15.0, host_module=("bench.lowlevel_parts_host", str(out)),
+                                      threads=threads)
         report = json.loads(out.read_text())
     span = report["span_s"]
     if span <= 0:
@@ -36,4 +39,9 @@ def run(quick: bool = False) -> list[Figure]:
     python = sum(report["ns"].values()) / 1e9 / span
     figures.append(Figure("lowlevel_parts.all_parts", python, "cores", peer="the whole process", peer_value=process,
                           note="the parts added up; peer: the instrumented host's CPU over the same run"))
+    busiest = sorted(threads.items(), key=lambda item: -item[1])
+    figures.append(Figure("lowlevel_parts.zenoh_rx_thread", threads.get("rx-0", 0.0), "cores", peer="the whole process",
+                          peer_value=process,
+                          note="Zenoh's receiving thread, which runs every callback and, on the sim clock, the tick; "
+                               "threads: " + ", ".join(f"{name} {share:.4f}" for name, share in busiest if share > 0)))
     return figures

@@ -41,7 +41,8 @@ def test_the_parts_bench_times_the_running_host(tmp_path):
                             capture_output=True, text=True, timeout=110)
     assert result.returncode == 0, result.stderr
     figures = {f["name"]: f for f in json.loads(out.read_text())}
-    assert set(figures) == {f"lowlevel_parts.{p}" for p in PARTS} | {"lowlevel_parts.all_parts"}
+    assert set(figures) == {f"lowlevel_parts.{p}" for p in PARTS} | {"lowlevel_parts.all_parts",
+                                                                     "lowlevel_parts.zenoh_rx_thread"}
 
     def rate(part: str) -> float:
         return float(figures[f"lowlevel_parts.{part}"]["note"].split(" calls/s")[0])
@@ -52,3 +53,5 @@ def test_the_parts_bench_times_the_running_host(tmp_path):
     assert figures["lowlevel_parts.frame_dbc_decode"]["value"] > 0
     total = figures["lowlevel_parts.all_parts"]
     assert 0 < total["value"] < 1.5 * total["peer_value"]
+    rx = figures["lowlevel_parts.zenoh_rx_thread"]
+    assert 0 < rx["value"] <= rx["peer_value"] * 1.05  # one thread of the process (clock ticks round)

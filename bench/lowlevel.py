@@ -40,7 +40,7 @@ import zenoh
 
 from bench.figures import Figure, percentile
 from bench.zenoh_floor import subscriber_cpu
-from deploy.processes import Child, cpu_seconds, python_module, router_process
+from deploy.processes import Child, cpu_seconds, python_module, router_process, thread_cpu_seconds
 from lagr import can_db, messages, realtime
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
@@ -167,7 +167,7 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
                 bus = ZenohBus("vehicle", session=session)
                 bus.add_listener(lambda f: len(keep_frames) < 2000 and keep_frames.append(f))
             time.sleep(1.0)
-            threads0 = thread_cpu_seconds(host.proc.pid)
+            threads0 = thread_cpu_seconds(host.proc.pid) if threads is not None else {}
             cpu0, t0 = cpu_seconds(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
                 # stamped in the host's clock, or its freshness check drops them
@@ -186,21 +186,6 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
             host.stop()
             sim.stop()
     return (cpu1 - cpu0) / (t1 - t0)
-
-
-def thread_cpu_seconds(pid: int) -> dict[tuple[str, str], float]:
-    """CPU seconds (user + system) of each thread of process ``pid`` so far, by (thread id, thread name)."""
-    seconds = {}
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{tid}/stat") as f:
-                stat = f.read()
-        except FileNotFoundError:  # the thread ended meanwhile
-            continue
-        name = stat[stat.index("(") + 1:stat.rindex(")")]
-        fields = stat[stat.rindex(")") + 2:].split()
-        seconds[tid, name] = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    return seconds
 
 
 def _bus_cycle_us(frames: list, gap_s: float) -> float:

@@ -118,11 +118,29 @@ class Child:
         return self.proc.returncode
 
 
+def _stat_cpu_seconds(stat: str) -> float:
+    """User + system CPU seconds from the text of a ``/proc/.../stat`` file."""
+    fields = stat.rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def cpu_seconds(pid: int) -> float:
     """CPU time (user + system) process ``pid`` has used so far, in seconds (Linux /proc); OSError if gone."""
     with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        return _stat_cpu_seconds(f.read())
+
+
+def thread_cpu_seconds(pid: int) -> dict[tuple[str, str], float]:
+    """CPU seconds of each thread of process ``pid`` so far, by (thread id, thread name); OSError if gone."""
+    seconds = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                stat = f.read()
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        seconds[tid, stat[stat.index("(") + 1:stat.rindex(")")]] = _stat_cpu_seconds(stat)
+    return seconds
 
 
 def python_module(module: str, *args: str) -> list[str]:

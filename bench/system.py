@@ -8,6 +8,9 @@ resident memory (VmHWM) added up — an upper bound on the peak of the sum.
 ``system.cpu_cores``: the cores all hosts used together while the mission ran
 (their CPU seconds over the wall seconds from the first tick): below the
 machine's cores, lock-step waits on latency, not on CPU.
+``system.cpu_s_per_sim_s``: the hosts' CPU seconds per sim second, which
+bounds the real-time factor at the machine's cores divided by it however
+little anything waits (the note gives that ceiling and each host's share).
 """
 
 from __future__ import annotations
@@ -38,6 +41,13 @@ def _one_run() -> tuple[dict, float]:
         return json.loads(summary_path.read_text()), wall
 
 
+def cpu_per_sim_second(summary: dict) -> dict[str, float]:
+    """Each host's CPU seconds per sim second of a mission's summary (its cores over its real-time factor)."""
+    rtf = summary.get("real_time_factor") or 0.0
+    cores = summary.get("cpu_cores", {})
+    return {host: value / rtf for host, value in cores.items()} if rtf > 0 else {}
+
+
 def run(quick: bool = False) -> list[Figure]:
     # One run is noisy on a shared machine (±0.2 in the real-time factor): the median of three.
     runs = [_one_run() for _ in range(1 if quick else RUNS)]
@@ -51,8 +61,15 @@ def run(quick: bool = False) -> list[Figure]:
         ", ".join(f"{r:.2f}" for r in rtfs)
     cores = [s.get("cpu_cores", {}).get("total", 0.0) for s in summaries]
     busiest = max(summaries, key=lambda s: s.get("cpu_cores", {}).get("total", 0.0)).get("cpu_cores", {})
+    per_sim = [cpu_per_sim_second(s) for s in summaries]
+    cpu_per_sim = statistics.median(p.get("total", 0.0) for p in per_sim)
+    middle = min(per_sim, key=lambda p: abs(p.get("total", 0.0) - cpu_per_sim))
+    ceiling = (os.cpu_count() or 1) / cpu_per_sim if cpu_per_sim > 0 else float("inf")
     return [
         Figure("system.rtf_lockstep", statistics.median(rtfs), "x", ">= 3", note=note),
+        Figure("system.cpu_s_per_sim_s", cpu_per_sim, "s",
+               note=f"rtf ceiling on {os.cpu_count()} cores {ceiling:.2f}; median run, per host: " +
+               ", ".join(f"{k} {v:.3f}" for k, v in middle.items() if k != "total")),
         Figure("system.cpu_cores", statistics.median(cores), "cores",
                note=f"of {os.cpu_count()}; " + ", ".join(f"{c:.2f}" for c in cores) + "; busiest run, per host: " +
                ", ".join(f"{k} {v:.2f}" for k, v in busiest.items() if k != "total")),

@@ -18,6 +18,7 @@ import time
 
 import pytest
 
+from bench.system import cpu_per_sim_second
 from deploy.processes import Child
 from deploy.supervisor import HostSpec, Supervisor
 
@@ -58,6 +59,9 @@ def test_lagr_up_open_field_reaches_the_goal_in_lockstep(tmp_path):
     cores = summary["cpu_cores"]
     assert {"sim", "lowlevel", "planner", "eye/left", "eye/right"} <= set(cores), cores
     assert 0.05 < cores["total"] <= (os.cpu_count() or 2) + 0.1, "the hosts' CPU while the mission ran"
+    per_sim = cpu_per_sim_second(summary)  # lagr bench's system.cpu_s_per_sim_s, from this summary
+    assert set(per_sim) == set(cores) and per_sim["total"] > 0
+    assert abs(per_sim["total"] * summary["real_time_factor"] - cores["total"]) < 1e-9
     assert figure_path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "run" / "map.npz").exists(), "the planner saved its map into the run directory"
     out = result.stdout

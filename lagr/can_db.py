@@ -125,20 +125,35 @@ def decode(msg: can.Message) -> tuple[str, dict[str, float]]:
 
 
 class RollingCounter:
-    """Tracks a 4-bit rolling counter per message; ``check`` says if one skipped."""
+    """Tracks a 4-bit rolling counter per message; ``check`` says if a frame follows the stream.
+
+    A frame follows if its counter is one more than the last frame that followed. One that does
+    not is rejected, and the stream picks up again at the next frame whose counter is one more than
+    the rejected one's: after a lost frame, one more frame is rejected before the stream is back;
+    a stray frame with a wrong counter (injected, or replayed from another stream) is rejected
+    and leaves the stream as it was, so the next real frame follows.
+    """
 
     def __init__(self, modulo: int = 16) -> None:
         self.modulo = modulo
         self._last: dict[str, int] = {}
+        self._rejected: dict[str, int] = {}
 
     def check(self, name: str, counter: int) -> bool:
-        """True if ``counter`` follows the last one seen for ``name`` (or is the first)."""
+        """True if ``counter`` follows the stream for ``name`` (or is its first)."""
+        counter = int(counter)
         last = self._last.get(name)
-        self._last[name] = int(counter)
-        return last is None or int(counter) == (last + 1) % self.modulo
+        rejected = self._rejected.pop(name, None)
+        if last is None or counter == (last + 1) % self.modulo or \
+                (rejected is not None and counter == (rejected + 1) % self.modulo):
+            self._last[name] = counter
+            return True
+        self._rejected[name] = counter
+        return False
 
     def reset(self) -> None:
         self._last.clear()
+        self._rejected.clear()
 
 
 class CounterSource:

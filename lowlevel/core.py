@@ -107,7 +107,8 @@ class LowLevelCore:
             self.errors[exc.kind] += 1
             return
         if "Counter" in signals and not self.rolling.check(name, signals["Counter"]):
-            self.errors["counter_skip"] += 1
+            self.errors["counter_skip"] += 1  # a lost frame before it, or one not of this stream: not used
+            return
         self.frames[name] += 1
         handler = self._handlers.get(name)
         if handler is not None:

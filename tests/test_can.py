@@ -49,10 +49,17 @@ def test_malformed_frames_are_classified(frame, kind):
     assert info.value.kind == kind
 
 
-def test_rolling_counter_detects_a_skip():
+def test_rolling_counter_rejects_a_skip_and_a_stray_frame_and_picks_the_stream_up_again():
     counter = can_db.RollingCounter()
-    assert counter.check("X", 14) and counter.check("X", 15) and counter.check("X", 0)
-    assert not counter.check("X", 2)
+    assert counter.check("X", 14) and counter.check("X", 15) and counter.check("X", 0)  # wraps at 16
+    assert not counter.check("X", 2)  # 1 was lost
+    assert counter.check("X", 3) and counter.check("X", 4)  # one frame after the loss, the stream is back
+    assert not counter.check("X", 11)  # a stray frame
+    assert counter.check("X", 5), "the stream goes on past a stray frame"
+    assert not counter.check("X", 5), "a repeated frame does not follow"
+    assert counter.check("Y", 7), "each message has its own stream"
+    counter.reset()
+    assert counter.check("X", 9)
 
 
 def _send_from_another_process(router: str, *sends: str) -> None:

@@ -200,12 +200,19 @@ def test_garbage_frames_are_dropped_and_counted_per_kind(buses):
     core = LowLevelCore(host_bus, FakeTime())
     for frame, _kind in GARBAGE:
         core.on_frame(frame)
-    for counter in (0, 1, 5):  # 1 -> 5 skips
+    for counter in (0, 1):
         core.on_frame(status_frame(counter=counter))
+    core.on_frame(status_frame(bumper=1, estop=1, counter=9))  # not of the stream: dropped, not obeyed
+    assert core.status()["bumper"] == "False" and core.status()["estop"] == "False"
+    core.on_frame(status_frame(counter=2))  # the stream goes on as if the stray frame had not been
     expected = {"unknown_id": 1, "wrong_dlc": 2, "out_of_range": 1, "counter_skip": 1}
     assert {k: core.errors[k] for k in expected} == expected
-    assert core.frames["VEHICLE_STATUS"] == 3, "good frames still count"
+    assert core.frames["VEHICLE_STATUS"] == 3, "the frames of the stream still count"
     assert core.status()["can_error_unknown_id"] == "1"
+    for counter in (4, 5, 6):  # 3 was lost: 4 is dropped, and the stream is back at 5
+        core.on_frame(status_frame(bumper=1, counter=counter))
+        assert core.status()["bumper"] == str(counter != 4)
+    assert core.errors["counter_skip"] == 2 and core.frames["VEHICLE_STATUS"] == 5
 
 
 def test_pose_filter_dead_reckons_and_estimates_gyro_bias():

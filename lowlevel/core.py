@@ -60,6 +60,12 @@ MODE_NAMES = {v: k for k, v in can_db.MODES.items()}
 UNSEEN_MOVE_M = 0.3
 UNSEEN_TURN_RAD = 0.4
 RESUME_WAIT_S = 0.5  # at most this long without odometry after a resume, for the first encoder frame
+ENCODER_JUMP_M = 1.0  # wheel travel between two encoder frames no robot makes: the counts jumped
+
+
+def _encoder_jump(before: tuple[int, int], after: tuple[int, int]) -> bool:
+    """Whether encoder counts ``after`` cannot follow ``before`` in one frame."""
+    return max(abs(after[0] - before[0]), abs(after[1] - before[1])) / can_db.ENCODER_TICKS_PER_M > ENCODER_JUMP_M
 
 
 class LowLevelCore:
@@ -88,6 +94,7 @@ class LowLevelCore:
         self.sent = 0
         self.lock = threading.RLock()
         self._ticks: tuple[int, int] | None = None
+        self._jumped_ticks: tuple[int, int] | None = None  # a frame's counts that jumped from these
         self._unseen = False  # the first encoder frame after resume() spans the time we were down
         self._resumed_at = -math.inf
         self._last_encoder_time: float | None = None
@@ -136,12 +143,22 @@ class LowLevelCore:
         if self._ticks is None:
             self._ticks, self._last_encoder_time = ticks, stamp
             return
+        if _encoder_jump(self._ticks, ticks) and not self._unseen:
+            # Not the counts that follow: a stray frame (ENCODERS has no rolling counter), or counts
+            # that restarted. Only the next frame can tell: until it follows these counts rather
+            # than the last good ones, the last good ones stay, and no travel is lost to a stray.
+            jumped, self._jumped_ticks = self._jumped_ticks, ticks
+            if jumped is None or _encoder_jump(jumped, ticks):
+                self.errors["encoder_jump"] += 1
+                return
+            self._ticks, self._last_encoder_time = jumped, None  # they restarted: go on from there
+        self._jumped_ticks = None
         dl = (ticks[0] - self._ticks[0]) / can_db.ENCODER_TICKS_PER_M
         dr = (ticks[1] - self._ticks[1]) / can_db.ENCODER_TICKS_PER_M
         dt = self._encoder_period(stamp)
         self._ticks = ticks
         unseen, self._unseen = self._unseen, False
-        if max(abs(dl), abs(dr)) > 1.0:
+        if max(abs(dl), abs(dr)) > ENCODER_JUMP_M:
             self.errors["encoder_jump"] += 1
             if unseen:  # the counts restarted too (a power cycle): nothing tells how the robot moved
                 self.pose.widen(UNSEEN_MOVE_M, UNSEEN_TURN_RAD)

@@ -355,6 +355,28 @@ def _encoders(left_m: float, right_m: float) -> can.Message:
                                       "RightTicks": round(right_m * can_db.ENCODER_TICKS_PER_M)})
 
 
+def test_a_stray_encoder_frame_loses_no_travel_and_counts_that_really_restarted_are_followed(buses):
+    """ENCODERS has no rolling counter: a frame of foreign counts is dropped and the next real one
+    measures from the last good counts; counts that jump and then go on from there are taken up."""
+    host_bus, _ = buses
+    straight, strayed = LowLevelCore(host_bus, FakeTime()), LowLevelCore(host_bus, FakeTime())
+    for core in (straight, strayed):
+        core.on_frame(_encoders(5.0, 5.0))
+    strayed.on_frame(_encoders(-800.0, 900.0))  # what a fuzzer or a misaddressed node sends
+    for step in range(1, 6):
+        for core in (straight, strayed):
+            core.on_frame(_encoders(5.0 + 0.01 * step, 5.0 + 0.01 * step))
+    assert strayed.errors["encoder_jump"] == 1
+    assert strayed.pose.pose[0] == pytest.approx(straight.pose.pose[0], abs=1e-9) == pytest.approx(0.05, abs=1e-6)
+    # the vehicle's counts start again at zero (its controller reset): one frame held, then followed
+    strayed.on_frame(_encoders(0.0, 0.0))
+    x = strayed.pose.pose[0]
+    strayed.on_frame(_encoders(0.01, 0.01))
+    strayed.on_frame(_encoders(0.02, 0.02))
+    assert strayed.errors["encoder_jump"] == 2
+    assert strayed.pose.pose[0] == pytest.approx(x + 0.02, abs=1e-6), "travel from the new counts on"
+
+
 def test_a_resumed_host_learns_from_the_encoders_how_the_robot_moved_and_turned_while_it_was_down(buses):
     host_bus, _ = buses
     before = LowLevelCore(host_bus, FakeTime(), initial_pose=(1.0, 2.0, 0.0))

@@ -17,6 +17,13 @@ import pytest
 
 from deploy.processes import Child, python_module, router_process
 from lagr.session import open_client
+from tests.helpers.cul_de_sac import cul_de_sac_mission
+
+
+@pytest.fixture(scope="session")
+def feedback_mission(tmp_path_factory) -> dict:
+    """The summary of the cul-de-sac in feedback mode (lock-step, seed 0), run once for every test that needs it."""
+    return cul_de_sac_mission(tmp_path_factory.mktemp("cul_de_sac_feedback"), "feedback", "--timeout", "240")
 
 
 @pytest.fixture

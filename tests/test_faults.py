@@ -10,6 +10,7 @@ import json
 import pytest
 
 from deploy.processes import Child, python_module
+from tests.helpers.cul_de_sac import COURSE
 from tests.helpers.mission import Mission
 
 
@@ -66,7 +67,9 @@ def test_each_host_killed_in_turn_the_vehicle_stops_the_host_comes_back_and_the_
 
 @pytest.mark.scenario
 @pytest.mark.timeout(900)
-def test_garbage_on_every_key_during_the_mission_kills_no_host_and_is_counted(tmp_path):
+def test_garbage_on_every_key_during_the_mission_kills_no_host_and_changes_nothing(tmp_path, feedback_mission):
+    """Every garbage message is dropped before it can touch a host's state: the mission under garbage is
+    the same lock-step run, to the last bit, as the one without (``feedback_mission``)."""
     mission = Mission(tmp_path, "--timeout", "300", "--no-restart")
     fuzz = Child(python_module("experiments.fuzz", "--connect", mission.router, "--rate", "150"), name="fuzz")
     try:
@@ -80,6 +83,10 @@ def test_garbage_on_every_key_during_the_mission_kills_no_host_and_is_counted(tm
     assert summary["collisions"] == 0
     assert summary["restarts"] == {}, "no host died (and --no-restart would have left it dead)"
     assert "exited with code" not in mission.launcher.text()
+    counters = summary["host_counters"]
+    assert all(counters[h]["malformed"] > 0 for h in ("sim", "lowlevel", "planner", "eye/left", "eye/right"))
+    assert {k: summary[k] for k in COURSE} == {k: feedback_mission[k] for k in COURSE}, \
+        "garbage changed the course: " + mission.explain(summary)
 
 
 @pytest.mark.scenario

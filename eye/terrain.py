@@ -67,6 +67,8 @@ def fit_ground(points: np.ndarray, params: TerrainParams, rng: np.random.Generat
     picks = np.array([rng.choice(len(candidates), 3, replace=False) for _ in range(params.ransac_iterations)])
     samples = candidates[picks]  # hypothesis x point x xyz
     normals = np.cross(samples[:, 1] - samples[:, 0], samples[:, 2] - samples[:, 0])
+    # The norms and offsets one row at a time, as the loop took them: a batched sum may round
+    # differently, and a plane off by one bit is another lock-step run.
     norms = np.array([np.linalg.norm(normal) for normal in normals], dtype=normals.dtype)
     usable = norms >= 1e-9
     normals[usable] /= norms[usable, None]

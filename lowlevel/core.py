@@ -63,9 +63,13 @@ RESUME_WAIT_S = 0.5  # at most this long without odometry after a resume, for th
 ENCODER_JUMP_M = 1.0  # wheel travel between two encoder frames no robot makes: the counts jumped
 
 
-def _encoder_jump(before: tuple[int, int], after: tuple[int, int]) -> bool:
-    """Whether encoder counts ``after`` cannot follow ``before`` in one frame."""
-    return max(abs(after[0] - before[0]), abs(after[1] - before[1])) / can_db.ENCODER_TICKS_PER_M > ENCODER_JUMP_M
+def _travel(before: tuple[int, int], after: tuple[int, int]) -> tuple[float, float]:
+    """Left and right wheel travel (m) from encoder counts ``before`` to ``after``."""
+    return (after[0] - before[0]) / can_db.ENCODER_TICKS_PER_M, (after[1] - before[1]) / can_db.ENCODER_TICKS_PER_M
+
+
+def _jump(travel: tuple[float, float]) -> bool:
+    return max(abs(travel[0]), abs(travel[1])) > ENCODER_JUMP_M
 
 
 class LowLevelCore:
@@ -143,26 +147,26 @@ class LowLevelCore:
         if self._ticks is None:
             self._ticks, self._last_encoder_time = ticks, stamp
             return
-        if _encoder_jump(self._ticks, ticks) and not self._unseen:
+        dl, dr = _travel(self._ticks, ticks)
+        if _jump((dl, dr)):
+            if self._unseen:  # they restarted while we were down (a power cycle): no telling how it moved
+                self.errors["encoder_jump"] += 1
+                self._ticks, self._last_encoder_time, self._unseen = ticks, stamp, False
+                self.pose.widen(UNSEEN_MOVE_M, UNSEEN_TURN_RAD)
+                return
             # Not the counts that follow: a stray frame (ENCODERS has no rolling counter), or counts
             # that restarted. Only the next frame can tell: until it follows these counts rather
             # than the last good ones, the last good ones stay, and no travel is lost to a stray.
-            jumped, self._jumped_ticks = self._jumped_ticks, ticks
-            if jumped is None or _encoder_jump(jumped, ticks):
+            held, self._jumped_ticks = self._jumped_ticks, ticks
+            if held is None or _jump(travel := _travel(held, ticks)):
                 self.errors["encoder_jump"] += 1
                 return
-            self._ticks, self._last_encoder_time = jumped, None  # they restarted: go on from there
+            self._ticks, self._last_encoder_time = held, None  # they restarted: go on from there
+            dl, dr = travel
         self._jumped_ticks = None
-        dl = (ticks[0] - self._ticks[0]) / can_db.ENCODER_TICKS_PER_M
-        dr = (ticks[1] - self._ticks[1]) / can_db.ENCODER_TICKS_PER_M
         dt = self._encoder_period(stamp)
         self._ticks = ticks
         unseen, self._unseen = self._unseen, False
-        if max(abs(dl), abs(dr)) > ENCODER_JUMP_M:
-            self.errors["encoder_jump"] += 1
-            if unseen:  # the counts restarted too (a power cycle): nothing tells how the robot moved
-                self.pose.widen(UNSEEN_MOVE_M, UNSEEN_TURN_RAD)
-            return
         if unseen:
             self.pose.dead_reckon_unseen((dl + dr) / 2.0, (dr - dl) / robot.WHEEL_SEPARATION_M)
             return

@@ -40,6 +40,7 @@ def fit_ground_one_at_a_time(points: np.ndarray, params: TerrainParams, rng: np.
             best, best_count = np.append(normal, d), count
     return refine_plane(candidates, best, params.ransac_tolerance)
 
+
 def _stereo_points(seed: int) -> list[np.ndarray]:
     scene, matcher = Scene(load_world("cul_de_sac"), seed=seed), Matcher()
     views = []

@@ -2,7 +2,10 @@
 
 ``system.rtf_lockstep``: sim seconds per wall second of a full ``feedback``
 run of ``cul_de_sac`` in lock-step (every host acknowledging every 10 ms
-tick), start-up not counted. ``system.wall_s_per_run``: the wall time of that
+tick), start-up not counted, as ``lagr up`` runs it (the simulator is the
+network's router); its peer, the same missions with a router process of their
+own (``--own-router``, the robot's topology), run in turn with them, so both
+see the same spells of a noisy machine. ``system.wall_s_per_run``: the wall time of that
 run from ``lagr up`` to the summary. ``system.peak_rss_mb``: the hosts' peak
 resident memory (VmHWM) added up — an upper bound on the peak of the sum.
 ``system.cpu_cores``: the cores all hosts used together while the mission ran
@@ -28,12 +31,12 @@ from bench.figures import Figure
 RUNS = 3
 
 
-def _one_run() -> tuple[dict, float]:
+def _one_run(own_router: bool = False) -> tuple[dict, float]:
     with tempfile.TemporaryDirectory(prefix="lagr-bench-system-") as tmp:
         t0 = time.monotonic()
-        result = subprocess.run(["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--router", "auto",
-                                 "--quiet", "--out", tmp, "--timeout", "200"], capture_output=True, text=True,
-                                timeout=1200)
+        argv = ["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--router", "auto", "--quiet",
+                "--out", tmp, "--timeout", "200", *(["--own-router"] if own_router else [])]
+        result = subprocess.run(argv, capture_output=True, text=True, timeout=1200)
         wall = time.monotonic() - t0
         summary_path = Path(tmp) / "summary.json"
         if not summary_path.exists():
@@ -49,8 +52,13 @@ def cpu_per_sim_second(summary: dict) -> dict[str, float]:
 
 
 def run(quick: bool = False) -> list[Figure]:
-    # One run is noisy on a shared machine (±0.2 in the real-time factor): the median of three.
-    runs = [_one_run() for _ in range(1 if quick else RUNS)]
+    # One run is noisy on a shared machine (±0.2 in the real-time factor, and 2.5x between spells an hour
+    # apart): the median of three, each next to a run with a router of its own (order swapped each round).
+    runs, peers = [], []
+    for i in range(1 if quick else RUNS):
+        for own_router in ((False, True) if i % 2 == 0 else (True, False)):
+            (peers if own_router else runs).append(_one_run(own_router))
+    peer_rtfs = [s["real_time_factor"] for s, _ in peers]
     summaries = [s for s, _ in runs]
     rtfs = [s["real_time_factor"] for s in summaries]
     walls = [w for _, w in runs]
@@ -66,7 +74,9 @@ def run(quick: bool = False) -> list[Figure]:
     middle = min(per_sim, key=lambda p: abs(p.get("total", 0.0) - cpu_per_sim))
     ceiling = (os.cpu_count() or 1) / cpu_per_sim if cpu_per_sim > 0 else float("inf")
     return [
-        Figure("system.rtf_lockstep", statistics.median(rtfs), "x", ">= 3", note=note),
+        Figure("system.rtf_lockstep", statistics.median(rtfs), "x", ">= 3", peer="router process of its own",
+               peer_value=statistics.median(peer_rtfs),
+               note=note + "; with a router of its own " + ", ".join(f"{r:.2f}" for r in peer_rtfs)),
         Figure("system.cpu_s_per_sim_s", cpu_per_sim, "s",
                note=f"rtf ceiling on {os.cpu_count()} cores {ceiling:.2f}; median run, per host: " +
                ", ".join(f"{k} {v:.3f}" for k, v in middle.items() if k != "total")),

@@ -34,6 +34,8 @@ class MissionOptions:
     log_level: str = "INFO"
     # Zenoh: the endpoint each host connects to, and an optional config per host.
     connect: dict[str, str] = field(default_factory=dict)
+    # When set, the simulator is the network's router, listening here, rather than a client of one.
+    sim_listen: str | None = None
     zenoh_configs: dict[str, Path] = field(default_factory=dict)
     wrap: dict[str, list[str]] = field(default_factory=dict)  # e.g. ip netns exec per host
     planner_args: list[str] = field(default_factory=list)
@@ -50,7 +52,9 @@ def _common(o: MissionOptions, host: str) -> list[str]:
     args = ["--log-level", o.log_level]
     if o.ns:
         args += ["--ns", o.ns]
-    if host in o.connect:
+    if host == "sim" and o.sim_listen:
+        args += ["--mode", "router", "--listen", o.sim_listen]
+    elif host in o.connect:
         args += ["--connect", o.connect[host]]
     if host in o.zenoh_configs:
         args += ["--zenoh-config", str(o.zenoh_configs[host])]

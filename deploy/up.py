@@ -1,7 +1,9 @@
 """``lagr up``: the whole robot as separate processes, one mission, one command.
 
-Starts the router, the simulator, the low-level host, both eyes and the
-planning host as separate OS processes (each its own Zenoh session), keeps
+Starts the simulator, the low-level host, both eyes and the planning host as
+separate OS processes (each its own Zenoh session; the simulator is the
+network's router unless ``--own-router``, ``--secure`` or ``--netns`` asks
+for a router process of its own, as on the robot), keeps
 them running (a crashed host is restarted with back-off), watches the run from
 outside through ground truth, and ends it at the goal, the first collision,
 when the robot is stuck, or at the timeout. Then it stops everything, writes
@@ -43,6 +45,7 @@ EXIT_INTERRUPTED = 130
 EXIT_START_FAILED = 4
 EXIT_USAGE = 2
 START_TIMEOUT_S = 180.0
+SIM_START_TIMEOUT_S = 60.0  # the simulator as router: its session is open and its world loaded
 STARTED_MARK = "] started (ns="  # the line every host logs once its session and setup are done
 STALL_AFTER_S = 60.0  # wall seconds without sim time advancing
 
@@ -80,6 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="leave these keys out of the recording (repeatable), e.g. the camera streams NS/sim/camera/**")
     p.add_argument("--router", default=None, metavar="ENDPOINT",
                    help="where the launcher's router listens (default tcp/127.0.0.1:7447; 'auto' picks a free port)")
+    p.add_argument("--own-router", action="store_true",
+                   help="run the Zenoh router as a process of its own (`lagr router`), as on the robot; by default "
+                        "the simulator is the router, which takes a hop out of every message and lock-step answer "
+                        "(--secure and --netns always run their own)")
     p.add_argument("--ns", default=None, help="key namespace (default lagr)")
     p.add_argument("--quiet", action="store_true", help="no host logs or progress line; just the summary")
     p.add_argument("--log-level", default="INFO", help="hosts' logging level (default INFO)")
@@ -116,6 +123,11 @@ class Launch:
             self.router = f"tcp/{self.lab.address('router')}:7447"
         if args.secure:
             self.router = "tls/" + self.router.split("/", 1)[1]
+        # Every sample and every lock-step answer crosses one process fewer when the simulator, which
+        # talks to every host, is the router itself (lock-step missions ran about a tenth faster:
+        # docs/deployment.md#the-simulator-as-router). The secure configs and the namespaced lab are
+        # about the robot's own topology, so they keep a router process.
+        self.own_router = bool(args.own_router or args.secure or self.lab is not None)
         self.secure_configs: dict[str, Path] = {}
         self.keys = Keys.resolve(args.ns)
         self.supervisor = Supervisor(console.log)
@@ -131,6 +143,7 @@ class Launch:
             world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None,
             rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
             connect={h: self.router for h in ROBOT_HOSTS},
+            sim_listen=None if self.own_router else self.router,
             wrap={h: self.lab.wrap(h) for h in ROBOT_HOSTS} if self.lab else {},
             zenoh_configs={h: self.secure_configs[identity_for(h)] for h in ROBOT_HOSTS} if self.secure_configs
             else {},
@@ -162,19 +175,27 @@ class Launch:
         say(f"{'launcher':<9}| world {self.world.name} ({self.world_path}), mode {self.args.mode}, "
             f"{'lock-step' if self.args.rtf is None else f'rtf {self.args.rtf:g}'}, seed {self.args.seed}, "
             f"router {self.router}, run directory {self.out}")
-        router = self.supervisor.start(self.router_spec())
-        say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
-        router.wait_for_line(READY_MARK, 20.0)
+        specs = host_specs(self.mission_options())
+        for spec in specs:
+            spec.restart = not self.args.no_restart
+        if self.own_router:
+            router = self.supervisor.start(self.router_spec())
+            say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
+            router.wait_for_line(READY_MARK, 20.0)
+        else:  # the simulator first: it is the router the others connect to
+            sim = self.supervisor.start(specs.pop(0))
+            say(f"{'launcher':<9}| sim started (pid {sim.proc.pid}), the network's router")
+            sim.wait_for_line(STARTED_MARK, SIM_START_TIMEOUT_S)  # its exit (a port in use) says why
         tools = self.secure_configs.get("tools")
         self.session = open_session(SessionOptions(config_file=tools, connect=[self.router],
                                                    connect_timeout_s=10.0), "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS)
-        specs = host_specs(self.mission_options())
         if self.args.record is not None:
-            specs.insert(0, self.recorder_spec())
+            recorder = self.recorder_spec()
+            recorder.restart = not self.args.no_restart
+            specs.insert(0, recorder)
         for spec in specs:
-            spec.restart = not self.args.no_restart
             child = self.supervisor.start(spec)
             say(f"{'launcher':<9}| {spec.name} started (pid {child.proc.pid})")
         self._wait_started([spec.name for spec in specs])
@@ -220,7 +241,7 @@ class Launch:
             wall = max(time.monotonic() - t0, 1e-9)
             self.cpu_cores = {h: round((now[h] - before[h]) / wall, 3) for h in now if h in before}
         t0 = time.monotonic()
-        codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router"))
+        codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router" if self.own_router else "sim"))
         if self.monitor is not None:
             self.monitor.close()
         if self.session is not None:

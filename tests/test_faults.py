@@ -92,7 +92,7 @@ def test_garbage_on_every_key_during_the_mission_kills_no_host_and_changes_nothi
 @pytest.mark.scenario
 @pytest.mark.timeout(900)
 def test_the_router_restarts_every_host_reconnects_and_the_mission_resumes(tmp_path):
-    mission = Mission(tmp_path, "--timeout", "300")
+    mission = Mission(tmp_path, "--timeout", "300", "--own-router")  # a router process to kill, as on the robot
     try:
         mission.wait_moving()
         t = mission.kill("router")

@@ -1,7 +1,8 @@
 """``lagr up``: the whole robot as separate processes for one mission.
 
-The mission runs for real (router, simulator, low-level host, both eyes,
-planning host, each its own process over localhost Zenoh); the tests read
+The mission runs for real (simulator — the network's router by default, or
+a router of its own —, low-level host, both eyes, planning host, each its own
+process over localhost Zenoh); the tests read
 the summary JSON and the launcher's output, and check with the kernel that
 no process is left behind.
 """
@@ -12,6 +13,7 @@ import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -58,6 +60,8 @@ def test_lagr_up_open_field_reaches_the_goal_in_lockstep(tmp_path):
     assert 0.0 <= summary["pose_error_m"]["median"] <= summary["pose_error_m"]["max"] < 1.0, "the pose tracks truth"
     cores = summary["cpu_cores"]
     assert {"sim", "lowlevel", "planner", "eye/left", "eye/right"} <= set(cores), cores
+    assert "router" not in cores and "sim started (pid" in result.stdout and "the network's router" in result.stdout, \
+        "by default the simulator is the router: no router process"
     assert 0.05 < cores["total"] <= (os.cpu_count() or 2) + 0.1, "the hosts' CPU while the mission ran"
     per_sim = cpu_per_sim_second(summary)  # lagr bench's system.cpu_s_per_sim_s, from this summary
     assert set(per_sim) == set(cores) and per_sim["total"] > 0
@@ -73,14 +77,16 @@ def test_lagr_up_open_field_reaches_the_goal_in_lockstep(tmp_path):
 
 @pytest.mark.scenario
 @pytest.mark.timeout(300)
-def test_ctrl_c_mid_run_stops_every_process_within_3_s_and_a_killed_host_is_restarted(tmp_path):
+@pytest.mark.parametrize("own_router", [False, True], ids=["sim-as-router", "own-router"])
+def test_ctrl_c_mid_run_stops_every_process_within_3_s_and_a_killed_host_is_restarted(tmp_path, own_router):
     launcher = Child(["lagr", "up", "--world", "open_field", "--router", "auto", "--out", str(tmp_path),
-                      "--timeout", "600"], name="lagr up")
+                      "--timeout", "600", *(["--own-router"] if own_router else [])], name="lagr up")
     try:
         launcher.wait_for_line("all hosts up", 240)
         launcher.wait_for_line("progress |", 60)
         pids = host_pids(launcher.text())
-        assert set(pids) >= {"router", "sim", "lowlevel", "eye/left", "eye/right", "planner"}
+        hosts = {"sim", "lowlevel", "eye/left", "eye/right", "planner"}
+        assert set(pids) == (hosts | {"router"} if own_router else hosts)
         os.kill(pids["eye/left"], signal.SIGKILL)  # a crash, as far as the launcher can tell
         launcher.wait_for_line("eye/left restarted", 30)
         pids = host_pids(launcher.text())
@@ -138,6 +144,22 @@ def test_lagr_up_rejects_bad_arguments_clearly(argv, message):
     result = subprocess.run(["lagr", "up", *argv], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert message in result.stderr
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("own_router", [False, True], ids=["sim-as-router", "own-router"])
+def test_lagr_up_on_a_port_in_use_says_so_and_exits(tmp_path, own_router):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        endpoint = f"tcp/127.0.0.1:{taken.getsockname()[1]}"
+        result = subprocess.run(["lagr", "up", "--router", endpoint, "--out", str(tmp_path), "--timeout", "5",
+                                 *(["--own-router"] if own_router else [])],
+                                capture_output=True, text=True, timeout=100)
+    assert result.returncode == 4, result.stdout[-2000:] + result.stderr[-2000:]
+    out = result.stdout + result.stderr
+    assert "a host failed to start" in out and "Address already in use" in out
+    assert not host_pids(result.stdout) or all(not alive(p) for p in host_pids(result.stdout).values())
 
 
 @pytest.mark.scenario

@@ -146,7 +146,10 @@ class Eye(Host):
     # --- the cycle -----------------------------------------------------------------
 
     def run(self) -> None:
-        for _ in self.clock.every(self.args.poll_hz, self.stop_event):
+        # A slot with no pair passes on the clock's thread without waking this one (one thread hop less
+        # at each empty poll; on the sim clock the answer leaves at once): the same run, sooner.
+        # Read without the lock: one reference, which the pair handler sets (on the sim clock, on that thread).
+        for _ in self.clock.every(self.args.poll_hz, self.stop_event, wake_if=lambda: self._pending is not None):
             with self._lock:
                 pending, self._pending = self._pending, None
                 # The hazards known when the pair was taken: one sent since may have come or not

@@ -13,7 +13,9 @@ instead of sleeping until the old time comes round again.
 ``clock.run_every(50.0, tick, stop)`` calls ``tick(t)`` on the same schedule;
 on the sim clock it runs on the thread that receives the clock's samples, as
 each due sample arrives, for a loop whose work is short (the low-level host's
-50 Hz drive frame and pose), without waking a thread of its own.
+50 Hz drive frame and pose), without waking a thread of its own; and
+``clock.every(hz, stop, wake_if=test)`` lets the sim clock pass a polling
+loop's empty slots without waking it.
 """
 
 from __future__ import annotations
@@ -104,6 +106,20 @@ def _period(hz: float, offset: float) -> float:
 
 
 @dataclass(eq=False)
+class _PollingLoop:
+    """An :meth:`Clock.every` loop with ``wake_if``, waiting on the sim clock: the slot it waits for."""
+
+    thread: int
+    slot: int
+    period: float
+    offset: float
+    wake_if: Callable[[], bool]
+
+    def target(self) -> float:
+        return _slot_time(self.slot, self.period, self.offset)
+
+
+@dataclass(eq=False)
 class _InlineLoop:
     """A :meth:`SimClock.run_every` loop: its schedule, and a lock held while its tick runs."""
 
@@ -175,7 +191,8 @@ class Clock:
     def _loop_unregister(self, loop: int) -> None:
         pass
 
-    def every(self, hz: float, stop: threading.Event, offset: float = 0.0) -> Iterator[float]:
+    def every(self, hz: float, stop: threading.Event, offset: float = 0.0,
+              wake_if: Callable[[], bool] | None = None) -> Iterator[float]:
         """Yield the time at ``hz`` in this clock until ``stop`` is set.
 
         The schedule falls on whole multiples of the period (a 10 Hz loop runs
@@ -185,6 +202,15 @@ class Clock:
         that should hear what the others sent at their ticks. A loop that
         falls behind skips the missed ticks rather than running them back to
         back; a backwards jump restarts the schedule from the new time.
+
+        ``wake_if``, for a loop that only polls (an eye looking for a new
+        pair), says whether there is anything to do at a slot. On the sim
+        clock it is asked as the slot's sample arrives, on the thread that
+        feeds the clock and under the clock's lock, so it may only read state
+        (no locks, no calls into the clock); when it says no, the slot passes
+        without waking the loop's thread, and in lock-step the answer leaves
+        at once — what the loop would have done, a thread hop sooner. Other
+        clocks wake the loop at every slot.
         """
         period = _period(hz, offset)
         if not self.wait_started(stop):
@@ -194,9 +220,7 @@ class Clock:
             slot = _first_slot(self.now(), period, offset)
             while not stop.is_set():
                 epoch = self.epoch
-                next_t = _slot_time(slot, period, offset)
-                self._loop_waiting(loop, next_t)
-                reached = self.wait_until(next_t, stop)
+                reached, slot = self._wait_slot(loop, slot, period, offset, stop, wake_if)
                 self._loop_busy(loop)
                 if not reached or self.epoch != epoch:
                     if stop.is_set():
@@ -208,6 +232,13 @@ class Clock:
                 slot = _next_slot(slot, now, period, offset)
         finally:
             self._loop_unregister(loop)
+
+    def _wait_slot(self, loop: int, slot: int, period: float, offset: float, stop: threading.Event,
+                   wake_if: Callable[[], bool] | None) -> tuple[bool, int]:
+        """Wait for ``slot`` (as :meth:`wait_until`); the slot reached, which a clock may have moved on."""
+        next_t = _slot_time(slot, period, offset)
+        self._loop_waiting(loop, next_t)
+        return self.wait_until(next_t, stop), slot
 
     def run_every(self, hz: float, tick: Callable[[float], None], stop: threading.Event,
                   offset: float = 0.0) -> None:
@@ -262,6 +293,8 @@ class SimClock(Clock):
         self._holds: dict[int, float] = {}  # busy loop -> the end of its budget
         self._thread_loops: dict[int, int] = {}  # thread -> its rate loop
         self._inline: tuple[_InlineLoop, ...] = ()  # run_every's loops, run by feed
+        self._polling: dict[int, _PollingLoop] = {}  # loop -> the every(wake_if=...) loop now waiting
+        self.polls_passed = 0  # slots that passed without waking their loop (wake_if said no)
         self._next_loop = 1
         self._ack: Callable[[int, int], None] | None = None
         self._ack_lock = threading.Lock()  # one answer at a time, in the order they were decided
@@ -302,6 +335,8 @@ class SimClock(Clock):
                 jumped_from = self._time
                 self.epoch += 1
             self._time = t
+            if jumped_from is None:
+                self._pass_idle_polls(t)
             # Wake waiters only when one of them is due (or time jumped): a 100 Hz clock
             # would otherwise wake a 10 Hz loop ten times for each tick it runs.
             if jumped_from is not None or not self._targets or t >= min(self._targets.values()):
@@ -317,6 +352,46 @@ class SimClock(Clock):
                 answer_due = self._ack is not None
         if answer_due:
             self._answer()
+
+    def _pass_idle_polls(self, t: float) -> None:
+        """Move every polling loop due at ``t`` whose ``wake_if`` says no on to its next slot (under the lock)."""
+        for loop, poll in self._polling.items():
+            target = poll.target()
+            if t < target or self._loops.get(loop) != target:
+                continue
+            try:
+                wake = poll.wake_if()
+            except Exception:  # a broken test wakes the loop, which then does what it always did
+                log.exception("a polling loop's wake_if failed at %.3f s", t)
+                wake = True
+            if not wake:
+                poll.slot = _next_slot(poll.slot, t, poll.period, poll.offset)
+                self._loops[loop] = self._targets[poll.thread] = poll.target()
+                self.polls_passed += 1
+
+    def _wait_slot(self, loop: int, slot: int, period: float, offset: float, stop: threading.Event,
+                   wake_if: Callable[[], bool] | None) -> tuple[bool, int]:
+        if wake_if is None:
+            return super()._wait_slot(loop, slot, period, offset, stop, wake_if)
+        me = threading.get_ident()
+        poll = _PollingLoop(me, slot, period, offset, wake_if)
+        with self._cond:
+            epoch = self.epoch
+            self._polling[loop] = poll
+            self._loops[loop] = self._targets[me] = poll.target()
+        self._answer()
+        try:
+            with self._cond:
+                # The target moves on while wake_if says no: read it afresh at every wake-up.
+                while self._time is None or self._time < poll.target():
+                    if stop.is_set() or self.epoch != epoch or self._closed:
+                        return False, poll.slot
+                    self._cond.wait(_POLL_S)
+                return self.epoch == epoch, poll.slot
+        finally:
+            with self._cond:
+                self._polling.pop(loop, None)
+                self._targets.pop(me, None)
 
     def run_every(self, hz: float, tick: Callable[[float], None], stop: threading.Event,
                   offset: float = 0.0) -> None:

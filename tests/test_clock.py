@@ -167,10 +167,13 @@ class _PlaysTheSimulator:
             self.next_ns = next_ns
             self.cond.notify_all()
 
+    before_tick: Callable[[int], None] = staticmethod(lambda ns: None)  # what the simulator sends before a tick
+
     def run_to(self, end_s: float) -> None:
         while self.tick_ns < round(end_s * 1e9):
             self.tick_ns += 10_000_000
             ns = self.tick_ns
+            self.before_tick(ns)
             self.clock.feed(messages.seconds(messages.time_msg(ns / 1e9)), ns)
             with self.cond:
                 if self.next_ns <= ns:
@@ -179,6 +182,20 @@ class _PlaysTheSimulator:
                     self.cond.notify_all()
                     assert self.cond.wait_for(lambda ns=ns: self.next_ns > ns, timeout=10.0), f"no answer at {ns}"
                     self.waiting_at = None
+
+
+def _loop_in_lockstep(clock: SimClock, stop: threading.Event, sim: _PlaysTheSimulator, loop: Callable[[], None],
+                      end_s: float) -> None:
+    """Run ``loop`` on a thread of its own while ``sim`` plays the simulator from 0 to ``end_s``; then stop it."""
+    clock.feed(0.0, 0)
+    thread = threading.Thread(target=loop)
+    thread.start()
+    try:
+        sim.run_to(end_s)
+    finally:
+        stop.set()
+        clock.close()
+        thread.join(2.0)
 
 
 def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tuple[list[int], _PlaysTheSimulator]:
@@ -196,15 +213,7 @@ def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tupl
         for t in clock.every(10.0, stop, offset=offset):
             ran.append(round(t * 1e9))
 
-    clock.feed(0.0, 0)
-    thread = threading.Thread(target=loop)
-    thread.start()
-    try:
-        sim.run_to(1.0)
-    finally:
-        stop.set()
-        clock.close()
-        thread.join(2.0)
+    _loop_in_lockstep(clock, stop, sim, loop, 1.0)
     return ran, sim
 
 
@@ -234,6 +243,72 @@ def test_run_every_keeps_every_s_schedule_and_answers_lockstep_once_each_tick_ra
     for stamp in ran[1:]:
         answers_then = [seen for tick_ns, _, seen in sim.answers if tick_ns == stamp]
         assert answers_then and stamp in answers_then[0], f"answered {stamp} before its tick ran"
+
+
+def _an_eye_polling(wake_if: bool) -> tuple[list[int], list[tuple[int, int]], list[int], int]:
+    """A 20 Hz loop that looks for a "pair" the simulator sends before some ticks and works on each in a
+    0.1 s budget, as the eye does, for 2 s of lock-step: the stamps it woke at, the lock-step answers,
+    the stamps of the pairs it took up, and the slots that passed without waking it."""
+    clock, stop = SimClock(), threading.Event()
+    sim = _PlaysTheSimulator(clock)
+    pending: list[int] = []
+    woke: list[int] = []
+    taken: list[int] = []
+    # a pair every 0.25 s, as the cameras send them (the first after 0.05 s)
+    sim.before_tick = lambda ns: pending.append(ns) if ns % 250_000_000 == 50_000_000 else None
+
+    def loop():
+        for t in clock.every(20.0, stop, wake_if=(lambda: bool(pending)) if wake_if else None):
+            woke.append(round(t * 1e9))
+            if pending:
+                taken.append(pending.pop())
+                with clock.budget(0.1, stop):
+                    pass
+
+    _loop_in_lockstep(clock, stop, sim, loop, 2.0)
+    return woke, [(tick, next_ns) for tick, next_ns, _ in sim.answers], taken, clock.polls_passed
+
+
+def test_a_polling_loop_is_woken_only_when_there_is_something_to_do_and_lockstep_runs_the_same():
+    woke, answers, taken, passed = _an_eye_polling(wake_if=True)
+    woke_every_slot, answers_every_slot, taken_every_slot, passed_none = _an_eye_polling(wake_if=False)
+    assert taken == taken_every_slot and len(taken) == 8, "the same pairs, taken up at the same ticks"
+    assert answers == answers_every_slot, "the simulator heard the same answers at the same ticks"
+    assert passed_none == 0 and len(woke_every_slot) >= 35, "without wake_if the loop woke at every slot"
+    # With it, the loop woke at its first slot, at the slots with a pair and at each budget's end (where it
+    # runs the slots the budget covered, as without), and at no other: the two slots before each next pair
+    # passed without waking it.
+    assert set(taken) <= set(woke) <= {0} | set(taken) | {p + 100_000_000 for p in taken}, woke
+    assert set(woke_every_slot) - set(woke) == {p + d for p in taken for d in (150_000_000, 200_000_000)} - {0}
+    assert passed == 2 * len(taken), passed
+
+
+def test_a_polling_loop_whose_wake_if_fails_is_woken_and_the_failure_logged(caplog):
+    clock, stop = SimClock(), threading.Event()
+    woke = threading.Event()
+
+    def broken() -> bool:
+        raise RuntimeError("a bug in the test")
+
+    def loop():
+        for _ in clock.every(10.0, stop, wake_if=broken):
+            woke.set()
+
+    clock.feed(0.0, 0)
+    thread = threading.Thread(target=loop)
+    thread.start()
+    try:
+        for _ in range(1000):  # until the loop waits for its first slot
+            if clock._polling:
+                break
+            threading.Event().wait(0.001)
+        clock.feed(0.1, 100_000_000)
+        assert woke.wait(5.0), "the loop ran at its slot"
+    finally:
+        stop.set()
+        clock.close()
+        thread.join(2.0)
+    assert "wake_if failed" in caplog.text
 
 
 def _run_every_in_thread(clock: SimClock, hz: float, tick) -> tuple[threading.Thread, threading.Event]:

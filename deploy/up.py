@@ -241,7 +241,9 @@ class Launch:
             wall = max(time.monotonic() - t0, 1e-9)
             self.cpu_cores = {h: round((now[h] - before[h]) / wall, 3) for h in now if h in before}
         t0 = time.monotonic()
-        codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router" if self.own_router else "sim"))
+        # The simulator stops with the hosts even when it is the router: left to the last, a lock-step
+        # simulator whose members had all gone ran on unchecked, seconds of sim time into the recording.
+        codes = self.supervisor.stop(grace_s=2.5, last=("recorder", "router") if self.own_router else ("recorder",))
         if self.monitor is not None:
             self.monitor.close()
         if self.session is not None:

@@ -53,8 +53,8 @@ STALL_AFTER_S = 60.0  # wall seconds without sim time advancing
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="lagr up",
-        description="Run the whole robot (router, simulator, low-level host, two eyes, planning host) "
-                    "as separate processes over Zenoh for one mission, then print and save its summary.",
+        description="Run the whole robot (simulator, which is also the Zenoh router, low-level host, two eyes, "
+                    "planning host) as separate processes over Zenoh for one mission, then print and save its summary.",
         epilog="Exit codes: 0 goal, 10 collision, 11 stuck, 12 timeout, 130 interrupted, "
                "4 a host failed to start, 2 bad arguments.",
     )

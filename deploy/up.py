@@ -28,7 +28,7 @@ from deploy.console import Console
 from deploy.mission import MissionMonitor, MissionRules
 from deploy.mission_figure import mission_figure
 from deploy.netns import NetnsError, NetnsLab, unavailable_reason
-from deploy.processes import READY_MARK, ProcessStartError, python_module
+from deploy.processes import READY_MARK, Child, ProcessStartError, python_module
 from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
@@ -176,14 +176,12 @@ class Launch:
             f"{'lock-step' if self.args.rtf is None else f'rtf {self.args.rtf:g}'}, seed {self.args.seed}, "
             f"router {self.router}, run directory {self.out}")
         specs = host_specs(self.mission_options())
-        for spec in specs:
-            spec.restart = not self.args.no_restart
         if self.own_router:
             router = self.supervisor.start(self.router_spec())
             say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
             router.wait_for_line(READY_MARK, 20.0)
         else:  # the simulator first: it is the router the others connect to
-            sim = self.supervisor.start(specs.pop(0))
+            sim = self._start(specs.pop(0))
             say(f"{'launcher':<9}| sim started (pid {sim.proc.pid}), the network's router")
             sim.wait_for_line(STARTED_MARK, SIM_START_TIMEOUT_S)  # its exit (a port in use) says why
         tools = self.secure_configs.get("tools")
@@ -192,14 +190,16 @@ class Launch:
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS)
         if self.args.record is not None:
-            recorder = self.recorder_spec()
-            recorder.restart = not self.args.no_restart
-            specs.insert(0, recorder)
+            specs.insert(0, self.recorder_spec())
         for spec in specs:
-            child = self.supervisor.start(spec)
+            child = self._start(spec)
             say(f"{'launcher':<9}| {spec.name} started (pid {child.proc.pid})")
         self._wait_started([spec.name for spec in specs])
         say(f"{'launcher':<9}| all hosts up after {time.monotonic() - self.started_at:.1f} s")
+
+    def _start(self, spec: HostSpec) -> Child:
+        spec.restart = not self.args.no_restart
+        return self.supervisor.start(spec)
 
     def _wait_started(self, names: list[str]) -> None:
         # Polled rather than blocking on one child, so Ctrl-C and restarts are seen.

@@ -380,16 +380,10 @@ class SimClock(Clock):
             self._polling[loop] = poll
             self._loops[loop] = self._targets[me] = poll.target()
         self._answer()
-        try:
-            with self._cond:
-                # The target moves on while wake_if says no: read it afresh at every wake-up.
-                while self._time is None or self._time < poll.target():
-                    if stop.is_set() or self.epoch != epoch or self._closed:
-                        return False, poll.slot
-                    self._cond.wait(_POLL_S)
-                return self.epoch == epoch, poll.slot
-        finally:
-            with self._cond:
+        with self._cond:
+            try:  # the target moves on while wake_if says no
+                return self._wait_locked(poll.target, epoch, stop), poll.slot
+            finally:  # under the same hold as the wait's end: no sample can pass a slot the loop now runs
                 self._polling.pop(loop, None)
                 self._targets.pop(me, None)
 
@@ -462,13 +456,17 @@ class SimClock(Clock):
             epoch = self.epoch
             self._targets[me] = t
             try:
-                while self._time is None or self._time < t:
-                    if stop.is_set() or self.epoch != epoch or self._closed:
-                        return False
-                    self._cond.wait(_POLL_S)
-                return self.epoch == epoch
+                return self._wait_locked(lambda: t, epoch, stop)
             finally:
                 self._targets.pop(me, None)
+
+    def _wait_locked(self, target: Callable[[], float], epoch: int, stop: threading.Event) -> bool:
+        """Wait (holding ``_cond``) until the time reaches ``target()``, read afresh at every wake-up."""
+        while self._time is None or self._time < target():
+            if stop.is_set() or self.epoch != epoch or self._closed:
+                return False
+            self._cond.wait(_POLL_S)
+        return self.epoch == epoch
 
     # --- lock-step participation ------------------------------------------------
 

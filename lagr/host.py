@@ -131,6 +131,9 @@ class Host:
     description = ""
     default_mode = "client"
     clock_source = False  # the simulator publishes the clock rather than following it
+    # False for a host whose messages are all small: Zenoh's shared memory only costs it a
+    # thread's wake-ups (lagr.session.SHARED_MEMORY_OFF)
+    shared_memory = True
     prog: str | None = None  # the command's name in messages (default: python -m PACKAGE)
 
     def __init__(self, args: argparse.Namespace) -> None:
@@ -225,14 +228,19 @@ class Host:
 
     # --- machinery ---------------------------------------------------------
 
+    def session_options(self) -> SessionOptions:
+        """The Zenoh session this host opens: its command line's, and what the host itself asks for."""
+        options = SessionOptions.from_args(self.args)
+        # In lock-step nothing may be lost, and the simulator waits for a slow host anyway.
+        options.lossless = bool(getattr(self.args, "lockstep_participant", False))
+        options.shared_memory = self.shared_memory
+        return options
+
     def start(self) -> None:
         # Before the session opens: the threads Zenoh starts then inherit the priority.
         realtime.set_priority(getattr(self.args, "rt_priority", 0))
         self.scheduling = realtime.describe()
-        options = SessionOptions.from_args(self.args)
-        # In lock-step nothing may be lost, and the simulator waits for a slow host anyway.
-        options.lossless = bool(getattr(self.args, "lockstep_participant", False))
-        self.session = open_session(options, self.default_mode)
+        self.session = open_session(self.session_options(), self.default_mode)
         if self.args.clock == "sim":
             clock = SimClock()
             clock.attach(self.session, self.keys.clock())

@@ -22,13 +22,21 @@ import zenoh
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MODES = ("client", "peer", "router")
-# Zenoh's receive pool has two worker threads by default. Our subscribers run on the thread a
-# sample arrives on (``in_arrival_order``), and a client session has one link: the second worker
-# only wakes to find nothing to steal. With one, a Python process receiving 250 samples a second
-# used 0.016-0.018 cores instead of 0.021-0.023 (``python3 -m bench.zenoh_floor 250``).
-# Read once, when the process opens its first session; a ZENOH_RUNTIME of the user's wins. A
-# router (a link per host) keeps zenoh's default.
-RUNTIME_DEFAULT = "(rx: (worker_threads: 1))"
+# Zenoh runs a client's link in two runtimes: the socket is registered with the application
+# runtime's I/O driver, whose thread wakes when bytes arrive and then wakes a receive-pool thread
+# to read and route them, where our subscribers run (``in_arrival_order``). Handed over to the
+# application runtime, the receive work runs on the thread that was woken: one wake-up a sample
+# instead of two (a Python subscriber of 160 samples/s: 0.0148 against 0.0185 cores; the
+# low-level host against the simulator: docs/lowlevel.md, Session 22). The application runtime
+# then gets a second worker, idle until needed: with one, a subscriber's callback whose put
+# waits (a lossless session's full queue) holds the only thread that drives the socket, and a
+# relay republishing 250 kB samples from its callback stalled in one run of five
+# (tests/test_session_runtime.py). Handing over the network runtime too stalled such a relay
+# every time (492 of 1000 samples in 35 s), and the sending one (96 of 20 000 1 kB samples).
+# Before Session 22 the receive pool kept one worker rather than zenoh's two, which only woke to
+# find nothing to steal. Read once, when the process opens its first session; a ZENOH_RUNTIME
+# of the user's wins. A router (a link per host) keeps zenoh's default.
+RUNTIME_DEFAULT = "(rx: (worker_threads: 1, handover: app), app: (worker_threads: 2))"
 
 
 # What every publisher of a lossless session does when a queue on the way is full: wait, where
@@ -45,6 +53,12 @@ RUNTIME_DEFAULT = "(rx: (worker_threads: 1))"
 # ``qos.publication`` rules stay, but on the keys they share with it Zenoh 1.10 applied this one
 # (a file's priority for ``a/**`` was not applied).
 LOSSLESS_PUBLICATION = {"key_exprs": ["**"], "config": {"congestion_control": "block"}}
+
+# Zenoh's shared-memory transport, on by default, hands messages over 3 kB to a process on the
+# same machine through shared memory; its session wakes a thread 20 times a second for it
+# whether or not it is used (0.0016 cores of an idle session here, 80 us a wake-up). A host
+# whose messages are all smaller gains nothing from it (``SessionOptions.shared_memory``).
+SHARED_MEMORY_OFF = {"enabled": False}
 
 
 class SessionConfigError(ValueError):
@@ -67,6 +81,8 @@ class SessionOptions:
     # Every publisher of the session waits when a queue on the way is full instead of dropping
     # the sample (LOSSLESS_PUBLICATION); lock-step hosts are so.
     lossless: bool = False
+    # False: no shared-memory transport (SHARED_MEMORY_OFF), unless the config file sets it.
+    shared_memory: bool = True
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> SessionOptions:
@@ -148,6 +164,12 @@ def build_config_dict(options: SessionOptions, default_mode: str = "client") -> 
     if not isinstance(multicast, dict):
         raise SessionConfigError("Zenoh config: 'scouting.multicast' must be an object")
     multicast["enabled"] = False  # never multicast, whatever the file says
+    if not options.shared_memory:
+        transport = data.setdefault("transport", {})
+        if not isinstance(transport, dict) or not isinstance(transport.setdefault("shared_memory", {}), dict):
+            raise SessionConfigError("Zenoh config: 'transport' and 'transport.shared_memory' must be objects")
+        for key, value in SHARED_MEMORY_OFF.items():
+            transport["shared_memory"].setdefault(key, value)
     if options.lossless:
         qos = data.setdefault("qos", {})
         publication = qos.setdefault("publication", []) if isinstance(qos, dict) else None

@@ -43,6 +43,7 @@ class LowLevel(Host):
     """The LAGR low-level computer: the only host on the vehicle's CAN bus."""
 
     name = "lowlevel"
+    shared_memory = False  # every message it sends or hears is under Zenoh's 3 kB threshold for it
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:

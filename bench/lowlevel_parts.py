@@ -40,8 +40,12 @@ def run(quick: bool = False) -> list[Figure]:
     figures.append(Figure("lowlevel_parts.all_parts", python, "cores", peer="the whole process", peer_value=process,
                           note="the parts added up; peer: the instrumented host's CPU over the same run"))
     busiest = sorted(threads.items(), key=lambda item: -item[1])
-    figures.append(Figure("lowlevel_parts.zenoh_rx_thread", threads.get("rx-0", 0.0), "cores", peer="the whole process",
+    # The receive work runs in zenoh's application runtime (lagr.session.RUNTIME_DEFAULT), or in its
+    # receive pool under a ZENOH_RUNTIME of the user's: the busiest of their threads is the one.
+    receiving = next(((name, share) for name, share in busiest if name.startswith(("app-", "rx-"))), ("none", 0.0))
+    figures.append(Figure("lowlevel_parts.zenoh_rx_thread", receiving[1], "cores", peer="the whole process",
                           peer_value=process,
-                          note="Zenoh's receiving thread, which runs every callback and, on the sim clock, the tick; "
-                               "threads: " + ", ".join(f"{name} {share:.4f}" for name, share in busiest if share > 0)))
+                          note=f"Zenoh's receiving thread ({receiving[0]}), which runs every callback and, on the sim "
+                               "clock, the tick; threads: "
+                               + ", ".join(f"{name} {share:.4f}" for name, share in busiest if share > 0)))
     return figures

@@ -40,7 +40,7 @@ import zenoh
 
 from bench.figures import Figure, percentile
 from bench.zenoh_floor import subscriber_cpu
-from deploy.processes import Child, cpu_seconds, python_module, router_process, thread_cpu_seconds
+from deploy.processes import Child, cpu_seconds, python_module, router_process, thread_cpu_seconds, thread_wakeups
 from lagr import can_db, messages, realtime
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
@@ -144,12 +144,13 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
 
 def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
                keep_frames: list | None = None, host_module: tuple[str, ...] = ("lowlevel",),
-               threads: dict[str, float] | None = None) -> float:
+               threads: dict[str, float] | None = None, wakeups: dict[str, float] | None = None) -> float:
     """The host's CPU against the simulator at real time, on the simulator's clock or (``clock="wall"``,
     as on a robot, where nothing publishes a clock) the system clock; ``keep_frames`` collects a few
     seconds of the vehicle's frames; ``host_module``: the module that runs the host and its first
     arguments (``bench.lowlevel_parts`` runs an instrumented one); ``threads`` gets each of the host's
-    threads' share of a core over the same time, by thread name."""
+    threads' share of a core over the same time, by thread name, and ``wakeups`` how often a second each
+    was woken."""
     with router_process() as endpoint:
         sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras",
                                   *(["--can-frame-samples"] if frame_samples else [])), name="sim")
@@ -168,6 +169,7 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
                 bus.add_listener(lambda f: len(keep_frames) < 2000 and keep_frames.append(f))
             time.sleep(1.0)
             threads0 = thread_cpu_seconds(host.proc.pid) if threads is not None else {}
+            wakeups0 = thread_wakeups(host.proc.pid) if wakeups is not None else {}
             cpu0, t0 = cpu_seconds(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
                 # stamped in the host's clock, or its freshness check drops them
@@ -178,6 +180,9 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
                 for (tid, name), seconds in thread_cpu_seconds(host.proc.pid).items():
                     share = (seconds - threads0.get((tid, name), 0.0)) / (t1 - t0)
                     threads[name] = threads.get(name, 0.0) + share
+            if wakeups is not None:
+                for (tid, name), count in thread_wakeups(host.proc.pid).items():
+                    wakeups[name] = wakeups.get(name, 0.0) + (count - wakeups0.get((tid, name), 0)) / (t1 - t0)
             sub.undeclare()
         finally:
             if bus is not None:

@@ -6,8 +6,9 @@ commands at 10 Hz) but with a timing wrapper round each part of its work
 the wrapped parts they call, with calls a second and microseconds a call in the note. The wrappers
 cost microseconds of their own, so the parts add up to a little more than the host uses unwrapped;
 two figures set their sum, and the CPU of Zenoh's receiving thread that runs them, against the
-whole process's (the rest: Zenoh receiving and sending, and the callbacks' way in). docs/lowlevel.md,
-Session 19, reads one run.
+whole process's (the rest: Zenoh receiving and sending, and the callbacks' way in); that figure's note
+also says how often a second each of the host's threads was woken (Session 22: one thread a sample
+heard). docs/lowlevel.md, Session 19, reads one run.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ def run(quick: bool = False) -> list[Figure]:
     with tempfile.TemporaryDirectory(prefix="lagr-bench-parts-") as tmp:
         out = Path(tmp) / "parts.json"
         threads: dict[str, float] = {}
+        wakeups: dict[str, float] = {}
         process = lowlevel._cpu_share(3.0 if quick else 15.0, host_module=("bench.lowlevel_parts_host", str(out)),
-                                      threads=threads)
+                                      threads=threads, wakeups=wakeups)
         report = json.loads(out.read_text())
     span = report["span_s"]
     if span <= 0:
@@ -47,5 +49,8 @@ def run(quick: bool = False) -> list[Figure]:
                           peer_value=process,
                           note=f"Zenoh's receiving thread ({receiving[0]}), which runs every callback and, on the sim "
                                "clock, the tick; threads: "
-                               + ", ".join(f"{name} {share:.4f}" for name, share in busiest if share > 0)))
+                               + ", ".join(f"{name} {share:.4f}" for name, share in busiest if share > 0)
+                               + "; woken a second: "
+                               + ", ".join(f"{name} {n:.0f}" for name, n in sorted(wakeups.items(), key=lambda i: -i[1])
+                                           if n >= 1)))
     return figures

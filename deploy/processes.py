@@ -143,6 +143,20 @@ def thread_cpu_seconds(pid: int) -> dict[tuple[str, str], float]:
     return seconds
 
 
+def thread_wakeups(pid: int) -> dict[tuple[str, str], int]:
+    """Times each thread of process ``pid`` has gone to sleep and been woken so far (its voluntary
+    context switches), by (thread id, thread name); OSError if gone."""
+    wakeups = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/status") as f:
+                status = dict(line.split(":", 1) for line in f.read().splitlines() if ":" in line)
+        except FileNotFoundError:  # the thread ended meanwhile
+            continue
+        wakeups[tid, status["Name"].strip()] = int(status["voluntary_ctxt_switches"])
+    return wakeups
+
+
 def python_module(module: str, *args: str) -> list[str]:
     return [sys.executable, "-m", module, *args]
 

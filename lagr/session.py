@@ -166,10 +166,11 @@ def build_config_dict(options: SessionOptions, default_mode: str = "client") -> 
     multicast["enabled"] = False  # never multicast, whatever the file says
     if not options.shared_memory:
         transport = data.setdefault("transport", {})
-        if not isinstance(transport, dict) or not isinstance(transport.setdefault("shared_memory", {}), dict):
+        shared_memory = transport.setdefault("shared_memory", {}) if isinstance(transport, dict) else None
+        if not isinstance(shared_memory, dict):
             raise SessionConfigError("Zenoh config: 'transport' and 'transport.shared_memory' must be objects")
-        for key, value in SHARED_MEMORY_OFF.items():
-            transport["shared_memory"].setdefault(key, value)
+        for key, value in SHARED_MEMORY_OFF.items():  # a file's own setting wins
+            shared_memory.setdefault(key, value)
     if options.lossless:
         qos = data.setdefault("qos", {})
         publication = qos.setdefault("publication", []) if isinstance(qos, dict) else None

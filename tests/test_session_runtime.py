@@ -14,7 +14,6 @@ import os
 import select
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -39,7 +38,6 @@ def test_a_callback_that_publishes_relays_every_sample_on_the_hosts_runtime(rout
         procs.append(counter := _helper("count", router, "test/relay/out", str(count)))
         procs.append(relay := _helper("relay", router, "test/relay/in", "test/relay/out"))
         procs.append(sender := _helper("send", router, "test/relay/in", str(count), str(size)))
-        time.sleep(0.5)  # the relay's publisher meeting the counter's subscriber: no event for it here
         sender.stdin.write("go\n")
         sender.stdin.flush()
         # a fraction of a second when it works; stalled relays got 96 of 20 000 through in 35 s

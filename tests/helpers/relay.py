@@ -3,7 +3,8 @@
 ``python -m tests.helpers.relay relay ENDPOINT IN_KEY OUT_KEY`` opens a lossless
 client session as a host does (its runtimes as ``lagr.session.RUNTIME_DEFAULT``
 sets them up, unless ``ZENOH_RUNTIME`` is given), republishes every sample it hears
-on IN_KEY to OUT_KEY from its subscriber's callback, prints ``ready``, and when its
+on IN_KEY to OUT_KEY from its subscriber's callback, prints ``ready`` once a subscriber
+matches OUT_KEY (start the counter first), and when its
 standard input closes prints the names of the threads its callback ran on.
 
 ``python -m tests.helpers.relay count ENDPOINT KEY N`` counts the samples on KEY,
@@ -37,6 +38,9 @@ def relay(endpoint: str, in_key: str, out_key: str) -> int:
         threads.add(_thread_name())
         publisher.put(sample.payload.to_bytes())
 
+    if not wait_for_subscribers(publisher):
+        print("no subscriber", flush=True)
+        return 1
     subscriber = session.declare_subscriber(in_key, in_arrival_order(republish))
     print("ready", flush=True)
     sys.stdin.read()
@@ -48,12 +52,12 @@ def relay(endpoint: str, in_key: str, out_key: str) -> int:
 
 def count(endpoint: str, key: str, wanted: str) -> int:
     session = open_session(SessionOptions(connect=[endpoint], lossless=True))
-    got, lock, done = [0], threading.Lock(), threading.Event()
+    got, lock, done, target = [0], threading.Lock(), threading.Event(), int(wanted)
 
     def one(_sample) -> None:
         with lock:
             got[0] += 1
-            if got[0] == int(wanted):
+            if got[0] == target:
                 done.set()
 
     session.declare_subscriber(key, in_arrival_order(one))

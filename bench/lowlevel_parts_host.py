@@ -23,7 +23,7 @@ from lowlevel import core, host, pose
 PARTS: dict[str, tuple[object, str]] = {
     "clock_sample": (clock.SimClock, "_on_sample"),
     "command": (host.LowLevel, "_on_cmd"),
-    "batch_sample": (can_zenoh.ZenohBus, "_on_sample"),
+    "bus_drain": (can_zenoh.ZenohBus, "drain"),  # the tick takes the cycle's frame batches
     "batch_cdr_decode": (can_cdr, "decode_frames"),
     "frame_dbc_decode": (can_db, "decode"),
     "frame_dispatch": (core.LowLevelCore, "on_frame"),

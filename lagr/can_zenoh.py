@@ -22,7 +22,17 @@ Options (keyword arguments or a python-can config file): ``ns`` (default
 default ``$LAGR_ZENOH_CONNECT`` or ``tcp/127.0.0.1:7447``), ``session`` (an
 open Zenoh session to share, so frames keep their order with the host's
 other traffic; buses that share one without ``receive_own_messages`` do not
-hear each other), ``receive_own_messages``, ``can_filters``.
+hear each other), ``receive_own_messages``, ``can_filters``, ``polled``.
+
+Received frames wait in a queue for ``recv`` by default: Zenoh runs a Python
+callback for every sample as it arrives. A ``polled`` bus is for a reader that
+takes what came at a rate of its own (the low-level host, once per 50 Hz
+cycle): its samples wait in Zenoh's own ring of the newest
+``POLLED_RING_SAMPLES``, and no Python runs until the reader asks
+(:meth:`ZenohBus.drain`, or ``recv``, which then looks every
+``POLL_INTERVAL_S`` while it waits) — a Python wake-up per cycle instead of one
+more per sample. A ring that overflows drops its oldest samples uncounted; the
+rolling counters of the frames in them tell the reader.
 """
 
 from __future__ import annotations
@@ -30,7 +40,9 @@ from __future__ import annotations
 import os
 import queue
 import threading
+import time
 import uuid
+from collections import deque
 from typing import Any
 
 import can
@@ -44,6 +56,20 @@ from lagr.session import DEFAULT_ROUTER, in_arrival_order, open_client
 _BATCH_ENCODING = messages.encoding_for(BATCH_TYPE)
 _FRAME_ENCODING = messages.encoding_for(FRAME_TYPE)
 _QUEUE_LIMIT = 10_000
+POLLED_RING_SAMPLES = 1000  # 20 s of the simulator's bus cycles
+POLL_INTERVAL_S = 0.005  # how often a polled bus's blocking recv looks
+
+
+def _flag(name: str, value: Any) -> bool:
+    """A boolean option; python-can config files and environments give strings."""
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text in ("1", "true", "yes", "on"):
+            return True
+        if text in ("0", "false", "no", "off", ""):
+            return False
+        raise can.CanInitializationError(f"zenoh bus option {name}={value!r}: expected true or false")
+    return bool(value)
 
 
 class ZenohBus(can.BusABC):
@@ -54,6 +80,7 @@ class ZenohBus(can.BusABC):
         channel: Any = "vehicle",
         can_filters: can.typechecking.CanFilters | None = None,
         receive_own_messages: bool = False,
+        polled: bool = False,
         ns: str | None = None,
         connect: str | list[str] | None = None,
         session: zenoh.Session | None = None,
@@ -63,12 +90,14 @@ class ZenohBus(can.BusABC):
         self.channel = str(channel or "vehicle")
         self._keys = Keys.resolve(ns)
         self.key = self._keys.can(self.channel)
-        self.receive_own_messages = bool(receive_own_messages)
+        self.receive_own_messages = _flag("receive_own_messages", receive_own_messages)
+        self.polled = _flag("polled", polled)
         self._id = uuid.uuid4().bytes
         self._queue: queue.Queue[can.Message] = queue.Queue(maxsize=_QUEUE_LIMIT)
         self.dropped = 0
         self.malformed = 0
         self._listeners: list = []
+        self._pending: deque[can.Message] = deque()  # a polled bus: frames of samples taken, not yet read
         self._owns_session = session is None
         if session is None:
             endpoints = connect or os.environ.get("LAGR_ZENOH_CONNECT") or DEFAULT_ROUTER
@@ -91,27 +120,30 @@ class ZenohBus(can.BusABC):
         # per sample. (So two such buses sharing one session do not hear each other; give each
         # its own session, as ``connect=`` does.)
         origin = zenoh.Locality.ANY if self.receive_own_messages else zenoh.Locality.REMOTE
-        self._subscriber = session.declare_subscriber(self.key, in_arrival_order(self._on_sample),
-                                                       allowed_origin=origin)
+        handler = zenoh.handlers.RingChannel(POLLED_RING_SAMPLES) if self.polled else in_arrival_order(self._on_sample)
+        self._subscriber = session.declare_subscriber(self.key, handler, allowed_origin=origin)
         self.channel_info = f"Zenoh CAN on {self.key}"
         super().__init__(channel=self.channel, can_filters=can_filters, **kwargs)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
+        for frame in self._frames(sample):
+            self._deliver(frame)
+
+    def _frames(self, sample: zenoh.Sample) -> list[can.Message]:
+        """The frames a sample carries, in order; none for our own (unless wanted) or a malformed one."""
         attachment = sample.attachment
         own = attachment is not None and attachment.to_bytes() == self._id
         if own and not self.receive_own_messages:
-            return
+            return []
         encoding = str(sample.encoding)
         try:
             if encoding != _BATCH_ENCODING and encoding != _FRAME_ENCODING:
                 raise messages.DecodeError(f"expected a CAN frame or batch, sample is encoded as {encoding!r}")
-            frames = can_cdr.decode_frames(sample.payload.to_bytes(), encoding == _BATCH_ENCODING, self.channel,
-                                           is_rx=not own)
+            return can_cdr.decode_frames(sample.payload.to_bytes(), encoding == _BATCH_ENCODING, self.channel,
+                                         is_rx=not own)
         except messages.DecodeError:
             self.malformed += 1
-            return
-        for frame in frames:
-            self._deliver(frame)
+            return []
 
     def _deliver(self, frame: can.Message) -> None:
         if self._listeners:
@@ -127,16 +159,58 @@ class ZenohBus(can.BusABC):
     def add_listener(self, callback) -> None:
         """Deliver every frame to ``callback(frame)`` as it arrives, instead of queueing it for ``recv``.
 
-        Saves a thread hand-off per frame for a host that reacts to every frame
-        (the low-level host gets 500 a second); ``recv`` then returns nothing.
+        Saves a thread hand-off per frame for a reader that reacts to every frame;
+        ``recv`` then returns nothing. Not on a ``polled`` bus, whose frames wait until asked for.
         """
+        if self.polled:
+            raise can.CanOperationError("a polled zenoh bus delivers frames when asked (drain, recv), not to listeners")
         self._listeners.append(callback)
 
+    def drain(self) -> list[can.Message]:
+        """Every frame received and not yet read, in order, without waiting (the filters apply).
+
+        Not part of python-can's bus API (a reader on another bus calls ``recv(0)``
+        until it returns None): one call for a cycle's frames, no ``recv`` per frame.
+        """
+        if self.polled:
+            frames = list(self._pending)
+            self._pending.clear()
+            while (sample := self._subscriber.try_recv()) is not None:
+                frames.extend(self._frames(sample))
+        else:
+            frames = []
+            try:
+                while True:
+                    frames.append(self._queue.get_nowait())
+            except queue.Empty:
+                pass
+        if self._filters is None:
+            return frames
+        return [frame for frame in frames if self._matches_filters(frame)]
+
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        if self.polled:
+            return self._recv_polled(timeout), False
         try:
             return self._queue.get(timeout=timeout) if timeout != 0 else self._queue.get_nowait(), False
         except queue.Empty:
             return None, False
+
+    def _recv_polled(self, timeout: float | None) -> can.Message | None:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            while not self._pending:
+                sample = self._subscriber.try_recv()
+                if sample is None:
+                    break
+                self._pending.extend(self._frames(sample))
+            if self._pending:
+                return self._pending.popleft()
+            if self._is_shutdown or (deadline is not None and time.monotonic() >= deadline):
+                return None
+            # Zenoh's ring has no wait with a timeout: a blocking reader of a polled bus looks again
+            left = POLL_INTERVAL_S if deadline is None else deadline - time.monotonic()
+            time.sleep(min(POLL_INTERVAL_S, max(0.0, left)))
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self._check(msg)

@@ -49,9 +49,10 @@ def bus_config(args: argparse.Namespace) -> dict:
 
 def open_bus(args: argparse.Namespace, session=None, ns: str | None = None) -> can.BusABC:
     config = bus_config(args)
-    extra = {"session": session, "ns": ns} if config["interface"] == "zenoh" else {}
+    # the host reads its frames once per cycle (drain): let them wait in Zenoh, no Python per sample
+    extra = {"session": session, "ns": ns, "polled": True} if config["interface"] == "zenoh" else {}
     try:
-        return can.Bus(**config, **extra)
+        return can.Bus(**{**config, **extra})  # the host's own session, namespace and polling win
     except (can.CanError, ValueError, OSError, ImportError) as exc:
         raise can.CanInitializationError(
             f"cannot open CAN bus {config['interface']}:{config['channel']}: {exc}"

@@ -5,10 +5,12 @@ It wires :class:`lowlevel.core.LowLevelCore` to Zenoh: the arbiter's
 ``geometry_msgs/TwistStamped`` on ``<ns>/planner/cmd`` in, and out the pose
 (``nav_msgs/Odometry`` in ``map`` at 50 Hz on ``<ns>/lowlevel/odom``), the
 IMU and GPS republished as ``sensor_msgs/Imu`` and ``NavSatFix``, and hazards
-(``lagr_msgs/Hazard``). Frames come off the bus as they arrive (the Zenoh
-bus's listener, or a reader thread on any other bus); the 50 Hz tick (in the
-system clock: on the sim clock it runs as the clock's samples arrive, see
-``Clock.run_every``) sends DRIVE_CMD and the pose.
+(``lagr_msgs/Hazard``). The 50 Hz tick (in the system clock: on the sim
+clock it runs as the clock's samples arrive, see ``Clock.run_every``) reads
+every frame the bus brought since the last, then sends DRIVE_CMD and the pose:
+one wake-up a cycle, where a frame handled as it arrived woke the host once
+more a cycle (the Zenoh bus is opened ``polled``), or once a frame (a reader
+thread on socketcan).
 
 On a robot::
 
@@ -92,12 +94,6 @@ class LowLevel(Host):
             except (ValueError, KeyError, TypeError) as exc:
                 self.log.warning("state file's filter is unusable (%s); starting from its pose only", exc)
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
-        if hasattr(self.bus, "add_listener"):  # the zenoh bus hands frames over as they arrive
-            self.reader = None
-            self.bus.add_listener(self._on_frame)
-        else:  # socketcan and the rest: a reader thread
-            self.reader = threading.Thread(target=self._read_bus, name="can-reader", daemon=True)
-            self.reader.start()
         self.log.info("CAN bus %s:%s", self.bus_description["interface"], self.bus_description["channel"])
 
     # --- inputs ------------------------------------------------------------------
@@ -108,17 +104,21 @@ class LowLevel(Host):
         if not self.core.command(float(twist.linear.x), float(twist.angular.z), messages.seconds(msg.header.stamp)):
             self.count("dropped")
 
-    def _read_bus(self) -> None:
-        while not self.stop_event.is_set():
-            try:
-                frame = self.bus.recv(timeout=0.1)
-            except can.CanError as exc:
-                self.count("bus_errors")
-                self.log.warning("CAN receive failed: %s", exc)
-                self.stop_event.wait(0.1)
-                continue
-            if frame is not None:
-                self._on_frame(frame)
+    def _read_frames(self) -> None:
+        """Hand the core every frame that came since the last tick, in order."""
+        try:
+            if hasattr(self.bus, "drain"):  # the zenoh bus: the cycle's frames in one call
+                frames = self.bus.drain()
+            else:  # python-can's way on any bus: recv without waiting until nothing is left
+                frames = []
+                while (frame := self.bus.recv(timeout=0)) is not None:
+                    frames.append(frame)
+        except can.CanError as exc:
+            self.count("bus_errors")
+            self._log_rarely("bus_errors", "CAN receive failed: %s", exc)
+            return
+        for frame in frames:
+            self._on_frame(frame)
 
     def _on_frame(self, frame: can.Message) -> None:
         try:
@@ -138,6 +138,7 @@ class LowLevel(Host):
             saver.join(timeout=1.0)
 
     def _tick(self, _now: float) -> None:
+        self._read_frames()
         try:
             self.core.tick()
         except can.CanError as exc:
@@ -214,8 +215,6 @@ class LowLevel(Host):
         return values
 
     def teardown(self) -> None:
-        if getattr(self, "reader", None) is not None:
-            self.reader.join(timeout=1.0)
         if getattr(self, "bus", None) is not None:
             self.bus.shutdown()
 

@@ -74,9 +74,10 @@ def _send_from_another_process(router: str, *sends: str) -> None:
     assert sender.returncode == 0, sender.stderr
 
 
-def test_zenoh_bus_between_processes_with_filters_and_own_messages(router):
-    a = can.Bus(interface="zenoh", channel="vehicle", connect=router)
-    b = can.Bus(interface="zenoh", channel="vehicle", connect=router, receive_own_messages=True,
+@pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
+def test_zenoh_bus_between_processes_with_filters_and_own_messages(router, polled):
+    a = can.Bus(interface="zenoh", channel="vehicle", connect=router, polled=polled)
+    b = can.Bus(interface="zenoh", channel="vehicle", connect=router, receive_own_messages=True, polled=polled,
                 can_filters=[{"can_id": 0x100, "can_mask": 0x7FF}])
     try:
         _send_from_another_process(router,
@@ -97,7 +98,8 @@ def test_zenoh_bus_between_processes_with_filters_and_own_messages(router):
         b.shutdown()
 
 
-def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_counted(router):
+@pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
+def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_counted(router, polled):
     import zenoh
 
     from lagr import messages
@@ -105,7 +107,7 @@ def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_co
     from lagr.keys import Keys
     from lagr.session import open_client
 
-    b = can.Bus(interface="zenoh", channel="vehicle", connect=router,
+    b = can.Bus(interface="zenoh", channel="vehicle", connect=router, polled=polled,
                 can_filters=[{"can_id": 0x200, "can_mask": 0x700}])
     garbage = open_client(router)
     try:
@@ -129,6 +131,43 @@ def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_co
     finally:
         garbage.close()
         b.shutdown()
+
+
+@pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
+def test_drain_takes_every_frame_received_so_far_in_order(router, polled):
+    from lagr.can_zenoh import ZenohBus
+
+    reader = ZenohBus("vehicle", connect=router, polled=polled, can_filters=[{"can_id": 0x200, "can_mask": 0x700}])
+    try:
+        assert reader.drain() == []
+        _send_from_another_process(router, "bus.send_batch([can.Message(arbitration_id=i, data=[i & 0xFF], "
+                                   "is_extended_id=False) for i in (0x201, 0x300, 0x202)])",
+                                   "bus.send(can.Message(arbitration_id=0x203, data=[3], is_extended_id=False))")
+        taken, drains = [reader.recv(5.0)], []
+        while taken[-1] is not None and taken[-1].arbitration_id != 0x203 and len(taken) < 4:
+            drains.append(reader.drain())  # what has come so far; recv waits for the rest, if it is still on its way
+            taken += drains[-1] or [reader.recv(5.0)]
+        assert [frame.arbitration_id for frame in taken if frame] == [0x201, 0x202, 0x203], "in order, 0x300 filtered"
+        assert all(frame.is_rx for frame in taken)
+        if polled:  # recv took one frame of the batch's sample; the rest of it waits for drain
+            assert drains[0] and drains[0][0].arbitration_id == 0x202
+        assert reader.drain() == [] and reader.recv(0) is None
+    finally:
+        reader.shutdown()
+
+
+def test_a_polled_bus_takes_no_listener_and_its_options_parse_as_flags(router):
+    from lagr.can_zenoh import ZenohBus
+
+    bus = ZenohBus("vehicle", connect=router, polled="true", receive_own_messages="0")
+    try:
+        assert bus.polled and not bus.receive_own_messages, "config files give strings"
+        with pytest.raises(can.CanOperationError, match="polled"):
+            bus.add_listener(print)
+    finally:
+        bus.shutdown()
+    with pytest.raises(can.CanInitializationError, match="polled='sometimes'"):
+        ZenohBus("vehicle", connect=router, polled="sometimes")
 
 
 def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):

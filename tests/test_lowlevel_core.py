@@ -502,3 +502,34 @@ def test_the_bias_an_unseen_slip_taught_the_filter_is_taken_back_when_the_slip_i
     # without taking the bias back: 0.49 m at worst, and a bias of -0.61 m
     assert max(after) < 0.35, f"{max(after):.2f} m off after the slip was found"
     assert abs(core.pose.x[4] - -0.3) < 0.15, f"the receiver's bias is its own, not {core.pose.x[4]:.2f} m"
+
+
+class _BrokenBus(can.BusABC):
+    """A bus whose receive fails, as a socketcan interface does when it goes down."""
+
+    def __init__(self) -> None:
+        super().__init__(channel="broken")
+
+    def _recv_internal(self, timeout):
+        raise can.CanOperationError("the interface went down")
+
+    def send(self, msg, timeout=None) -> None:
+        pass
+
+
+def test_the_host_reads_a_bus_without_drain_at_its_tick_and_counts_a_failed_receive(buses):
+    from lowlevel.host import LowLevel
+
+    host_bus, vehicle_bus = buses
+    host = LowLevel(LowLevel.build_parser().parse_args(["--can-interface", "virtual"]))
+    host.bus, host.core = host_bus, LowLevelCore(host_bus, FakeTime())
+    assert not hasattr(host_bus, "drain"), "python-can's own buses are read with recv(0)"
+    for counter in range(3):
+        vehicle_bus.send(can_db.encode("WHEEL_SPEEDS", {"LeftSpeed": 0.1, "RightSpeed": 0.1, "Counter": counter}))
+    vehicle_bus.send(can.Message(arbitration_id=0x7FF, data=bytes(8), is_extended_id=False))
+    host._read_frames()
+    assert host.core.frames["WHEEL_SPEEDS"] == 3 and host.core.errors["unknown_id"] == 1
+    assert host_bus.recv(0) is None, "the tick took every waiting frame"
+    host.bus = _BrokenBus()
+    host._read_frames()
+    assert host.counters["bus_errors"] == 1

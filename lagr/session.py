@@ -34,8 +34,11 @@ MODES = ("client", "peer", "router")
 # (tests/test_session_runtime.py). Handing over the network runtime too stalled such a relay
 # every time (492 of 1000 samples in 35 s), and the sending one (96 of 20 000 1 kB samples).
 # Before Session 22 the receive pool kept one worker rather than zenoh's two, which only woke to
-# find nothing to steal. Read once, when the process opens its first session; a ZENOH_RUNTIME
-# of the user's wins. A router (a link per host) keeps zenoh's default.
+# find nothing to steal. Only where no put waits: a lossless session (a lock-step host's) keeps
+# zenoh's default runtimes, because with the second worker the relay still stalled once (84 of
+# 200 samples in 30 s, a clean-clone CI run in Session 23) — a free-running put waits at most
+# 1 ms (50 for a fragmented sample) before it drops. Read once, when the process opens its first
+# session; a ZENOH_RUNTIME of the user's wins. A router (a link per host) keeps zenoh's default.
 RUNTIME_DEFAULT = "(rx: (worker_threads: 1, handover: app), app: (worker_threads: 2))"
 
 
@@ -196,7 +199,7 @@ def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh
     """Open a session; raise RouterUnreachable naming the endpoints on failure."""
     data = build_config_dict(options, default_mode)
     config = _zenoh_config(data, options)
-    if data["mode"] != "router":  # a router has a link per host
+    if data["mode"] != "router" and not options.lossless:  # a router has a link per host
         os.environ.setdefault("ZENOH_RUNTIME", RUNTIME_DEFAULT)
     try:
         return zenoh.open(config)

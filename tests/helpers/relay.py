@@ -1,8 +1,9 @@
 """Separate processes for the relay test (tests/test_session_runtime.py).
 
-``python -m tests.helpers.relay relay ENDPOINT IN_KEY OUT_KEY`` opens a lossless
-client session as a host does (its runtimes as ``lagr.session.RUNTIME_DEFAULT``
-sets them up, unless ``ZENOH_RUNTIME`` is given), republishes every sample it hears
+``python -m tests.helpers.relay relay ENDPOINT IN_KEY OUT_KEY [lossless|free]`` opens a
+client session as a host does, lossless as a lock-step host's (the default) or free-running
+(its runtimes then as ``lagr.session.RUNTIME_DEFAULT`` sets them up; either way
+``ZENOH_RUNTIME`` wins when given), republishes every sample it hears
 on IN_KEY to OUT_KEY from its subscriber's callback, prints ``ready`` once a subscriber
 matches OUT_KEY (start the counter first), and when its
 standard input closes prints the names of the threads its callback ran on.
@@ -29,8 +30,8 @@ def _thread_name() -> str:
         return f.read().strip()
 
 
-def relay(endpoint: str, in_key: str, out_key: str) -> int:
-    session = open_session(SessionOptions(connect=[endpoint], lossless=True))
+def relay(endpoint: str, in_key: str, out_key: str, kind: str = "lossless") -> int:
+    session = open_session(SessionOptions(connect=[endpoint], lossless={"lossless": True, "free": False}[kind]))
     publisher = session.declare_publisher(out_key)
     threads: set[str] = set()
 

@@ -36,6 +36,7 @@ from lagr.host import positive
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import RouterUnreachable, SessionOptions, open_session
+from lagr.signals import stop_on_signals
 from planner_host.arbiter import MODES
 from sim_bridge.world import WorldError, load_world, resolve_world_path
 
@@ -325,12 +326,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (WorldError, OSError) as exc:
         parser.exit(EXIT_USAGE, f"lagr up: error: {exc}\n")
 
-    def interrupt(*_) -> None:
-        launch.interrupted.set()
-
-    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     outcome = "interrupted"
-    try:
+    with stop_on_signals(launch.interrupted.set):  # set from a thread of its own: lagr.signals
         try:
             launch.start()
         except (ProcessStartError, RouterUnreachable) as exc:
@@ -344,9 +341,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         summary = launch.report(outcome)
         print_summary(console, summary, launch.summary_path, launch.figure_path)
         return EXIT_CODES.get(outcome, EXIT_INTERRUPTED)
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

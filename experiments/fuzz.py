@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import threading
 import time
 from collections import Counter
@@ -34,6 +33,7 @@ import zenoh
 from lagr import messages
 from lagr.keys import Keys
 from lagr.session import SessionOptions, add_session_arguments, open_session
+from lagr.signals import stop_on_signals
 
 KINDS = ("random", "truncated", "wrong_type", "nonfinite", "huge", "stamp")
 
@@ -200,11 +200,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     session = open_session(SessionOptions.from_args(args))
     fuzzer = Fuzzer(session, Keys.resolve(args.ns), args.rate, args.seed)
-    signal.signal(signal.SIGTERM, lambda *_: fuzzer.stop.set())  # a supervisor's stop: report, then go
     try:
-        fuzzer.run(args.duration)
-    except KeyboardInterrupt:
-        pass
+        with stop_on_signals(fuzzer.stop.set):  # Ctrl-C or a supervisor's stop: report, then go
+            fuzzer.run(args.duration)
     finally:
         print("sent: " + ", ".join(f"{k} {v}" for k, v in sorted(fuzzer.sent.items())), flush=True)
         fuzzer.close()

@@ -26,7 +26,6 @@ import argparse
 import logging
 import math
 import os
-import signal
 import sys
 import threading
 import time
@@ -47,6 +46,7 @@ from lagr.session import (
     in_arrival_order,
     open_session,
 )
+from lagr.signals import stop_on_signals
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -404,20 +404,18 @@ def run_host(host: Host) -> int:
     # default is 5 ms): a clock sample or lock-step answer waiting behind a busy thread is
     # latency on every host's tick (in lock-step: rtf 1.6 -> 1.9 on 2 cores).
     sys.setswitchinterval(GIL_SWITCH_S)
-    previous = {sig: signal.signal(sig, host.request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    with stop_on_signals(host.request_stop):  # SIGINT, SIGTERM: stop from a thread of its own
         try:
-            host.start()
-        except (RouterUnreachable, SessionConfigError, HostError, realtime.RealtimeError) as exc:
-            print(f"{host.name}: {exc}", file=sys.stderr)
-            return EXIT_UNREACHABLE if isinstance(exc, RouterUnreachable) else EXIT_USAGE
-        try:
-            host.run()
-        except Exception:
-            host.log.exception("host failed")
-            return EXIT_FAILED
-        return EXIT_OK
-    finally:
-        host.close()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+            try:
+                host.start()
+            except (RouterUnreachable, SessionConfigError, HostError, realtime.RealtimeError) as exc:
+                print(f"{host.name}: {exc}", file=sys.stderr)
+                return EXIT_UNREACHABLE if isinstance(exc, RouterUnreachable) else EXIT_USAGE
+            try:
+                host.run()
+            except Exception:
+                host.log.exception("host failed")
+                return EXIT_FAILED
+            return EXIT_OK
+        finally:
+            host.close()

@@ -2,6 +2,8 @@
 
 Each entry of ``SUITES`` is a module with ``run(quick: bool) -> list[Figure]``;
 its key is the figure prefix ``--only`` selects by (``--only zenoh,codec``).
+``machine.probe_ms`` (bench/machine.py), timed before the first suite and after
+each, says how fast the machine was while they ran.
 """
 
 from __future__ import annotations
@@ -10,12 +12,14 @@ import argparse
 import importlib
 import json
 import math
+import statistics
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
 from bench.figures import Figure
+from bench.machine import probe_ms
 
 SUITES: dict[str, str] = {
     "codec": "bench.codec",
@@ -62,6 +66,14 @@ def format_table(figures: list[Figure]) -> str:
     return "\n".join(lines + (["", "notes:", *notes] if notes else []))
 
 
+def machine_figure(probes: list[tuple[str, float]]) -> Figure:
+    """The machine's speed over the run: the median probe, each probe in the note."""
+    values = [ms for _, ms in probes]
+    return Figure("machine.probe_ms", statistics.median(values), "ms", peer="slowest probe", peer_value=max(values),
+                  note="fixed CPU work (bench/machine.py), lower is faster; " +
+                       ", ".join(f"{when} {ms:.2f}" for when, ms in probes))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="lagr bench", description=__doc__.splitlines()[0])
     parser.add_argument("--only", metavar="NAMES", help=f"comma-separated figure prefixes ({', '.join(SUITES)})")
@@ -74,6 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(SUITES)}")
     figures: list[Figure] = []
     failed = []
+    probes = [("start", probe_ms())]
     for suite in dict.fromkeys(n.split(".")[0] for n in wanted):
         print(f"lagr bench: running {suite} ...", file=sys.stderr, flush=True)
         start = time.monotonic()
@@ -83,9 +96,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"lagr bench: {suite} failed: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
             failed.append(suite)
             continue
+        finally:
+            probes.append((f"after {suite}", probe_ms()))
         # a suite's own name selects all it measures; a longer prefix selects figures
         figures += [f for f in results if suite in wanted or any(f.name.startswith(n) for n in wanted)]
         print(f"lagr bench: {suite} done in {time.monotonic() - start:.1f} s", file=sys.stderr, flush=True)
+    figures.append(machine_figure(probes))
     print(format_table(figures))
     if args.json:
         args.json.write_text(json.dumps([f.as_dict() for f in figures], indent=2) + "\n")

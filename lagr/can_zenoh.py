@@ -175,7 +175,7 @@ class ZenohBus(can.BusABC):
         if self.polled:
             frames = list(self._pending)
             self._pending.clear()
-            while (sample := self._subscriber.try_recv()) is not None:
+            while not self._is_shutdown and (sample := self._subscriber.try_recv()) is not None:
                 frames.extend(self._frames(sample))
         else:
             frames = []
@@ -199,7 +199,7 @@ class ZenohBus(can.BusABC):
     def _recv_polled(self, timeout: float | None) -> can.Message | None:
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
-            while not self._pending:
+            while not self._pending and not self._is_shutdown:
                 sample = self._subscriber.try_recv()
                 if sample is None:
                     break

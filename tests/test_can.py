@@ -166,6 +166,7 @@ def test_a_polled_bus_takes_no_listener_and_its_options_parse_as_flags(router):
             bus.add_listener(print)
     finally:
         bus.shutdown()
+    assert bus.drain() == [] and bus.recv(0) is None, "a shut-down bus has nothing, and does not fail"
     with pytest.raises(can.CanInitializationError, match="polled='sometimes'"):
         ZenohBus("vehicle", connect=router, polled="sometimes")
 

@@ -11,10 +11,9 @@ probe in its note). Compare a figure with another only at similar probes.
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import numpy as np
+
+from bench.figures import median_ms
 
 _POINTS = np.random.default_rng(0).normal(size=(20_000, 3)) * (4.0, 4.0, 0.05)
 _REPEATS = 15
@@ -33,10 +32,4 @@ def _work() -> float:
 
 def probe_ms(repeats: int = _REPEATS) -> float:
     """Median wall time (ms) of the fixed work, after one untimed run."""
-    _work()
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        _work()
-        samples.append((time.perf_counter() - start) * 1e3)
-    return statistics.median(samples)
+    return median_ms(_work, repeats, warmup=1)

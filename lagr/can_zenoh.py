@@ -173,10 +173,9 @@ class ZenohBus(can.BusABC):
         until it returns None): one call for a cycle's frames, no ``recv`` per frame.
         """
         if self.polled:
+            self._take_samples()
             frames = list(self._pending)
             self._pending.clear()
-            while not self._is_shutdown and (sample := self._subscriber.try_recv()) is not None:
-                frames.extend(self._frames(sample))
         else:
             frames = []
             try:
@@ -196,14 +195,16 @@ class ZenohBus(can.BusABC):
         except queue.Empty:
             return None, False
 
+    def _take_samples(self) -> None:
+        """Move every sample waiting in Zenoh's ring into ``_pending``, as frames (a polled bus)."""
+        while not self._is_shutdown and (sample := self._subscriber.try_recv()) is not None:
+            self._pending.extend(self._frames(sample))
+
     def _recv_polled(self, timeout: float | None) -> can.Message | None:
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
-            while not self._pending and not self._is_shutdown:
-                sample = self._subscriber.try_recv()
-                if sample is None:
-                    break
-                self._pending.extend(self._frames(sample))
+            if not self._pending:
+                self._take_samples()
             if self._pending:
                 return self._pending.popleft()
             if self._is_shutdown or (deadline is not None and time.monotonic() >= deadline):

@@ -199,7 +199,8 @@ def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh
     """Open a session; raise RouterUnreachable naming the endpoints on failure."""
     data = build_config_dict(options, default_mode)
     config = _zenoh_config(data, options)
-    if data["mode"] != "router" and not options.lossless:  # a router has a link per host
+    # a router has a link per host; a lossless session's puts may wait (RUNTIME_DEFAULT's comment)
+    if data["mode"] != "router" and not options.lossless:
         os.environ.setdefault("ZENOH_RUNTIME", RUNTIME_DEFAULT)
     try:
         return zenoh.open(config)

@@ -26,10 +26,11 @@ _DONE = b"\0"  # no signal's number: the watcher's cue to end
 
 @contextmanager
 def stop_on_signals(on_stop: Callable[[], None], signals: Sequence[int] = STOP_SIGNALS) -> Iterator[None]:
-    """Call ``on_stop()`` from a watcher thread for each of ``signals`` that arrives inside the block.
+    """Call ``on_stop()`` from a watcher thread after any of ``signals`` arrives inside the block.
 
-    Install from the main thread (Python's rule for signal handlers); the previous
-    handlers come back at the end. ``on_stop`` must not mind being called more than once.
+    Signals that come together may make one call; ``on_stop`` must not mind being
+    called more than once. Install from the main thread (Python's rule for signal
+    handlers); the previous handlers come back at the end.
     """
     read_fd, write_fd = os.pipe()
     os.set_blocking(write_fd, False)

@@ -5,9 +5,14 @@ turn direction flips every time; the first DRIVE_CMD whose wheel speeds
 move toward the new command is the one that carries it, and its stamp
 (the host's send time, same machine clock) minus the publish time is the
 latency, from the fourth command on. It is measured with the host and the
-router at a real-time priority (``--rt-priority``, as the shipped systemd
-units run them) and, side by side in alternating repeats, at the default
-scheduling; then both again with every core kept busy. CPU: the
+router as the shipped systemd units run them — at a real-time priority
+(``--rt-priority``) and holding the machine's idle cores within 0 µs of waking
+(``--cpu-latency-us 0``, where this process may) — and, side by side in
+alternating repeats, at the default scheduling with no latency request; then
+both again with every core kept busy. Each latency figure's note quotes the
+hypervisor's share of CPU time during its runs (``machine.steal_share``): on
+a virtual machine whose idle cores halt, the outliers come while it takes the
+cores, and the latency request is what keeps them from halting (Session 24). CPU: the
 host's share of one core while it runs against the simulator at real time
 (50 Hz drive frames and pose, 410 feedback frames a second, commands at
 10 Hz), the feedback frames batched one sample per bus cycle (the default)
@@ -39,9 +44,10 @@ import can
 import zenoh
 
 from bench.figures import Figure, percentile
+from bench.machine import StealTally
 from bench.zenoh_floor import subscriber_cpu
 from deploy.processes import Child, cpu_seconds, python_module, router_process, thread_cpu_seconds, thread_wakeups
-from lagr import can_db, messages, realtime
+from lagr import can_db, cpu_latency, messages, realtime
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
 from lagr.session import open_client, wait_for_subscribers
@@ -49,6 +55,7 @@ from lagr.session import open_client, wait_for_subscribers
 KEYS = Keys()
 TWIST = "geometry_msgs/msg/TwistStamped"
 RT_PRIORITY = "50"  # the systemd units' (deploy/systemd)
+CPU_LATENCY_US = "0"  # theirs too
 # Not counted: start-up, not the steady state. The first command after the host started took 7-43 ms
 # while rosbags built its type's codec (now built at setup, messages.prepare); it still sometimes
 # takes several (7.5 ms in one of four runs), which would be one of every run's worst few.
@@ -86,11 +93,17 @@ def _cores_busy(busy: bool) -> Iterator[None]:
             spinner.wait()
 
 
+def units_scheduling() -> list[str]:
+    """The host's and router's options as the systemd units run them, as far as this process may."""
+    return ["--rt-priority", RT_PRIORITY, *(["--cpu-latency-us", CPU_LATENCY_US] if cpu_latency.permitted() else [])]
+
+
 def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
-    """Command-to-frame latencies (ms); ``rt``: host and router at RT_PRIORITY; ``busy``: every core
-    busy meanwhile, and this process, the command source (the planner, on a computer of its own on
-    a robot), at a real-time priority above theirs, so what is measured is the host's own wait."""
-    scheduling = ["--rt-priority", RT_PRIORITY] if rt else []
+    """Command-to-frame latencies (ms); ``rt``: host and router as the systemd units run them
+    (:func:`units_scheduling`); ``busy``: every core busy meanwhile, and this process, the command
+    source (the planner, on a computer of its own on a robot), at a real-time priority above
+    theirs, so what is measured is the host's own wait."""
+    scheduling = units_scheduling() if rt else []
     with router_process(args=scheduling) as endpoint, _cores_busy(busy):
         host = Child(python_module("lowlevel", "--connect", endpoint, *scheduling), name="lowlevel")
         session = open_client(endpoint)
@@ -221,23 +234,30 @@ def _bus_cycle_us(frames: list, gap_s: float) -> float:
 def run(quick: bool = False) -> list[Figure]:
     rt = realtime.permitted()
     latencies, default_latencies, busy_latencies, busy_default = [], [], [], []
+    steal = StealTally()  # the latency outliers come when the hypervisor takes the cores (Session 24)
+    count = 60 if quick else 150
     for _ in range(1 if quick else 2):  # alternate, so a noisy spell hits both
         if rt:
-            latencies += _latency(60 if quick else 150, rt=True)
-            busy_latencies += _latency(60 if quick else 150, rt=True, busy=True)
-            busy_default += _latency(60 if quick else 150, busy=True)
-        default_latencies += _latency(60 if quick else 150)
+            with steal.measure("as the units"):
+                latencies += _latency(count, rt=True)
+            with steal.measure("busy, as the units"):
+                busy_latencies += _latency(count, rt=True, busy=True)
+            with steal.measure("busy, default"):
+                busy_default += _latency(count, busy=True)
+        with steal.measure("default"):
+            default_latencies += _latency(count)
     if not rt:
         latencies = default_latencies
     wall = 3.0 if quick else 10.0
     batched, per_frame, system_clock, frames = [], [], [], []
     for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits all
-        batched.append(_cpu_share(wall, keep_frames=frames if not frames else None))
+        with steal.measure("sim clock"):
+            batched.append(_cpu_share(wall, keep_frames=frames if not frames else None))
         per_frame.append(_cpu_share(wall, frame_samples=True))
         system_clock.append(_cpu_share(wall, clock="wall"))
     # the floor: a Python process that only receives the samples the host hears (bench.zenoh_floor)
     floor = subscriber_cpu(FLOOR_SAMPLES_PER_S, wall)
-    scheduling = (f"host and router at --rt-priority {RT_PRIORITY}" if rt else
+    scheduling = (f"host and router as the systemd units run them: {' '.join(units_scheduling())}" if rt else
                   "default scheduling: this process may not ask for a real-time priority")
     return [
         Figure("lowlevel.cmd_to_can_p50_ms", percentile(latencies, 0.5), "ms",
@@ -245,16 +265,22 @@ def run(quick: bool = False) -> list[Figure]:
                note=f"Zenoh command -> DRIVE_CMD sent, n={len(latencies)}; {scheduling}"),
         Figure("lowlevel.cmd_to_can_p99_ms", percentile(latencies, 0.99), "ms", "<= 2",
                peer="default scheduling" if rt else "",
-               peer_value=percentile(default_latencies, 0.99) if rt else None),
+               peer_value=percentile(default_latencies, 0.99) if rt else None,
+               note="; ".join(filter(None, (
+                   f"{sum(ms > 2.0 for ms in latencies)} of {len(latencies)} over 2 ms"
+                   + (f" ({sum(ms > 2.0 for ms in default_latencies)} at the default)" if rt else ""),
+                   steal.describe("as the units", "default") if rt else steal.describe("default"))))),
         *([Figure("lowlevel.cmd_to_can_p99_busy_ms", percentile(busy_latencies, 0.99), "ms", "<= 2",
                   peer="default scheduling", peer_value=percentile(busy_default, 0.99),
                   note=f"the same with every core kept busy by spinning processes, the command source above "
-                       f"them (n={len(busy_latencies)}); peer: host and router at the default scheduling")]
+                       f"them (n={len(busy_latencies)}); peer: host and router at the default scheduling"
+                       + (f"; {tally}" if (tally := steal.describe("busy, as the units", "busy, default")) else ""))]
           if rt else []),
         Figure("lowlevel.cpu_share", statistics.median(batched), "cores", "<= 0.05", peer="a sample per frame",
                peer_value=statistics.median(per_frame),
                note="against the simulator at real time, its feedback frames one Zenoh sample per bus cycle; "
-                    "peer: the same with one sample per CAN frame"),
+                    "peer: the same with one sample per CAN frame"
+                    + (f"; {tally}" if (tally := steal.describe("sim clock")) else "")),
         Figure("lowlevel.cpu_share_system_clock", statistics.median(system_clock), "cores", peer="sim clock",
                peer_value=statistics.median(batched),
                note="the same on the system clock, as on a robot: no clock samples to follow"),

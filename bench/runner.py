@@ -3,7 +3,8 @@
 Each entry of ``SUITES`` is a module with ``run(quick: bool) -> list[Figure]``;
 its key is the figure prefix ``--only`` selects by (``--only zenoh,codec``).
 ``machine.probe_ms`` (bench/machine.py), timed before the first suite and after
-each, says how fast the machine was while they ran.
+each, says how fast the machine was while they ran; ``machine.steal_share``, how
+much of its CPU time a hypervisor took meanwhile, run and suite by suite.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from bench.figures import Figure
-from bench.machine import probe_ms
+from bench.machine import CpuTimes, cpu_times, probe_ms, steal_share
 
 SUITES: dict[str, str] = {
     "codec": "bench.codec",
@@ -74,6 +75,20 @@ def machine_figure(probes: list[tuple[str, float]]) -> Figure:
                        ", ".join(f"{when} {ms:.2f}" for when, ms in probes))
 
 
+def steal_figure(suites: list[tuple[str, CpuTimes | None, CpuTimes | None]]) -> Figure | None:
+    """The hypervisor's share of the machine's CPU time from the first suite's start to the last one's
+    end, each suite's (name, before, after) in the note; None where the machine does not say."""
+    if not suites or (whole := steal_share(suites[0][1], suites[-1][2])) is None:
+        return None
+    shares = [(name, share) for name, before, after in suites if (share := steal_share(before, after)) is not None]
+    worst = max(shares, key=lambda item: item[1], default=None)
+    return Figure("machine.steal_share", whole, "share", peer=f"most, in {worst[0]}" if worst else "",
+                  peer_value=worst[1] if worst else None,
+                  note="CPU time the hypervisor took (/proc/stat steal; 0 on bare metal): while it does, "
+                       "nothing of ours runs and latencies stretch; " +
+                       ", ".join(f"{name} {share * 100:.1f} %" for name, share in shares))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="lagr bench", description=__doc__.splitlines()[0])
     parser.add_argument("--only", metavar="NAMES", help=f"comma-separated figure prefixes ({', '.join(SUITES)})")
@@ -87,9 +102,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     figures: list[Figure] = []
     failed = []
     probes = [("start", probe_ms())]
+    stolen: list[tuple[str, CpuTimes | None, CpuTimes | None]] = []  # (suite, before, after)
     for suite in dict.fromkeys(n.split(".")[0] for n in wanted):
         print(f"lagr bench: running {suite} ...", file=sys.stderr, flush=True)
-        start = time.monotonic()
+        start, before = time.monotonic(), cpu_times()
         try:
             results = importlib.import_module(SUITES[suite]).run(quick=args.quick)
         except Exception as exc:  # one broken suite must not cost the others' figures
@@ -97,11 +113,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             failed.append(suite)
             continue
         finally:
+            stolen.append((suite, before, cpu_times()))
             probes.append((f"after {suite}", probe_ms()))
         # a suite's own name selects all it measures; a longer prefix selects figures
         figures += [f for f in results if suite in wanted or any(f.name.startswith(n) for n in wanted)]
         print(f"lagr bench: {suite} done in {time.monotonic() - start:.1f} s", file=sys.stderr, flush=True)
     figures.append(machine_figure(probes))
+    if (steal := steal_figure(stolen)) is not None:
+        figures.append(steal)
     print(format_table(figures))
     if args.json:
         args.json.write_text(json.dumps([f.as_dict() for f in figures], indent=2) + "\n")

@@ -8,6 +8,8 @@
 # On the real robot, drop the sim service, give lowlevel the CAN card
 # (network_mode: host and --can-interface socketcan --can-channel can0) and
 # the eyes their cameras (devices: /dev/video0, --source video).
+# For the systemd units' real-time settings, add --rt-priority 50 --cpu-latency-us 0
+# to lowlevel's command with cap_add: [SYS_NICE] and devices: [/dev/cpu_dma_latency].
 name: lagr
 x-host: &host
   image: lagr

@@ -17,7 +17,9 @@ logged and counted, never fatal. In lock-step (``--lockstep``) the host's
 session is lossless: every publisher on it, the Zenoh CAN bus's too, waits when
 a queue on the way is full instead of dropping the sample
 (``SessionOptions.lossless``). ``--rt-priority N`` runs the host's threads,
-Zenoh's among them, at real-time priority N (:mod:`lagr.realtime`).
+Zenoh's among them, at real-time priority N (:mod:`lagr.realtime`);
+``--cpu-latency-us N`` keeps the machine's idle cores within N µs of waking
+while the host runs (:mod:`lagr.cpu_latency`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from typing import Any
 
 import zenoh
 
-from lagr import messages, realtime, validate
+from lagr import cpu_latency, messages, realtime, validate
 from lagr.clock import Clock, SimClock, WallClock
 from lagr.keys import KeyExprError, Keys
 from lagr.session import (
@@ -152,6 +154,7 @@ class Host:
         self._token = None
         self.started_at = time.monotonic()
         self.scheduling = "other"
+        self.cpu_latency: cpu_latency.CpuLatencyRequest | None = None
 
     # --- what subclasses override ------------------------------------------
 
@@ -240,6 +243,8 @@ class Host:
         # Before the session opens: the threads Zenoh starts then inherit the priority.
         realtime.set_priority(getattr(self.args, "rt_priority", 0))
         self.scheduling = realtime.describe()
+        if (latency_us := getattr(self.args, "cpu_latency_us", None)) is not None:
+            self.cpu_latency = cpu_latency.request(latency_us)
         self.session = open_session(self.session_options(), self.default_mode)
         if self.args.clock == "sim":
             clock = SimClock()
@@ -283,6 +288,7 @@ class Host:
         values["clock_epoch"] = str(self.clock.epoch)
         values["time_s"] = f"{self.clock.now():.3f}"
         values["scheduling"] = self.scheduling
+        values["cpu_latency_us"] = str(self.cpu_latency.latency_us) if self.cpu_latency is not None else "none"
         values.update(self.status_values())
         kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
         status = messages.default(
@@ -328,6 +334,8 @@ class Host:
         if self._token is not None:
             self._token.undeclare()
             self._token = None
+        if self.cpu_latency is not None:  # last: the host's own stopping is still real-time work
+            self.cpu_latency.release()
         if self.session is not None:
             self.session.close()
             self.session = None
@@ -380,12 +388,28 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
         help="run every thread at real-time (SCHED_FIFO) priority N, 1-99; needs root or CAP_SYS_NICE "
         "(default 0: off)",
     )
+    parser.add_argument(
+        "--cpu-latency-us",
+        type=_cpu_latency_us,
+        default=None,
+        metavar="N",
+        help="while the host runs, keep every core of the machine within N microseconds of waking "
+        "(Linux CPU latency QoS, /dev/cpu_dma_latency; 0: idle cores poll instead of sleeping, at a cost "
+        "in power); needs root or a udev rule (default: no request)",
+    )
     add_session_arguments(parser, default_mode)
 
 
 def _rt_priority(text: str) -> int:
     try:
         return realtime.parse_priority(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _cpu_latency_us(text: str) -> int:
+    try:
+        return cpu_latency.parse_latency_us(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
@@ -408,7 +432,8 @@ def run_host(host: Host) -> int:
         try:
             try:
                 host.start()
-            except (RouterUnreachable, SessionConfigError, HostError, realtime.RealtimeError) as exc:
+            except (RouterUnreachable, SessionConfigError, HostError, realtime.RealtimeError,
+                    cpu_latency.CpuLatencyError) as exc:
                 print(f"{host.name}: {exc}", file=sys.stderr)
                 return EXIT_UNREACHABLE if isinstance(exc, RouterUnreachable) else EXIT_USAGE
             try:

@@ -43,7 +43,8 @@ def test_the_parts_bench_times_the_running_host(tmp_path):
     figures = {f["name"]: f for f in json.loads(out.read_text())}
     assert set(figures) == {f"lowlevel_parts.{p}" for p in PARTS} | {"lowlevel_parts.all_parts",
                                                                      "lowlevel_parts.zenoh_rx_thread",
-                                                                     "machine.probe_ms"}
+                                                                     "machine.probe_ms",
+                                                                     "machine.steal_share"}
 
     def rate(part: str) -> float:
         return float(figures[f"lowlevel_parts.{part}"]["note"].split(" calls/s")[0])

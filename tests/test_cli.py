@@ -42,11 +42,14 @@ def test_bench_prints_a_table_and_writes_json(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "codec.stereo_pair_encode_ms" in result.stdout
     figures = {f["name"]: f for f in json.loads(out.read_text())}
-    assert set(figures) == {"codec.stereo_pair_encode_ms", "codec.stereo_pair_decode_ms", "machine.probe_ms"}
+    assert set(figures) == {"codec.stereo_pair_encode_ms", "codec.stereo_pair_decode_ms", "machine.probe_ms",
+                            "machine.steal_share"}
     assert figures["codec.stereo_pair_decode_ms"]["value"] > 0
     machine = figures["machine.probe_ms"]  # the machine's speed, before the suite and after it
     assert 0 < machine["value"] <= machine["peer_value"]
     assert "start" in machine["note"] and "after codec" in machine["note"]
+    steal = figures["machine.steal_share"]  # what the hypervisor took meanwhile (/proc/stat)
+    assert 0.0 <= steal["value"] <= 1.0 and steal["peer"] == "most, in codec"
 
 
 def test_bench_rejects_unknown_names():

@@ -96,3 +96,17 @@ def test_systemd_unit_starts_a_real_host_command(unit):
     if "--rt-priority" in exec_start and parser["Service"].get("User", "root") != "root":
         # a user's host asking for SCHED_FIFO without the capability stops at start
         assert "CAP_SYS_NICE" in parser["Service"].get("AmbientCapabilities", "")
+    if "--cpu-latency-us" in exec_start and parser["Service"].get("User", "root") != "root":
+        # a user's host asking for a CPU latency without write access to the device stops at start
+        assert _udev_grants_cpu_latency_to(parser["Service"]["User"])
+
+
+def _udev_grants_cpu_latency_to(group: str) -> bool:
+    for path in (ROOT / "deploy" / "udev").glob("*.rules"):
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or 'KERNEL=="cpu_dma_latency"' not in line:
+                continue
+            fields = dict(re.findall(r'(\w+)=+"([^"]*)"', line))
+            if fields.get("GROUP") == group and int(fields.get("MODE", "0"), 8) & 0o020:
+                return True
+    return False

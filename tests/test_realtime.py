@@ -12,16 +12,13 @@ import os
 import shutil
 import subprocess
 import sys
-import threading
 
 import pytest
 
-from deploy.processes import Child, python_module
+from deploy.processes import python_module
 from lagr import realtime
-from lagr.keys import Keys
-from tests.helpers.status import status_values
+from tests.helpers.status import running_with_status
 
-KEYS = Keys()
 PRIORITY = 7
 
 
@@ -59,28 +56,14 @@ def test_bad_value_is_a_usage_error(value):
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(not FIFO_PERMITTED, reason="this machine does not allow SCHED_FIFO")
 def test_every_thread_runs_at_the_priority(router, client):
-    session = client()
-    status: dict[str, str] = {}
-    heard = threading.Event()
-
-    def on_status(sample) -> None:
-        status.update(status_values(sample))
-        heard.set()
-
-    sub = session.declare_subscriber(KEYS.status("lowlevel"), on_status)
-    host = Child(python_module("lowlevel", "--connect", router, "--rt-priority", str(PRIORITY)), name="lowlevel")
-    try:
-        host.wait_for_line("started", 30)
-        assert heard.wait(10), "no status from the low-level host"
+    args = ("--rt-priority", str(PRIORITY))
+    with running_with_status(client(), router, "lowlevel", "lowlevel", *args) as (host, status):
         assert status["scheduling"] == f"fifo {PRIORITY}"
         threads = [int(t) for t in os.listdir(f"/proc/{host.proc.pid}/task")]
         assert len(threads) > 3  # Python's, Zenoh's runtime and the maths libraries'
         for tid in threads:
             assert os.sched_getscheduler(tid) == os.SCHED_FIFO, f"thread {tid} is not SCHED_FIFO"
             assert os.sched_getparam(tid).sched_priority == PRIORITY
-    finally:
-        sub.undeclare()
-        host.stop()
 
 
 @pytest.mark.timeout(60)

@@ -2,10 +2,39 @@
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from deploy.processes import Child, python_module
 from lagr import messages
+from lagr.keys import Keys
 
 
 def status_values(sample) -> dict[str, str]:
     """The key/values of a host's DiagnosticArray status sample."""
     msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "diagnostic_msgs/msg/DiagnosticArray")
     return {kv.key: kv.value for kv in msg.status[0].values}
+
+
+@contextmanager
+def running_with_status(session, router: str, module: str, name: str, *args: str,
+                        timeout_s: float = 30.0) -> Iterator[tuple[Child, dict[str, str]]]:
+    """``python -m module --connect router *args`` started, with its first status heard; yields the
+    process and its latest status values (kept up to date), and stops it afterwards."""
+    status: dict[str, str] = {}
+    heard = threading.Event()
+
+    def on_status(sample) -> None:
+        status.update(status_values(sample))
+        heard.set()
+
+    sub = session.declare_subscriber(Keys().status(name), on_status)
+    host = Child(python_module(module, "--connect", router, *args), name=name)
+    try:
+        host.wait_for_line("started", timeout_s)
+        assert heard.wait(10), f"no status from {name}"
+        yield host, status
+    finally:
+        sub.undeclare()
+        host.stop()

@@ -46,6 +46,8 @@ def test_a_device_that_refuses_writing_is_a_clear_error():
     try:
         os.close(os.open(READ_ONLY_FILE, os.O_WRONLY))
         pytest.skip(f"{READ_ONLY_FILE} can be opened for writing here")
+    except FileNotFoundError:
+        pytest.skip(f"no {READ_ONLY_FILE} here")
     except PermissionError:
         pass
     with pytest.raises(cpu_latency.CpuLatencyError, match="not permitted.*udev"):
@@ -82,9 +84,17 @@ def test_a_host_holds_the_request_while_it_runs(router, client):
     assert cpu_latency.current_us() == before  # the kernel dropped it with the host's file
 
 
+def _can_stand_in_for_the_device() -> bool:
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        return False
+    if not (Path(cpu_latency.DEVICE).exists() and Path(READ_ONLY_FILE).exists()):
+        return False
+    return subprocess.run(["unshare", "--mount", "true"], capture_output=True, timeout=30).returncode == 0
+
+
 @pytest.mark.timeout(60)
-@pytest.mark.skipif(os.geteuid() != 0 or shutil.which("unshare") is None or not Path(cpu_latency.DEVICE).exists(),
-                    reason="needs root, unshare and the device to stand a read-only file in its place")
+@pytest.mark.skipif(not _can_stand_in_for_the_device(),
+                    reason="needs root, a mount namespace and the device to stand a read-only file in its place")
 def test_a_host_without_access_stops_with_a_clear_message():
     host = shlex.join(python_module("lowlevel", "--cpu-latency-us", "0", "--connect", "tcp/127.0.0.1:1"))
     script = f"mount --bind {READ_ONLY_FILE} {cpu_latency.DEVICE} && exec {host}"

@@ -12,8 +12,8 @@ alternating repeats, at the default scheduling with no latency request; then
 both again with every core kept busy. Each latency figure's note quotes the
 hypervisor's share of CPU time during its runs (``machine.steal_share``): on
 a virtual machine whose idle cores halt, the outliers come while it takes the
-cores, and the latency request is what keeps them from halting (Session 24). CPU: the
-host's share of one core while it runs against the simulator at real time
+cores, and the latency request is what keeps them from halting (Session 24).
+CPU: the host's share of one core while it runs against the simulator at real time
 (50 Hz drive frames and pose, 410 feedback frames a second, commands at
 10 Hz), the feedback frames batched one sample per bus cycle (the default)
 and, side by side, one sample per frame (``--can-frame-samples``), and on the
@@ -231,6 +231,15 @@ def _bus_cycle_us(frames: list, gap_s: float) -> float:
     return statistics.median(costs)
 
 
+def _over_2_ms(latencies: list[float]) -> int:
+    return sum(ms > 2.0 for ms in latencies)
+
+
+def _note(*parts: str) -> str:
+    """A figure's note from its parts, the empty ones left out."""
+    return "; ".join(part for part in parts if part)
+
+
 def run(quick: bool = False) -> list[Figure]:
     rt = realtime.permitted()
     latencies, default_latencies, busy_latencies, busy_default = [], [], [], []
@@ -266,21 +275,19 @@ def run(quick: bool = False) -> list[Figure]:
         Figure("lowlevel.cmd_to_can_p99_ms", percentile(latencies, 0.99), "ms", "<= 2",
                peer="default scheduling" if rt else "",
                peer_value=percentile(default_latencies, 0.99) if rt else None,
-               note="; ".join(filter(None, (
-                   f"{sum(ms > 2.0 for ms in latencies)} of {len(latencies)} over 2 ms"
-                   + (f" ({sum(ms > 2.0 for ms in default_latencies)} at the default)" if rt else ""),
-                   steal.describe("as the units", "default") if rt else steal.describe("default"))))),
+               note=_note(f"{_over_2_ms(latencies)} of {len(latencies)} over 2 ms"
+                          + (f" ({_over_2_ms(default_latencies)} at the default)" if rt else ""),
+                          steal.describe("as the units", "default") if rt else steal.describe("default"))),
         *([Figure("lowlevel.cmd_to_can_p99_busy_ms", percentile(busy_latencies, 0.99), "ms", "<= 2",
                   peer="default scheduling", peer_value=percentile(busy_default, 0.99),
-                  note=f"the same with every core kept busy by spinning processes, the command source above "
-                       f"them (n={len(busy_latencies)}); peer: host and router at the default scheduling"
-                       + (f"; {tally}" if (tally := steal.describe("busy, as the units", "busy, default")) else ""))]
+                  note=_note(f"the same with every core kept busy by spinning processes, the command source "
+                             f"above them (n={len(busy_latencies)}); peer: host and router at the default scheduling",
+                             steal.describe("busy, as the units", "busy, default")))]
           if rt else []),
         Figure("lowlevel.cpu_share", statistics.median(batched), "cores", "<= 0.05", peer="a sample per frame",
                peer_value=statistics.median(per_frame),
-               note="against the simulator at real time, its feedback frames one Zenoh sample per bus cycle; "
-                    "peer: the same with one sample per CAN frame"
-                    + (f"; {tally}" if (tally := steal.describe("sim clock")) else "")),
+               note=_note("against the simulator at real time, its feedback frames one Zenoh sample per bus "
+                          "cycle; peer: the same with one sample per CAN frame", steal.describe("sim clock"))),
         Figure("lowlevel.cpu_share_system_clock", statistics.median(system_clock), "cores", peer="sim clock",
                peer_value=statistics.median(batched),
                note="the same on the system clock, as on a robot: no clock samples to follow"),

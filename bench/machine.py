@@ -111,6 +111,7 @@ class StealTally:
         return steal / total if total > 0 else None
 
     def describe(self, *names: str) -> str:
-        """``"steal rt 2.1 %, default 0.4 %"`` for the names measured; "" if none was."""
+        """``"steal (the hypervisor's share of CPU time) rt 2.1 %, default 0.4 %"`` for the names
+        measured; "" if none was."""
         parts = [f"{name} {share * 100:.1f} %" for name in names if (share := self.share(name)) is not None]
         return "steal (the hypervisor's share of CPU time) " + ", ".join(parts) if parts else ""

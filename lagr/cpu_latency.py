@@ -40,9 +40,13 @@ def parse_latency_us(text: str) -> int:
         value = int(text)
     except ValueError:
         raise ValueError(f"expected whole microseconds from 0 to {MAX_US}, got {text!r}") from None
-    if not 0 <= value <= MAX_US:
+    if not _in_range(value):
         raise ValueError(f"expected whole microseconds from 0 to {MAX_US}, got {value}")
     return value
+
+
+def _in_range(latency_us: int) -> bool:
+    return 0 <= latency_us <= MAX_US
 
 
 class CpuLatencyRequest:
@@ -64,7 +68,7 @@ class CpuLatencyRequest:
 
 def request(latency_us: int, device: str = DEVICE) -> CpuLatencyRequest:
     """Ask for every core to wake within ``latency_us`` µs until the request is released."""
-    if not 0 <= latency_us <= MAX_US:
+    if not _in_range(latency_us):
         raise CpuLatencyError(f"a CPU latency of {latency_us} µs is outside 0..{MAX_US}")
     try:
         fd = os.open(device, os.O_WRONLY | os.O_CLOEXEC)

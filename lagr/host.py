@@ -334,11 +334,11 @@ class Host:
         if self._token is not None:
             self._token.undeclare()
             self._token = None
-        if self.cpu_latency is not None:  # last: the host's own stopping is still real-time work
-            self.cpu_latency.release()
         if self.session is not None:
             self.session.close()
             self.session = None
+        if self.cpu_latency is not None:  # last: the host's own stopping is still real-time work
+            self.cpu_latency.release()
         self.log.info("stopped")
 
     # --- entry point -------------------------------------------------------

@@ -44,6 +44,7 @@ class Eye(Host):
     """One LAGR eye computer, serving one stereo pair."""
 
     name = "eye"
+    rate_loops = 1  # the poll for a new pair
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:

@@ -296,6 +296,7 @@ class SimClock(Clock):
         self._polling: dict[int, _PollingLoop] = {}  # loop -> the every(wake_if=...) loop now waiting
         self.polls_passed = 0  # slots that passed without waking their loop (wake_if said no)
         self._next_loop = 1
+        self._loops_awaited = 0  # rate loops the host will start that have not yet (enable_lockstep)
         self._ack: Callable[[int, int], None] | None = None
         self._ack_lock = threading.Lock()  # one answer at a time, in the order they were decided
         self._acked_next: int | None = None  # the "next" of the last answer
@@ -470,13 +471,21 @@ class SimClock(Clock):
 
     # --- lock-step participation ------------------------------------------------
 
-    def enable_lockstep(self, ack: Callable[[int, int], None]) -> None:
+    def enable_lockstep(self, ack: Callable[[int, int], None], loops: int = 0) -> None:
         """Call ``ack(tick_ns, next_ns)`` when every rate loop is idle at a tick the simulator waits for.
 
         ``next_ns`` is the earliest sim time any loop needs (its next wake-up or
         the end of a running budget): the simulator need not wait for this
         host again before it.
+
+        ``loops`` is how many rate loops the host will start: until that many
+        have, no answer leaves, so the simulator waits at its first tick and
+        every loop begins at the same sim time however late its thread came
+        up. (Answered at once, sim time ran on while a loaded host's threads
+        started, and its loops began a tick or ten later from run to run.)
         """
+        with self._cond:
+            self._loops_awaited = loops
         self._ack = ack
         self._answer()
 
@@ -484,6 +493,7 @@ class SimClock(Clock):
         with self._cond:
             loop = self._next_loop
             self._next_loop += 1
+            self._loops_awaited = max(0, self._loops_awaited - 1)
             self._loops[loop] = None
             self._thread_loops[threading.get_ident()] = loop
             return loop
@@ -524,6 +534,8 @@ class SimClock(Clock):
 
     def _next_need_ns(self) -> int | None:
         """The earliest sim time (ns) a loop needs, or None while one is busy without a budget ahead."""
+        if self._loops_awaited:
+            return None  # a rate loop has yet to start: hold the simulator where it is
         now = self._time
         earliest = None
         for loop, target in self._loops.items():
@@ -532,8 +544,7 @@ class SimClock(Clock):
             if target is None or target <= now:
                 return None
             earliest = target if earliest is None else min(earliest, target)
-        # No rate loop yet (the host is still starting them): every tick, as a loop
-        # that starts would begin at once.
+        # No rate loop running (a host without any, or one whose loops have ended): every tick.
         return self._time_ns + 1 if earliest is None else _first_stamp_at_or_after(earliest)
 
     def _answer(self) -> None:

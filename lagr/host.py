@@ -136,6 +136,9 @@ class Host:
     # False for a host whose messages are all small: Zenoh's shared memory only costs it a
     # thread's wake-ups (lagr.session.SHARED_MEMORY_OFF)
     shared_memory = True
+    # How many clock rate loops run() starts (clock.every / run_every). In lock-step the simulator
+    # waits at its first tick until all have, so they begin at the same sim time in every run.
+    rate_loops = 0
     prog: str | None = None  # the command's name in messages (default: python -m PACKAGE)
 
     def __init__(self, args: argparse.Namespace) -> None:
@@ -254,9 +257,9 @@ class Host:
         self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
         self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
         self.setup()
-        # Join only once set up: a member answers every tick until its rate loops start, so
-        # joining before a slow setup (a first run compiling its caches) let sim time run
-        # on without it — the first mission on a fresh install lost its first 15 s.
+        # Join only once set up: a member holds the simulator at its first tick until its rate
+        # loops start (rate_loops), and a slow setup (a first run compiling its caches) would
+        # hold everyone that long, and past --drop-after be dropped.
         if getattr(self.args, "lockstep_participant", False) and not self.clock_source:
             self._join_lockstep()
         self._status_thread = threading.Thread(target=self._status_loop, name=f"{self.name}-status", daemon=True)
@@ -272,7 +275,7 @@ class Host:
         def ack(tick_ns: int, next_ns: int) -> None:
             done.put(messages.default(tick_type, host=self.name, tick=tick_ns, next=next_ns))
 
-        self.clock.enable_lockstep(ack)
+        self.clock.enable_lockstep(ack, loops=self.rate_loops)
         self._declared.append(self.session.liveliness().declare_token(self.keys.lockstep_member(self.name)))
 
     def status_message(self) -> Any:

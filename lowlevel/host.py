@@ -46,6 +46,7 @@ class LowLevel(Host):
 
     name = "lowlevel"
     shared_memory = False  # every message it sends or hears is under Zenoh's 3 kB threshold for it
+    rate_loops = 1  # the 50 Hz tick (run_every)
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:

@@ -85,6 +85,7 @@ class PlannerHost(Host):
     """The LAGR planning computer: mapper, planner, arbiter and feedback."""
 
     name = "planner"
+    rate_loops = 1  # the 10 Hz cycle
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:

@@ -149,7 +149,7 @@ class _PlaysTheSimulator:
     """The simulator's side of lock-step against one in-process SimClock: tick every
     10 ms, and wait at each tick the host's last answer did not cover."""
 
-    def __init__(self, clock: SimClock) -> None:
+    def __init__(self, clock: SimClock, loops: int = 0) -> None:
         self.clock = clock
         self.cond = threading.Condition()
         self.next_ns = -1
@@ -158,7 +158,7 @@ class _PlaysTheSimulator:
         self.tick_ns = 0
         self.answers: list[tuple[int, int, object]] = []  # (tick, next, what witness() said then)
         self.witness: Callable[[], object] = lambda: None
-        clock.enable_lockstep(self._ack)
+        clock.enable_lockstep(self._ack, loops=loops)
 
     def _ack(self, tick_ns: int, next_ns: int) -> None:
         with self.cond:
@@ -191,6 +191,8 @@ def _loop_in_lockstep(clock: SimClock, stop: threading.Event, sim: _PlaysTheSimu
     thread = threading.Thread(target=loop)
     thread.start()
     try:
+        with sim.cond:  # the loop's first answer: it has started, at 0 (where the clock holds until it has)
+            assert sim.cond.wait_for(lambda: sim.answers, 10.0), "the loop never answered"
         sim.run_to(end_s)
     finally:
         stop.set()
@@ -202,7 +204,7 @@ def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tupl
     """Run a 10 Hz loop (``every``, or ``run_every`` if ``inline``) for 1 s of lock-step sim time; the
     stamps (ns) it ran at and the simulator."""
     clock, stop = SimClock(), threading.Event()
-    sim = _PlaysTheSimulator(clock)
+    sim = _PlaysTheSimulator(clock, loops=1)
     ran: list[int] = []
     sim.witness = lambda: tuple(ran)
 
@@ -219,10 +221,9 @@ def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tupl
 
 def test_lockstep_waits_only_at_the_ticks_a_loop_needs():
     ran, sim = _ticks_a_10hz_loop_ran_at()
-    assert len(ran) >= 10
-    # Waited at every tick the 10 Hz loop ran at (100 ms apart), and at no other but the first.
-    assert set(ran[1:]) <= set(sim.waited_at), (ran, sim.waited_at)
-    assert len(sim.waited_at) <= len(ran) + 1, sim.waited_at
+    assert ran[0] == 0 and len(ran) >= 10
+    # Waited at every tick the 10 Hz loop ran at (100 ms apart) after the one it began at, and at no other.
+    assert sim.waited_at == ran[1:], (ran, sim.waited_at)
 
 
 def test_an_offset_loop_runs_that_long_after_each_period_and_lockstep_waits_there():
@@ -245,12 +246,59 @@ def test_run_every_keeps_every_s_schedule_and_answers_lockstep_once_each_tick_ra
         assert answers_then and stamp in answers_then[0], f"answered {stamp} before its tick ran"
 
 
+def _first_slot_of_a_loop_started_late(loops: int, inline: bool) -> tuple[list[int], list[tuple[int, int]]]:
+    """A host whose 50 Hz loop (``run_every`` if ``inline``, else ``every``) starts only once the simulator
+    has sent its first tick and got as far as it will without the loop (``loops``, as
+    ``enable_lockstep`` has it); the stamps the loop ran at, and the answers before it started."""
+    clock, stop = SimClock(), threading.Event()
+    sim = _PlaysTheSimulator(clock, loops=loops)
+    ran: list[int] = []
+    playing = threading.Thread(target=sim.run_to, args=(0.3,))
+    playing.start()
+    if loops:  # held at its first tick, and still held a while on
+        with sim.cond:
+            assert sim.cond.wait_for(lambda: sim.waiting_at == 10_000_000, 10.0), "the simulator was not held"
+            sim.cond.wait_for(lambda: sim.answers, 0.2)
+    else:  # nothing holds it: through to the end
+        playing.join(10.0)
+    before = [(tick, next_ns) for tick, next_ns, _ in sim.answers]
+
+    def loop():
+        if inline:
+            clock.run_every(50.0, lambda t: ran.append(round(t * 1e9)), stop)
+            return
+        for t in clock.every(50.0, stop):
+            ran.append(round(t * 1e9))
+
+    thread = threading.Thread(target=loop)
+    thread.start()
+    try:
+        playing.join(10.0)
+        assert not playing.is_alive(), "the simulator never got to its end"
+    finally:
+        stop.set()
+        clock.close()
+        thread.join(2.0)
+    return ran, before
+
+
+@pytest.mark.parametrize("inline", [False, True])
+def test_a_host_holds_the_simulator_at_its_first_tick_until_its_loops_have_started(inline):
+    ran, before = _first_slot_of_a_loop_started_late(loops=1, inline=inline)
+    assert before == [], "no answer while the loop had yet to start"
+    assert ran[:3] == [20_000_000, 40_000_000, 60_000_000], "the loop's first slot after the first tick, and on"
+    # Told nothing of the loop to come, the clock answered every tick, and sim time ran on without it.
+    ran, before = _first_slot_of_a_loop_started_late(loops=0, inline=inline)
+    assert before[:2] == [(10_000_000, 10_000_001), (20_000_000, 20_000_001)], before[:2]
+    assert ran == [] or ran[0] >= 300_000_000, ran
+
+
 def _an_eye_polling(wake_if: bool) -> tuple[list[int], list[tuple[int, int]], list[int], int]:
     """A 20 Hz loop that looks for a "pair" the simulator sends before some ticks and works on each in a
     0.1 s budget, as the eye does, for 2 s of lock-step: the stamps it woke at, the lock-step answers,
     the stamps of the pairs it took up, and the slots that passed without waking it."""
     clock, stop = SimClock(), threading.Event()
-    sim = _PlaysTheSimulator(clock)
+    sim = _PlaysTheSimulator(clock, loops=1)
     pending: list[int] = []
     woke: list[int] = []
     taken: list[int] = []
@@ -413,7 +461,7 @@ def test_wall_clock_run_every_ticks_on_the_calling_thread():
 @pytest.mark.parametrize("hz, start", [(4.0, 0.2), (10.0, 2.65)])
 def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time(hz, start):
     clock, stop = SimClock(), threading.Event()
-    sim = _PlaysTheSimulator(clock)
+    sim = _PlaysTheSimulator(clock, loops=1)
     started, release = threading.Event(), threading.Event()
     times: dict[str, float] = {}
 

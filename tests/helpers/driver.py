@@ -48,7 +48,7 @@ class Driver:
                                                           next=next_ns)),
                          encoding=messages.encoding_for("lagr_msgs/msg/LockstepTick"))
 
-            self.clock.enable_lockstep(ack)
+            self.clock.enable_lockstep(ack, loops=1)  # _loop's; the simulator waits at its first tick for it
             self._entities.append(self.session.liveliness().declare_token(self.keys.lockstep_member(name)))
         self.counters = can_db.CounterSource()
         self.thread = threading.Thread(target=self._loop, daemon=True)

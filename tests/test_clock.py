@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Callable
 from itertools import pairwise
 
@@ -17,16 +18,18 @@ from lagr.clock import CLOCK_PERIOD_S, SimClock, WallClock
 def test_wall_clock_rate_loop_runs_at_rate():
     clock, stop = WallClock(), threading.Event()
     ticks = []
+    first_slot = math.ceil(time.time() / 0.02 - 1e-6)
     for t in clock.every(50.0, stop):
         ticks.append(t)
         if len(ticks) == 11:
             break
     # Ticks keep to a fixed 20 ms schedule on whole multiples of the period: none comes
-    # early (two in one 20 ms slot), and a late one (a busy machine) is made up by the
-    # next, so the average period stays 20 ms. (Measured from the first tick instead,
-    # a first tick that came late made the next, on time, look early.)
-    slots = [math.floor(t / 0.02 + 1e-6) for t in ticks]
-    assert all(b > a for a, b in pairwise(slots)), ticks
+    # early (the i-th not before the i-th slot from the first), and a late one (a busy
+    # machine) is made up by the next, so the average period stays 20 ms. (Counted by the
+    # 20 ms window each tick fell in instead, a tick more than 20 ms late shared its window
+    # with the next, on time.)
+    assert all(t >= (first_slot + i) * 0.02 - 1e-6 for i, t in enumerate(ticks)), ticks
+    assert all(b > a for a, b in pairwise(ticks)), ticks
     assert 0.18 <= ticks[-1] - ticks[0] <= 0.30, ticks
 
 

@@ -385,7 +385,7 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
     )
     parser.add_argument(
         "--rt-priority",
-        type=_rt_priority,
+        type=_option_type(realtime.parse_priority),
         default=0,
         metavar="N",
         help="run every thread at real-time (SCHED_FIFO) priority N, 1-99; needs root or CAP_SYS_NICE "
@@ -393,7 +393,7 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
     )
     parser.add_argument(
         "--cpu-latency-us",
-        type=_cpu_latency_us,
+        type=_option_type(cpu_latency.parse_latency_us),
         default=None,
         metavar="N",
         help="while the host runs, keep every core of the machine within N microseconds of waking "
@@ -403,18 +403,17 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
     add_session_arguments(parser, default_mode)
 
 
-def _rt_priority(text: str) -> int:
-    try:
-        return realtime.parse_priority(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+def _option_type(parse: Callable[[str], int]) -> Callable[[str], int]:
+    """``parse`` as an argparse type: its ValueError's own message is the usage error (argparse's would
+    only say "invalid value")."""
 
+    def convert(text: str) -> int:
+        try:
+            return parse(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
 
-def _cpu_latency_us(text: str) -> int:
-    try:
-        return cpu_latency.parse_latency_us(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+    return convert
 
 
 def configure_logging(level: str) -> None:

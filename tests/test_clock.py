@@ -203,6 +203,20 @@ def _loop_in_lockstep(clock: SimClock, stop: threading.Event, sim: _PlaysTheSimu
         thread.join(2.0)
 
 
+def _stamp_loop(clock: SimClock, stop: threading.Event, ran: list[int], hz: float, inline: bool,
+                offset: float = 0.0) -> Callable[[], None]:
+    """A rate loop (``run_every`` if ``inline``, else ``every``) that notes each stamp (ns) it runs at in ``ran``."""
+
+    def loop() -> None:
+        if inline:
+            clock.run_every(hz, lambda t: ran.append(round(t * 1e9)), stop, offset=offset)
+            return
+        for t in clock.every(hz, stop, offset=offset):
+            ran.append(round(t * 1e9))
+
+    return loop
+
+
 def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tuple[list[int], _PlaysTheSimulator]:
     """Run a 10 Hz loop (``every``, or ``run_every`` if ``inline``) for 1 s of lock-step sim time; the
     stamps (ns) it ran at and the simulator."""
@@ -211,14 +225,7 @@ def _ticks_a_10hz_loop_ran_at(offset: float = 0.0, inline: bool = False) -> tupl
     ran: list[int] = []
     sim.witness = lambda: tuple(ran)
 
-    def loop():
-        if inline:
-            clock.run_every(10.0, lambda t: ran.append(round(t * 1e9)), stop, offset=offset)
-            return
-        for t in clock.every(10.0, stop, offset=offset):
-            ran.append(round(t * 1e9))
-
-    _loop_in_lockstep(clock, stop, sim, loop, 1.0)
+    _loop_in_lockstep(clock, stop, sim, _stamp_loop(clock, stop, ran, 10.0, inline, offset), 1.0)
     return ran, sim
 
 
@@ -266,14 +273,7 @@ def _first_slot_of_a_loop_started_late(loops: int, inline: bool) -> tuple[list[i
         playing.join(10.0)
     before = [(tick, next_ns) for tick, next_ns, _ in sim.answers]
 
-    def loop():
-        if inline:
-            clock.run_every(50.0, lambda t: ran.append(round(t * 1e9)), stop)
-            return
-        for t in clock.every(50.0, stop):
-            ran.append(round(t * 1e9))
-
-    thread = threading.Thread(target=loop)
+    thread = threading.Thread(target=_stamp_loop(clock, stop, ran, 50.0, inline))
     thread.start()
     try:
         playing.join(10.0)

@@ -1,8 +1,11 @@
 """The floor under ``lowlevel.cpu_share``: the CPU of a Python process whose Zenoh
 subscriber receives N samples a second and does nothing with them but copy the
-payload. The low-level host hears about 160 a second on the simulator's clock
-(100 clock ticks, 50 batches of the vehicle's frames, 10 commands; its own
-frames are not sent back to it) and 60 on the system clock.
+payload, on the thread the samples arrive on, as a host's subscribers run
+(``lagr.session.in_arrival_order``; before Session 26 the floor ran on a Python
+thread of zenoh-python's, which the host never used). The low-level host hears
+about 160 a second on the simulator's clock (100 clock ticks, 50 batches of the
+vehicle's frames, 10 commands; its own frames are not sent back to it) and 60 on
+the system clock.
 
     python3 -m bench.zenoh_floor 160
 """
@@ -18,11 +21,11 @@ from lagr.session import open_client
 
 SUB = r'''
 import sys, time
-from lagr.session import open_client
+from lagr.session import in_arrival_order, open_client
 s = open_client(sys.argv[1]); n = [0]
 def cb(sample):
     sample.payload.to_bytes(); n[0] += 1
-sub = s.declare_subscriber("bench/x", cb)
+sub = s.declare_subscriber("bench/x", in_arrival_order(cb))
 print("ready", flush=True); time.sleep(30)
 '''
 

@@ -9,6 +9,7 @@ a one-line message naming the endpoint, which the host prints and exits on.
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import os
 import threading
@@ -245,5 +246,37 @@ def in_arrival_order(callback: Callable[[zenoh.Sample], Any]) -> zenoh.handlers.
     handlers of one session see one link's samples in the order they came. A handler
     so run holds up that link's later samples, so it must not wait on anything the
     link would bring (a query's reply, a clock tick).
+
+    The receiving thread is Zenoh's, not Python's, so Python would make it a thread
+    state for each sample and free it after (:func:`keep_python_thread_state`).
     """
-    return zenoh.handlers.Callback(callback, indirect=False)
+    def on_sample(sample: zenoh.Sample) -> Any:
+        if not getattr(_thread_state_kept, "kept", False):
+            keep_python_thread_state()
+        return callback(sample)
+
+    return zenoh.handlers.Callback(on_sample, indirect=False)
+
+
+# Which threads keep their Python thread state: a threading.local lives in the thread state, so
+# a thread whose state is made afresh for each call finds it empty each time, and one whose
+# state is kept finds its mark.
+_thread_state_kept = threading.local()
+
+
+def keep_python_thread_state() -> None:
+    """Keep the calling thread's Python thread state for as long as the thread lives.
+
+    When a thread Python did not start (Zenoh's, running a subscriber's handler) calls
+    into Python, the binding asks the interpreter for the GIL with ``PyGILState_Ensure``
+    and gives it back with ``PyGILState_Release``; the first makes the thread a thread
+    state and the last frees it. So every sample built and freed one: a ``gettid`` and
+    a 16 kB ``mmap`` and ``munmap`` for its frame stack, and a cold start of all it
+    holds. One more ``PyGILState_Ensure``, never released, keeps the count above zero,
+    and the next call finds the state in place; the GIL is still given back after each
+    call. A subscriber of 160 samples a second on the receiving thread: 0.026 against
+    0.019 cores with it (docs/lowlevel.md, Session 26). Call it with the GIL held, from
+    the thread itself.
+    """
+    ctypes.pythonapi.PyGILState_Ensure()
+    _thread_state_kept.kept = True

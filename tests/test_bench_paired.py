@@ -1,0 +1,42 @@
+"""``python3 -m bench.paired``: the host's CPU in a git revision's checkout and the working
+tree at once — its refusals, and one real round of the same code on both sides."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+
+import pytest
+
+from bench import paired
+
+
+def test_a_round_count_below_one_is_refused(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        paired.main(["--rounds", "0"])
+    assert exit_info.value.code == 2
+    assert "--rounds: must be above 0, not 0" in capsys.readouterr().err
+
+
+def test_a_revision_git_does_not_know_is_named_and_leaves_no_worktree(capsys):
+    before = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    assert paired.main(["--base", "no-such-revision-anywhere", "--rounds", "1"]) == 2
+    assert "cannot check out 'no-such-revision-anywhere'" in capsys.readouterr().err
+    after = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    assert after == before
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(180)
+def test_one_round_of_the_same_code_measures_both_hosts_and_removes_its_checkout(capsys):
+    before = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    assert paired.main(["--base", "HEAD", "--rounds", "1", "--seconds", "3"]) == 0
+    out = capsys.readouterr().out
+    round_line = re.search(r"round 1: base (\S+)  tree (\S+)  ratio (\S+)", out)
+    assert round_line, out
+    base, tree, ratio = map(float, round_line.groups())
+    assert 0 < base < 1 and 0 < tree < 1  # a host at 50 Hz, not an idle or a spinning process
+    assert ratio == pytest.approx(tree / base, abs=1e-3)
+    assert "median: base" in out
+    after = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    assert after == before

@@ -276,7 +276,9 @@ def keep_python_thread_state() -> None:
     and the next call finds the state in place; the GIL is still given back after each
     call. A subscriber of 160 samples a second on the receiving thread: 0.026 against
     0.019 cores with it (docs/lowlevel.md, Session 26). Call it with the GIL held, from
-    the thread itself.
+    the thread itself. A thread that ends leaves its state behind until the interpreter
+    exits, some 20 kB; Zenoh's runtime threads live as long as the process (the host's
+    memory over a four-minute run: docs/lowlevel.md, Session 26).
     """
     ctypes.pythonapi.PyGILState_Ensure()
     _thread_state_kept.kept = True

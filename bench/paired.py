@@ -23,24 +23,17 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from lagr.host import positive, positive_int
+
 ROOT = Path(__file__).resolve().parent.parent
 MEASURE = "from bench.lowlevel import _cpu_share; print(_cpu_share({seconds}, clock={clock!r}))"
-
-
-def _positive(kind: type):
-    def parse(text: str):
-        value = kind(text)
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"must be above 0, not {text}")
-        return value
-    return parse
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python3 -m bench.paired", description=__doc__.split("\n\n")[0])
     parser.add_argument("--base", default="HEAD", help="git revision to compare the working tree with (default HEAD)")
-    parser.add_argument("--rounds", type=_positive(int), default=6, help="rounds, order swapped each (default 6)")
-    parser.add_argument("--seconds", type=_positive(float), default=15.0, help="measured time a round (default 15)")
+    parser.add_argument("--rounds", type=positive_int, default=6, help="rounds, order swapped each (default 6)")
+    parser.add_argument("--seconds", type=positive, default=15.0, help="measured time a round (default 15)")
     parser.add_argument("--clock", choices=("sim", "wall"), default="sim",
                         help="the host on the simulator's clock or the system clock (default sim)")
     return parser

@@ -28,6 +28,7 @@ from experiments.random_worlds import write_random_worlds
 from experiments.runs import RunSpec, run_one
 from experiments.table import rows, write
 from experiments.vote_plot import vote_figure
+from lagr.host import positive_int
 from planner_host.arbiter import MODES
 from sim_bridge.world import WorldError, load_world
 
@@ -125,16 +126,6 @@ def report(results: list[tuple[RunSpec, dict]], out: Path, stem: str) -> None:
     print(f"table: {md} and {csv_path}")
     for path in made:
         print(f"figure: {path}")
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError("must be at least 1")
-    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:

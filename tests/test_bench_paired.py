@@ -15,7 +15,7 @@ def test_a_round_count_below_one_is_refused(capsys):
     with pytest.raises(SystemExit) as exit_info:
         paired.main(["--rounds", "0"])
     assert exit_info.value.code == 2
-    assert "--rounds: must be above 0, not 0" in capsys.readouterr().err
+    assert "--rounds: must be at least 1" in capsys.readouterr().err
 
 
 def test_a_revision_git_does_not_know_is_named_and_leaves_no_worktree(capsys):

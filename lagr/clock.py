@@ -45,6 +45,8 @@ _LOST_TICKS_MAX_NS = 1_000_000_000
 _POLL_S = 0.05
 # Backwards steps smaller than this are jitter, not a jump.
 _JUMP_TOLERANCE_S = 1e-6
+# the longest wait on wall time that sleeps without watching ``stop``: what a stop may be late by
+_SLEEP_AT_MOST_S = 0.05
 _CLOCK_TYPE = "rosgraph_msgs/msg/Clock"
 _CLOCK_ENCODING = messages.encoding_for(_CLOCK_TYPE)
 _CLOCK_CDR = struct.Struct("<4siI")  # CDR encapsulation, clock.sec, clock.nanosec
@@ -265,7 +267,15 @@ class WallClock(Clock):
             remaining = t - time.time()
             if remaining <= 0:
                 return True
-            if stop.wait(min(remaining, 0.5)):
+            if remaining <= _SLEEP_AT_MOST_S:
+                # A plain sleep, not stop.wait: a rate loop waits like this at every slot, and an
+                # empty 50 Hz loop used 7.3 ms of CPU a second waiting on the Event (its waiter lock
+                # made and queued every time) against 5.2 sleeping (docs/lowlevel.md, Session 27).
+                # A stop is then seen at the slot, at most _SLEEP_AT_MOST_S late.
+                time.sleep(remaining)
+                if stop.is_set():
+                    return False
+            elif stop.wait(min(remaining - _SLEEP_AT_MOST_S, 0.5)):
                 return False
 
 

@@ -33,6 +33,24 @@ def test_wall_clock_rate_loop_runs_at_rate():
     assert 0.18 <= ticks[-1] - ticks[0] <= 0.30, ticks
 
 
+def test_wall_clock_wait_ends_at_its_time_and_a_stop_ends_it_early():
+    clock, stop = WallClock(), threading.Event()
+    target = time.time() + 0.03  # short enough to be slept through
+    assert clock.wait_until(target, stop)
+    assert time.time() >= target
+
+    # a stop during a short wait: seen when the sleep ends, and the wait says it was stopped
+    threading.Timer(0.01, stop.set).start()
+    assert not clock.wait_until(time.time() + 0.04, stop)
+
+    # a long wait watches the stop: it ends soon after, not at the target
+    stop.clear()
+    threading.Timer(0.05, stop.set).start()
+    began = time.monotonic()
+    assert not clock.wait_until(time.time() + 5.0, stop)
+    assert time.monotonic() - began < 1.0
+
+
 def test_sim_clock_waits_for_sim_time():
     clock, stop = SimClock(), threading.Event()
     assert not clock.started

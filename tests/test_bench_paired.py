@@ -36,7 +36,10 @@ def test_one_round_of_the_same_code_measures_both_hosts_and_removes_its_checkout
     assert round_line, out
     base, tree, ratio = map(float, round_line.groups())
     assert 0 < base < 1 and 0 < tree < 1  # a host at 50 Hz, not an idle or a spinning process
-    assert ratio == pytest.approx(tree / base, abs=1e-3)
+    # the shares are printed to 4 places and the ratio, of the unrounded shares, to 3: the ratio
+    # of the printed shares may differ from it by their rounding (CI once: 1.053 against 1.0541)
+    rounding = tree / base * (0.5e-4 / base + 0.5e-4 / tree) + 0.5e-3
+    assert ratio == pytest.approx(tree / base, abs=rounding)
     assert "median: base" in out
     after = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
     assert after == before

@@ -11,6 +11,10 @@ import pytest
 from bench import paired
 
 
+def _worktrees() -> str:
+    return subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+
+
 def test_a_round_count_below_one_is_refused(capsys):
     with pytest.raises(SystemExit) as exit_info:
         paired.main(["--rounds", "0"])
@@ -19,17 +23,17 @@ def test_a_round_count_below_one_is_refused(capsys):
 
 
 def test_a_revision_git_does_not_know_is_named_and_leaves_no_worktree(capsys):
-    before = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    before = _worktrees()
     assert paired.main(["--base", "no-such-revision-anywhere", "--rounds", "1"]) == 2
     assert "cannot check out 'no-such-revision-anywhere'" in capsys.readouterr().err
-    after = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    after = _worktrees()
     assert after == before
 
 
 @pytest.mark.scenario
 @pytest.mark.timeout(180)
 def test_one_round_of_the_same_code_measures_both_hosts_and_removes_its_checkout(capsys):
-    before = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    before = _worktrees()
     assert paired.main(["--base", "HEAD", "--rounds", "1", "--seconds", "3"]) == 0
     out = capsys.readouterr().out
     round_line = re.search(r"round 1: base (\S+)  tree (\S+)  ratio (\S+)", out)
@@ -41,5 +45,5 @@ def test_one_round_of_the_same_code_measures_both_hosts_and_removes_its_checkout
     rounding = tree / base * (0.5e-4 / base + 0.5e-4 / tree) + 0.5e-3
     assert ratio == pytest.approx(tree / base, abs=rounding)
     assert "median: base" in out
-    after = subprocess.run(["git", "-C", str(paired.ROOT), "worktree", "list"], capture_output=True, text=True).stdout
+    after = _worktrees()
     assert after == before

@@ -37,7 +37,7 @@ from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import RouterUnreachable, SessionOptions, open_session
 from lagr.signals import stop_on_signals
-from planner_host.arbiter import MODES
+from planner_host.modes import DEFAULT_MODE, MODES, help_text
 from sim_bridge.world import WorldError, load_world, resolve_world_path
 
 LAB_MEMBERS = ("launcher", "router", *ROBOT_HOSTS)
@@ -61,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--world", default="cul_de_sac", help="shipped world name or path to a world YAML "
                    "(default cul_de_sac)")
-    p.add_argument("--mode", choices=MODES, default="feedback", help="control mode (default feedback)")
+    p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
+                   help=f"control mode (default {DEFAULT_MODE}): {help_text()}")
     timing = p.add_mutually_exclusive_group()
     timing.add_argument("--lockstep", action="store_true", default=True,
                         help="sim time waits for every host each tick (default; reproducible on any machine)")

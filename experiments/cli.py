@@ -29,10 +29,9 @@ from experiments.runs import RunSpec, run_one
 from experiments.table import rows, write
 from experiments.vote_plot import vote_figure
 from lagr.host import positive_int
-from planner_host.arbiter import MODES
+from planner_host.modes import MODES, PAPER_MODES
 from sim_bridge.world import WorldError, load_world
 
-PAPER_MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback")
 SUITE_WORLDS = ("open_field", "forest", "narrow_passage", "mud_field")
 # The paper's expectations (§V), checked against our table.
 EXPECTED = {
@@ -152,7 +151,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     suite.add_argument("--worlds", default=None, help="comma-separated subset of the shipped worlds")
     args = p.parse_args(argv)
     out = args.out or Path("experiments-out") / args.which
-    modes = PAPER_MODES if args.which == "paper" else MODES
+    modes = PAPER_MODES if args.which == "paper" else tuple(MODES)
     if args.modes:
         modes = tuple(m.strip() for m in args.modes.split(","))
         unknown = [m for m in modes if m not in MODES]

@@ -12,47 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lagr import robot
-from planner_host.controllers import ACTIONS, Avoid, Context, FollowPlan, GoalHeading, Veto, wrap
-
-MODES = ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic")
-
-
-CONTROLLER_PARAMETERS = {
-    "follow-plan": ("weight", "sigma_deg"),
-    "goal-heading": ("weight", "sigma_deg"),
-    "avoid-stereo": ("weight", "sigma_deg", "reach_m"),
-    "avoid-colour": ("weight", "sigma_deg", "reach_m"),
-    "veto-stereo": ("margin_m", "travel_m", "drift_m_per_s", "drift_max_m"),
-    "veto-colour": ("margin_m", "travel_m", "drift_m_per_s", "drift_max_m"),
-}
-
-
-def controllers_for(mode: str, settings: dict | None = None) -> list:
-    """The controllers of a mode, with parameters from ``settings`` ({name: {param: value}})."""
-    if mode not in MODES:
-        raise ValueError(f"unknown mode {mode!r}; modes: {', '.join(MODES)}")
-    settings = settings or {}
-    for name, params in settings.items():
-        if name not in CONTROLLER_PARAMETERS:
-            raise ValueError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLER_PARAMETERS)}")
-        if not isinstance(params, dict):
-            raise ValueError(f"{name}: parameters must be a mapping")
-        for key, value in params.items():
-            if key not in CONTROLLER_PARAMETERS[name]:
-                raise ValueError(f"{name}.{key}: unknown parameter (allowed: {', '.join(CONTROLLER_PARAMETERS[name])})")
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise ValueError(f"{name}.{key}: must be a number, got {value!r}")
-
-    def make(cls, name, *args):
-        return cls(*args, **settings.get(name, {}))
-
-    if mode == "planner-only":
-        return [make(FollowPlan, "follow-plan")]
-    reactive = [make(Avoid, "avoid-stereo", "stereo"), make(Avoid, "avoid-colour", "colour"),
-                make(Veto, "veto-stereo", "stereo"), make(Veto, "veto-colour", "colour")]
-    if mode == "reactive-only":
-        return [make(GoalHeading, "goal-heading"), *reactive]
-    return [make(FollowPlan, "follow-plan"), *reactive]
+from planner_host.controllers import ACTIONS, BodyGuard, Context, Controller, wrap
 
 
 @dataclass
@@ -86,11 +46,15 @@ class DriveParams:
 
 
 class Arbiter:
-    def __init__(self, mode: str = "feedback", drive: DriveParams | None = None, settings: dict | None = None) -> None:
-        self.mode = mode
-        self.controllers = controllers_for(mode, settings)
+    """Combines the opinions of any controllers (``planner_host.controllers.Controller``).
+
+    It asks those that guard the body (``BodyGuard``) how to get out when every action is vetoed.
+    """
+
+    def __init__(self, controllers: list[Controller], drive: DriveParams | None = None) -> None:
+        self.controllers = list(controllers)
         self.drive = drive or DriveParams()
-        self._rotation_veto = [c for c in self.controllers if isinstance(c, Veto)]
+        self._guards = [c for c in self.controllers if isinstance(c, BodyGuard)]
 
     @staticmethod
     def _plan_vetoed(plan_direction: float, vetoed: np.ndarray) -> bool:
@@ -124,8 +88,8 @@ class Arbiter:
             return Decision(index, votes, vetoes, total, vetoed, v, omega, plan_index, plan_vetoed)
         # everything is vetoed: turn in place only where the rotation itself is safe, never drive
         safe = np.abs(ACTIONS) > 1e-6  # "turn by nothing" is standing still, not a way out
-        for veto in self._rotation_veto:
-            safe &= ~veto.rotation_blocked(self._points(ctx, veto))
+        for guard in self._guards:
+            safe &= ~guard.turn_blocked(ctx)
         if safe.any() and np.isfinite(total[safe]).any():
             index = int(np.argmax(np.where(safe, total, -np.inf)))
             _, omega = self._turn_then_drive(float(ACTIONS[index]), self._yaw_rate_cap(ctx))
@@ -134,24 +98,17 @@ class Arbiter:
         # it came in is behind it; back straight out while that stays clear (the map remembers
         # what the cameras saw there), until a turn is safe again.
         d = self.drive
-        if self._rotation_veto and not any(v.reverse_blocked(self._points(ctx, v), d.reverse_clear_m)
-                                           for v in self._rotation_veto):
+        if self._guards and not any(g.reverse_blocked(ctx, d.reverse_clear_m) for g in self._guards):
             return Decision(-1, votes, vetoes, total, vetoed, -d.reverse_speed, 0.0, plan_index, plan_vetoed,
                             reversing=True)
         return Decision(-1, votes, vetoes, total, vetoed, 0.0, 0.0, plan_index, plan_vetoed)
-
-    @staticmethod
-    def _points(ctx: Context, veto: Veto) -> np.ndarray:
-        return ctx.stereo if veto.source == "stereo" else ctx.colour
 
     def _yaw_rate_cap(self, ctx: Context) -> float:
         """The fastest turn allowed here: slow when any vetoing source sees an obstacle near the
         circle the grown body turns in (see ``DriveParams.near_m``)."""
         d = self.drive
-        for veto in self._rotation_veto:
-            points = self._points(ctx, veto)
-            if len(points) and float(np.hypot(points[:, 0], points[:, 1]).min()) <= veto.turn_radius + d.near_m:
-                return min(d.near_yaw_rate, d.max_yaw_rate)
+        if any(g.obstacle_near(ctx, d.near_m) for g in self._guards):
+            return min(d.near_yaw_rate, d.max_yaw_rate)
         return d.max_yaw_rate
 
     def _turn_then_drive(self, heading_error: float, max_yaw_rate: float) -> tuple[float, float]:

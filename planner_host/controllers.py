@@ -1,17 +1,28 @@
 """DAMN-style voting and veto controllers (paper §III-D).
 
 The actions are 72 straight lines at 5° over (−π, π], robot-centred (0 =
-ahead, positive = left). Each controller returns a vote per action and a
-veto mask. The veto controllers know the real robot: an action is "turn in
-place about the turning axis to that direction, then drive 1 m", and it is
-vetoed when the pessimistic footprint (the body plus a safety margin) would
-touch an obstacle during the rotation or the translation.
+ahead, positive = left). A controller (the :class:`Controller` protocol)
+returns an :class:`Opinion`: a vote per action and a veto mask. The veto
+controllers know the real robot: an action is "turn in place about the
+turning axis to that direction, then drive 1 m", and it is vetoed when the
+pessimistic footprint (the body plus a safety margin) would touch an
+obstacle during the rotation or the translation. Those that guard the body
+this way also answer the arbiter's questions of the :class:`BodyGuard`
+protocol (is a turn in place safe, is backing out safe, is an obstacle near).
+
+:data:`CONTROLLERS` names every controller; its parameters, with their
+defaults, are its constructor's keyword arguments (``parameters(name)``),
+which a ``--controllers`` file may set.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from functools import partial
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -44,6 +55,47 @@ class Context:
     stereo_age: np.ndarray | None = None
     colour_age: np.ndarray | None = None
 
+    def points(self, source: str) -> np.ndarray:
+        """The obstacle points of one source (``stereo`` or ``colour``)."""
+        return self.stereo if source == "stereo" else self.colour
+
+    def ages(self, source: str) -> np.ndarray | None:
+        return self.stereo_age if source == "stereo" else self.colour_age
+
+
+class Opinion(NamedTuple):
+    """What one controller says in one cycle: a vote per action and which actions it vetoes."""
+
+    votes: np.ndarray  # float, one per action
+    vetoes: np.ndarray  # bool, one per action
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """A voting or vetoing controller: the arbiter knows controllers only by this."""
+
+    name: str
+
+    def evaluate(self, ctx: Context) -> Opinion: ...
+
+
+@runtime_checkable
+class BodyGuard(Protocol):
+    """A controller that keeps the real body clear; the arbiter asks it when every action is vetoed."""
+
+    def turn_blocked(self, ctx: Context) -> np.ndarray:
+        """For each action: does turning in place to it sweep the guarded body into an obstacle?"""
+
+    def reverse_blocked(self, ctx: Context, distance: float) -> bool:
+        """Would backing straight up by ``distance`` bring the body too near an obstacle?"""
+
+    def obstacle_near(self, ctx: Context, within_m: float) -> bool:
+        """Is an obstacle within ``within_m`` of the circle the guarded body turns in?"""
+
+
+def no_opinion() -> Opinion:
+    return Opinion(np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool))
+
 
 def gaussian(centre: float, sigma: float) -> np.ndarray:
     d = wrap(ACTIONS - centre)
@@ -56,19 +108,19 @@ class FollowPlan:
     def __init__(self, weight: float = 1.0, sigma_deg: float = 30.0) -> None:
         self.weight, self.sigma = weight, math.radians(sigma_deg)
 
-    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, ctx: Context) -> Opinion:
         votes = np.zeros(len(ACTIONS)) if ctx.plan_direction is None else \
             self.weight * gaussian(ctx.plan_direction, self.sigma)
-        return votes, np.zeros(len(ACTIONS), bool)
+        return Opinion(votes, np.zeros(len(ACTIONS), bool))
 
 
 class GoalHeading(FollowPlan):
     name = "goal-heading"
 
-    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, ctx: Context) -> Opinion:
         votes = np.zeros(len(ACTIONS)) if ctx.goal_direction is None else \
             self.weight * gaussian(ctx.goal_direction, self.sigma)
-        return votes, np.zeros(len(ACTIONS), bool)
+        return Opinion(votes, np.zeros(len(ACTIONS), bool))
 
 
 class Avoid:
@@ -88,8 +140,8 @@ class Avoid:
         self.name = f"avoid-{source}"
         self.weight, self.sigma, self.reach = weight, math.radians(sigma_deg), reach_m
 
-    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
-        points = ctx.stereo if self.source == "stereo" else ctx.colour
+    def evaluate(self, ctx: Context) -> Opinion:
+        points = ctx.points(self.source)
         votes = np.zeros(len(ACTIONS))
         if len(points):
             dist = np.hypot(points[:, 0], points[:, 1])
@@ -99,7 +151,7 @@ class Avoid:
                 strength = (1.0 - dist[near] / self.reach) ** 2
                 d = wrap(ACTIONS[:, None] - bearing[None, :])
                 votes = -self.weight * (np.exp(-0.5 * (d / self.sigma) ** 2) * strength).max(1)
-        return votes, np.zeros(len(ACTIONS), bool)
+        return Opinion(votes, np.zeros(len(ACTIONS), bool))
 
 
 class _Footprint:
@@ -192,16 +244,16 @@ class Veto:
             return np.zeros(n)
         return np.clip(self.drift_rate * np.nan_to_num(np.asarray(age, np.float64), nan=0.0), 0.0, self.drift_max)
 
-    def evaluate(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
-        points = ctx.stereo if self.source == "stereo" else ctx.colour
-        extra = self.drift(ctx.stereo_age if self.source == "stereo" else ctx.colour_age, len(points))
+    def evaluate(self, ctx: Context) -> Opinion:
+        points = ctx.points(self.source)
+        extra = self.drift(ctx.ages(self.source), len(points))
         if len(points):
             # A point inside the body itself cannot be there (a mapping error, or the marker of a
             # hazard the robot is standing on): it would veto every action, including moving away.
             body = self.bare.inside(points[:, 0], points[:, 1])
             points, extra = points[~body], extra[~body]
         if len(points) == 0:
-            return np.zeros(len(ACTIONS)), np.zeros(len(ACTIONS), bool)
+            return no_opinion()
         # A point the cameras saw long ago is where the pose was then: the pose has drifted
         # since (0.20-0.33 m at 10-40 s, docs/planner.md), so its margin grows with its age.
         close = self.with_margin.inside(points[:, 0], points[:, 1])
@@ -213,13 +265,23 @@ class Veto:
         if close.any():
             near = points[close]
             veto |= self.bare.rotation_blocked(near) | self._deeper(near)
-        return np.zeros(len(ACTIONS)), veto
+        return Opinion(np.zeros(len(ACTIONS)), veto)
 
-    def reverse_blocked(self, points: np.ndarray, distance: float) -> bool:
+    # --- BodyGuard -------------------------------------------------------------------
+
+    def turn_blocked(self, ctx: Context) -> np.ndarray:
+        return self.rotation_blocked(ctx.points(self.source))
+
+    def obstacle_near(self, ctx: Context, within_m: float) -> bool:
+        points = ctx.points(self.source)
+        return bool(len(points)) and float(np.hypot(points[:, 0], points[:, 1]).min()) <= self.turn_radius + within_m
+
+    def reverse_blocked(self, ctx: Context, distance: float) -> bool:
         """Would backing straight up by ``distance`` bring the body within half its margin of a point?
 
         Points already that close (or inside the body) do not block: backing away from them is the way out.
         """
+        points = ctx.points(self.source)
         if len(points) == 0:
             return False
         points = points[~self.backing.inside(points[:, 0], points[:, 1])]
@@ -235,3 +297,42 @@ class Veto:
         x = c * near[None, :, 0] + s * near[None, :, 1]  # points seen from the body turned to each action
         y = -s * near[None, :, 0] + c * near[None, :, 1]
         return (gap(x - step, y) < gap(x, y) - 0.01).any(axis=1)
+
+
+# Every controller by name. A source-bound controller is its class with the source filled in.
+CONTROLLERS: Mapping[str, Callable[..., Controller]] = {
+    "follow-plan": FollowPlan,
+    "goal-heading": GoalHeading,
+    "avoid-stereo": partial(Avoid, "stereo"),
+    "avoid-colour": partial(Avoid, "colour"),
+    "veto-stereo": partial(Veto, "stereo"),
+    "veto-colour": partial(Veto, "colour"),
+}
+
+
+def parameters(name: str) -> dict[str, float]:
+    """A controller's settable parameters and their defaults (its constructor's keyword arguments)."""
+    return {p.name: p.default for p in inspect.signature(CONTROLLERS[name]).parameters.values()
+            if p.default is not inspect.Parameter.empty}
+
+
+def check_settings(settings: Mapping) -> None:
+    """Raise ValueError naming the first unknown controller, parameter or non-number in ``settings``."""
+    for name, params in settings.items():
+        if name not in CONTROLLERS:
+            raise ValueError(f"unknown controller {name!r}; controllers: {', '.join(CONTROLLERS)}")
+        if not isinstance(params, Mapping):
+            raise ValueError(f"{name}: parameters must be a mapping")
+        allowed = parameters(name)
+        for key, value in params.items():
+            if key not in allowed:
+                raise ValueError(f"{name}.{key}: unknown parameter (allowed: {', '.join(allowed)})")
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                raise ValueError(f"{name}.{key}: must be a number, got {value!r}")
+
+
+def build(names: tuple[str, ...], settings: Mapping | None = None) -> list[Controller]:
+    """The named controllers, with parameters from ``settings`` ({name: {param: value}})."""
+    settings = settings or {}
+    check_settings(settings)
+    return [CONTROLLERS[name](**settings.get(name, {})) for name in names]

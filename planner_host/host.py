@@ -11,10 +11,10 @@ talking through the same keys they would use as separate processes:
 - the **planner** (D* Lite, optimistic circle) repairs its path from the
   changed cells and the robot's motion; ``nav_msgs/Path`` on
   ``<ns>/planner/path``; the goal from ``<ns>/goal`` or ``--goal X,Y``;
-- the **arbiter** runs the controllers of ``--mode`` at 10 Hz in the system
-  clock, publishes every controller's votes and vetoes on
+- the **arbiter** runs the controllers of the ``--control`` mode
+  (``planner_host/modes.py``) at 10 Hz in the system clock, publishes every controller's votes and vetoes on
   ``<ns>/planner/votes`` and the command on ``<ns>/planner/cmd``;
-- the **feedback** part (mode ``feedback``) turns a vetoed plan direction
+- the **feedback** part (in a mode with feedback) turns a vetoed plan direction
   into a point in the map, published on ``<ns>/planner/feedback``.
 """
 
@@ -34,14 +34,15 @@ import zenoh
 
 from lagr import messages
 from lagr.host import Host, HostError, float_tuple, positive
-from planner_host.arbiter import MODES, Arbiter, Decision, Feedback, controllers_for
+from planner_host import controllers
+from planner_host.arbiter import Arbiter, Decision, Feedback
 from planner_host.controllers import ACTIONS, Context
 from planner_host.dstar import warm_up
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import LETHAL, T_FAR, T_OBSTACLE, Mapper, MapperParams
-from planner_host.planner import OPTIMISTIC, PESSIMISTIC, GridPlanner
+from planner_host.modes import DEFAULT_MODE, MODES, help_text
+from planner_host.planner import OPTIMISTIC, GridPlanner
 
-PLANNING_MODES = ("planner-only", "planner-reactive", "feedback", "pessimistic")
 LOCAL_RADIUS_M = 4.0
 LOOKAHEAD_M = 1.2
 GOAL_TOLERANCE_M = 0.5
@@ -89,8 +90,8 @@ class PlannerHost(Host):
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
-        parser.add_argument("--control", dest="control_mode", choices=MODES, default="feedback",
-                            help="the paper's experiment modes plus the pessimistic baseline (default feedback)")
+        parser.add_argument("--control", dest="control_mode", choices=MODES, default=DEFAULT_MODE,
+                            help=f"control mode (default {DEFAULT_MODE}): {help_text()}")
         parser.add_argument("--goal", type=point, metavar="X,Y", help="goal in map (default: from <ns>/goal)")
         parser.add_argument("--map-size", type=float, default=200.0, metavar="M",
                             help="side of the square global map around the origin, metres (default 200)")
@@ -113,7 +114,7 @@ class PlannerHost(Host):
         args = self.args
         if not 10.0 <= args.map_size <= 2000.0:
             raise HostError(f"--map-size {args.map_size:g} m is outside 10 .. 2000 m")
-        self.mode = args.control_mode
+        self.mode = MODES[args.control_mode]
         t0 = time.monotonic()
         warm_up()  # before "started": in lock-step the simulator waits for us, free-running it would not
         self.log.info("planner kernels ready in %.1f s", time.monotonic() - t0)
@@ -127,11 +128,11 @@ class PlannerHost(Host):
                 self.log.info("restored the map from %s (%d known cells)", self.map_file, known)
             else:
                 self.log.warning("could not restore %s (other grid or damaged); starting a fresh map", self.map_file)
-        inflation = PESSIMISTIC if self.mode == "pessimistic" else OPTIMISTIC
+        inflation = self.mode.inflation_m
         self.planner = GridPlanner(self.grid, self.mapper.cost, inflation, area=args.area)
-        self.arbiter = Arbiter(self.mode, settings=self._controller_settings())
+        self.arbiter = Arbiter(self.mode.build_controllers(self._controller_settings()))
         self.arbiter.drive.max_speed = args.max_speed
-        self.feedback = Feedback() if self.mode == "feedback" else None
+        self.feedback = Feedback() if self.mode.feedback else None
         self.lock = threading.RLock()
         self.pose: tuple[float, float, float] | None = None
         self.goal: tuple[float, float] | None = args.goal
@@ -157,7 +158,7 @@ class PlannerHost(Host):
         self.subscribe(k.goal(), "geometry_msgs/msg/PoseStamped", self._on_goal)
         self._declared.append(self.session.declare_queryable(k.map(), self._on_map_query))
         self.planner.update(*np.nonzero(self.mapper.cost.T != 255))  # a restored map counts from the start
-        self.log.info("mode %s, %g m map, planner inflation %.2f m", self.mode, args.map_size, inflation)
+        self.log.info("mode %s, %g m map, planner inflation %.2f m", self.mode.name, args.map_size, inflation)
 
     def _controller_settings(self) -> dict:
         if not self.args.controllers:
@@ -171,7 +172,7 @@ class PlannerHost(Host):
         if not isinstance(data, dict):
             raise HostError(f"{self.args.controllers}: must map controller names to parameters")
         try:
-            controllers_for(self.mode, data)
+            controllers.check_settings(data)
         except ValueError as exc:
             raise HostError(f"{self.args.controllers}: {exc}") from None
         return data
@@ -260,7 +261,7 @@ class PlannerHost(Host):
             return
         self.at_goal = False
         plan_direction = None
-        if self.mode in PLANNING_MODES:
+        if self.mode.plans:
             with self.lock:
                 if self.planner.dstar is None:
                     self.planner.set_goal(*goal, pose[:2])
@@ -298,7 +299,7 @@ class PlannerHost(Host):
         (stereo, stereo_age), (colour, colour_age) = self._local_obstacles(pose, now)
         decision = self.arbiter.decide(Context(pose, stereo, colour, plan_direction, goal_direction,
                                                stereo_age, colour_age))
-        if self.mode in PLANNING_MODES and self.path is None:
+        if self.mode.plans and self.path is None:
             decision.v, decision.omega = 0.0, 0.0  # no path: stand still and look, do not wander
         if decision.reversing:
             self.count("reversing_cycles")
@@ -404,7 +405,7 @@ class PlannerHost(Host):
 
     def _housekeeping(self, now: float) -> None:
         wall = time.monotonic()
-        if now - self._last_path_pub >= 0.5 and self.mode in PLANNING_MODES:
+        if now - self._last_path_pub >= 0.5 and self.mode.plans:
             self._last_path_pub = now
             self._publish_path(now)
         if wall - self._last_map >= 1.0:
@@ -439,7 +440,7 @@ class PlannerHost(Host):
             return {}
         d = self.last_decision
         return {
-            "mode": self.mode,
+            "mode": self.mode.name,
             "goal": "none" if self.goal is None else f"{self.goal[0]:.2f},{self.goal[1]:.2f}",
             "no_path": str(self.no_path),
             "at_goal": str(self.at_goal),

@@ -10,16 +10,21 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lagr import robot
-from planner_host.arbiter import Arbiter, Feedback, controllers_for
+from planner_host.arbiter import Arbiter, Feedback
 from planner_host.controllers import ACTIONS, Context, Veto
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import Mapper
+from planner_host.modes import MODES, mode
 from planner_host.planner import GridPlanner
 
 
 def ctx(stereo=(), colour=(), plan=None, goal=None):
     return Context((0.0, 0.0, 0.0), np.array(stereo, float).reshape(-1, 2), np.array(colour, float).reshape(-1, 2),
                    plan, goal)
+
+
+def arbiter_for(name: str, settings: dict | None = None) -> Arbiter:
+    return Arbiter(mode(name).build_controllers(settings))
 
 
 def index_of(deg: float) -> int:
@@ -55,7 +60,7 @@ def test_a_free_direction_is_not_vetoed_and_a_blocked_one_is():
 @given(points=st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3)), max_size=30),
        plan=st.floats(-math.pi, math.pi))
 def test_the_arbiter_never_picks_a_vetoed_action(points, plan):
-    decision = Arbiter("feedback").decide(ctx(stereo=points, plan=plan))
+    decision = arbiter_for("feedback").decide(ctx(stereo=points, plan=plan))
     if decision.index >= 0 and decision.v > 0:
         assert not decision.vetoed[decision.index]
     if decision.vetoed.all():
@@ -66,9 +71,9 @@ def test_the_arbiter_never_picks_a_vetoed_action(points, plan):
 
 def test_votes_follow_the_plan_and_avoid_obstacles():
     tree = [(1.6 + 0.05 * i, 0.05 * j) for i in range(-1, 2) for j in range(-2, 2)]  # a trunk as stereo cells
-    decision = Arbiter("planner-reactive").decide(ctx(stereo=tree, plan=0.0))
+    decision = arbiter_for("planner-reactive").decide(ctx(stereo=tree, plan=0.0))
     assert abs(ACTIONS[decision.index]) > 0, "an obstacle ahead pushes the choice aside"
-    free = Arbiter("planner-reactive").decide(ctx(plan=math.radians(30)))
+    free = arbiter_for("planner-reactive").decide(ctx(plan=math.radians(30)))
     assert ACTIONS[free.index] == pytest.approx(math.radians(30))
     assert free.omega > 0
 
@@ -78,18 +83,32 @@ def test_many_far_wall_cells_do_not_outvote_the_plan():
     # at the back wall's end; a sum of every cell's vote pushed the choice 35 deg off it
     xs = np.arange(-2.0, 2.4, 0.05)
     walls = [(x, 3.4) for x in xs] + [(x, -2.2) for x in xs] + [(2.4, y) for y in np.arange(-0.2, 3.4, 0.05)]
-    decision = Arbiter("planner-reactive").decide(ctx(stereo=walls, colour=walls, plan=math.radians(15)))
+    decision = arbiter_for("planner-reactive").decide(ctx(stereo=walls, colour=walls, plan=math.radians(15)))
     assert abs(ACTIONS[decision.index] - math.radians(15)) <= math.radians(10), \
         f"chose {math.degrees(ACTIONS[decision.index]):.0f} deg against a plan at 15 deg"
 
 
 def test_modes_use_the_paper_s_controllers():
-    assert [c.name for c in controllers_for("planner-only")] == ["follow-plan"]
-    assert "goal-heading" in [c.name for c in controllers_for("reactive-only")]
-    assert "follow-plan" not in [c.name for c in controllers_for("reactive-only")]
-    assert "veto-stereo" in [c.name for c in controllers_for("feedback")]
-    with pytest.raises(ValueError):
-        controllers_for("yolo")
+    assert [c.name for c in mode("planner-only").build_controllers()] == ["follow-plan"]
+    assert "goal-heading" in [c.name for c in mode("reactive-only").build_controllers()]
+    assert "follow-plan" not in [c.name for c in mode("reactive-only").build_controllers()]
+    assert "veto-stereo" in [c.name for c in mode("feedback").build_controllers()]
+    assert [m.feedback for m in MODES.values()].count(True) == 1 and mode("feedback").feedback
+    assert not mode("reactive-only").plans and mode("pessimistic").inflation_m > mode("feedback").inflation_m
+    with pytest.raises(ValueError, match="unknown mode 'yolo'; modes: planner-only"):
+        mode("yolo")
+
+
+def test_the_arbiter_combines_any_controller_without_knowing_it():
+    class LeftOnly:
+        name = "left-only"
+
+        def evaluate(self, ctx):
+            return np.where(ACTIONS > 0, 1.0, 0.0), ACTIONS <= 0
+
+    decision = Arbiter([LeftOnly()]).decide(ctx())
+    assert ACTIONS[decision.index] > 0 and decision.vetoed.sum() == (ACTIONS <= 0).sum()
+    assert decision.omega > 0
 
 
 def gap_world(grid: GridSpec, mapper: Mapper, gap: float):
@@ -110,7 +129,7 @@ def test_feedback_closes_a_too_narrow_gap_and_the_plan_goes_around():
     pose = (1.8, 0.0, 0.0)
     path = planner.plan(pose[:2])
     assert path is not None and np.abs(path[np.argmin(np.abs(path[:, 0] - 3.0)), 1]) < 0.2, "through the gap"
-    arbiter, feedback = Arbiter("feedback"), Feedback()
+    arbiter, feedback = arbiter_for("feedback"), Feedback()
     for cycle in range(60):
         now = cycle * 0.5
         rel = walls - np.array(pose[:2])
@@ -153,14 +172,14 @@ def test_optimistic_circle_passes_where_it_only_touches_the_mapped_cells(edge, p
 
 
 def test_controller_weights_come_from_configuration():
-    arbiter = Arbiter("feedback", settings={"follow-plan": {"weight": 2.5}, "veto-stereo": {"margin_m": 0.3}})
-    follow = next(c for c in arbiter.controllers if c.name == "follow-plan")
-    veto = next(c for c in arbiter.controllers if c.name == "veto-stereo")
+    configured = arbiter_for("feedback", {"follow-plan": {"weight": 2.5}, "veto-stereo": {"margin_m": 0.3}})
+    follow = next(c for c in configured.controllers if c.name == "follow-plan")
+    veto = next(c for c in configured.controllers if c.name == "veto-stereo")
     assert follow.weight == 2.5 and veto.margin == 0.3
     for bad, message in (({"fly": {}}, "unknown controller"), ({"follow-plan": {"wait": 1}}, "unknown parameter"),
                          ({"follow-plan": {"weight": "big"}}, "must be a number")):
         with pytest.raises(ValueError, match=message):
-            controllers_for("feedback", bad)
+            mode("feedback").build_controllers(bad)
 
 
 def test_a_robot_already_inside_its_margin_may_back_out_but_not_go_deeper():
@@ -189,14 +208,14 @@ def _corridor(behind_closed: bool) -> np.ndarray:
 
 
 def test_a_robot_wedged_at_a_dead_end_backs_straight_out_the_way_it_came():
-    arbiter = Arbiter("feedback")
+    arbiter = arbiter_for("feedback")
     d = arbiter.decide(ctx(stereo=_corridor(behind_closed=False), plan=0.0, goal=0.0))
     assert d.vetoed.all(), "every turn sweeps a wall, every way ahead is shut"
     assert d.reversing and d.v < 0 and d.omega == 0.0
 
 
 def test_a_robot_boxed_in_on_every_side_stands_still():
-    arbiter = Arbiter("feedback")
+    arbiter = arbiter_for("feedback")
     d = arbiter.decide(ctx(stereo=_corridor(behind_closed=True), plan=0.0, goal=0.0))
     assert d.vetoed.all()
     assert not d.reversing and d.v == 0.0 and d.omega == 0.0
@@ -206,12 +225,12 @@ def test_a_wedged_robot_marks_no_feedback_and_never_right_under_itself():
     feedback = Feedback()
     path = np.column_stack([np.linspace(0.0, 3.0, 31), np.zeros(31)])
     walls = _corridor(behind_closed=False)  # robot frame = map frame here (pose at the origin)
-    wedged = Arbiter("feedback").decide(ctx(stereo=walls, plan=0.0, goal=0.0))
+    wedged = arbiter_for("feedback").decide(ctx(stereo=walls, plan=0.0, goal=0.0))
     assert wedged.vetoed.all() and wedged.plan_vetoed
     assert feedback.point(0.0, wedged, (0.0, 0.0, 0.0), path, walls) is None, "the wedge is not the plan's fault"
     # a plan vetoed with other ways open: the point goes ahead, never within half a metre of the robot
     log = np.column_stack([np.full(9, 0.6), np.linspace(-0.2, 0.2, 9)])
-    blocked = Arbiter("feedback").decide(ctx(stereo=log, plan=0.0, goal=0.0))
+    blocked = arbiter_for("feedback").decide(ctx(stereo=log, plan=0.0, goal=0.0))
     assert blocked.plan_vetoed and not blocked.vetoed.all()
     point = feedback.point(1.0, blocked, (0.0, 0.0, 0.0), path, log)
     assert point is not None and math.hypot(*point) >= feedback.params.min_ahead_m
@@ -323,7 +342,7 @@ def test_a_plan_between_a_free_and_a_vetoed_action_is_not_vetoed():
     # off it lies between the free 0 deg and the vetoed 5 deg action: drivable, no feedback
     walls = np.array([(x, side * y) for x in np.arange(0.8, 1.25, 0.1) for y in (0.55, 0.65) for side in (1, -1)])
     for plan_deg, expect in ((3.0, False), (-3.0, False), (0.0, False), (5.0, True)):
-        decision = Arbiter("feedback").decide(ctx(stereo=walls, plan=math.radians(plan_deg)))
+        decision = arbiter_for("feedback").decide(ctx(stereo=walls, plan=math.radians(plan_deg)))
         assert decision.plan_vetoed is expect, plan_deg
         assert ACTIONS[decision.index] == pytest.approx(0.0)
 
@@ -353,7 +372,7 @@ def test_hazards_round_a_pessimistic_robot_wall_it_in_and_forgetting_those_near_
 def test_near_obstacles_the_robot_turns_slowly_so_its_run_on_stays_small():
     """A turn at 1.5 rad/s runs on about 35° after the stop; near an obstacle the body turns
     at 0.6 rad/s (about 15°), in the open at full rate."""
-    arbiter = Arbiter("planner-reactive")
+    arbiter = arbiter_for("planner-reactive")
     behind = math.radians(120.0)
     in_open = arbiter.decide(ctx(plan=behind))
     assert in_open.omega == pytest.approx(arbiter.drive.max_yaw_rate)

@@ -1,0 +1,77 @@
+"""The control modes: the paper's four experiments and the pessimistic baseline, declared once.
+
+A mode says which controllers vote (by their names in
+:data:`planner_host.controllers.CONTROLLERS`), with which footprint the global
+planner plans (or that there is no planner), and whether vetoes of the plan
+feed back into the map. The planning host, the arbiter, ``lagr up``, the
+experiments and the docs all read :data:`MODES`; nothing branches on a
+mode's name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from lagr import robot
+from planner_host import controllers
+
+# The reactive controllers: avoid and veto on stereo obstacles and on colour obstacles.
+REACTIVE = ("avoid-stereo", "avoid-colour", "veto-stereo", "veto-colour")
+
+# The footprints the planner may plan with: the radius it grows every lethal cell by.
+FOOTPRINTS = {
+    "optimistic": robot.OPTIMISTIC_RADIUS_M,  # the circle inside the body: optimistic about gaps
+    "pessimistic": robot.CIRCUMSCRIBED_RADIUS_M,  # the circle round the body: never too narrow
+}
+
+
+@dataclass(frozen=True)
+class ControlMode:
+    name: str
+    summary: str  # one line, for --help and the docs
+    controllers: tuple[str, ...]
+    planner: str | None  # the planner's footprint (a FOOTPRINTS key), or None: no global planner
+    feedback: bool  # vetoes of the plan's direction become intraversable points in the map
+    in_paper: bool  # one of the paper's four experiments (lagr experiment paper)
+
+    @property
+    def plans(self) -> bool:
+        return self.planner is not None
+
+    @property
+    def inflation_m(self) -> float:
+        """The radius the planner grows lethal cells by (the optimistic circle's without a planner)."""
+        return FOOTPRINTS[self.planner or "optimistic"]
+
+    def build_controllers(self, settings: Mapping | None = None) -> list[controllers.Controller]:
+        return controllers.build(self.controllers, settings)
+
+
+MODES: Mapping[str, ControlMode] = {m.name: m for m in (
+    ControlMode("planner-only", "follow the optimistic plan, nothing reactive", ("follow-plan",),
+                "optimistic", feedback=False, in_paper=True),
+    ControlMode("reactive-only", "head for the goal with the reactive avoid and veto controllers, no planner",
+                ("goal-heading", *REACTIVE), None, feedback=False, in_paper=True),
+    ControlMode("planner-reactive", "the optimistic plan voted on with the reactive controllers",
+                ("follow-plan", *REACTIVE), "optimistic", feedback=False, in_paper=True),
+    ControlMode("feedback", "planner-reactive, and vetoes of the plan fed back into the map (the paper's method)",
+                ("follow-plan", *REACTIVE), "optimistic", feedback=True, in_paper=True),
+    ControlMode("pessimistic", "planner-reactive with a planner that grows obstacles by the whole body (baseline)",
+                ("follow-plan", *REACTIVE), "pessimistic", feedback=False, in_paper=False),
+)}
+PAPER_MODES = tuple(name for name, m in MODES.items() if m.in_paper)
+DEFAULT_MODE = "feedback"
+
+
+def mode(name: str) -> ControlMode:
+    """The mode called ``name``; ValueError naming the modes for any other."""
+    try:
+        return MODES[name]
+    except KeyError:
+        raise ValueError(f"unknown mode {name!r}; modes: {', '.join(MODES)}") from None
+
+
+def help_text() -> str:
+    """The modes, one line each, for an option's --help."""
+    return "; ".join(f"{name}: {m.summary}" for name, m in MODES.items())

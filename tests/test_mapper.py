@@ -159,3 +159,44 @@ def test_each_cell_remembers_when_it_was_last_seen_across_a_restart(tmp_path):
     restored = _mapper(evidence_limit=0)
     assert restored.load(tmp_path / "map.npz")
     assert restored.terrain_seen[t[1], t[0]] == 12.5
+
+
+def test_a_new_layer_is_one_class_and_one_line_and_is_saved_and_restored_with_the_map(tmp_path):
+    from planner_host.map_layers import MarkLayer
+
+    class Mud(MarkLayer):
+        name = "mud"
+
+    def with_mud() -> tuple[Mapper, Mud]:
+        mapper = _mapper(evidence_limit=0)
+        mud = Mud(mapper.grid, mapper.params)
+        mapper.layers.append(mud)
+        return mapper, mud
+
+    mapper, mud = with_mud()
+    _look(mapper, GROUND, 2.0, 2.0)
+    ix, iy = mapper.grid.index(2.0, 2.0)
+    assert mapper.cost[iy, ix] < LETHAL
+    changed = mapper._recompute(*mud.mark(2.0, 2.0, 0.15))
+    assert mapper.cost[iy, ix] == LETHAL and len(changed[0]) > 0
+    mapper.save(tmp_path / "map.npz")
+    restored, restored_mud = with_mud()
+    assert restored.load(tmp_path / "map.npz")
+    assert restored_mud.marks[iy, ix] and restored.mud[iy, ix], "the layer's grid came back, by its name too"
+    assert (restored.cost == mapper.cost).all()
+
+
+def test_the_layers_combine_as_the_planner_expects():
+    mapper = _mapper(evidence_limit=0)
+    one = np.ones(1)
+    cell = mapper.grid.index(1.0, 1.0)[::-1]
+    mapper.add_colour(one, one, np.array([0.5]), one)
+    colour_only = int(mapper.cost[cell])
+    assert colour_only == 127 * 200 // 254, "colour alone: a soft cost"
+    _look(mapper, GROUND)
+    assert mapper.cost[cell] == colour_only // 2, "stereo ground tempers colour"
+    _look(mapper, FAR)
+    assert mapper.cost[cell] == 120, "a far obstacle is dear, not lethal"
+    mapper.add_hazard(-2.0, -2.0)
+    assert mapper.cost[mapper.grid.index(-2.0, -2.0)[::-1]] == LETHAL, "a hazard alone is lethal and known"
+    assert mapper.cost[mapper.grid.index(3.0, 3.0)[::-1]] == 255, "nothing seen: unknown"

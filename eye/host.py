@@ -24,6 +24,7 @@ from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
 from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
 from lagr import images, messages
+from lagr.clock import RateLoop
 from lagr.host import Host, HostError, non_negative, positive
 from lagr.keys import PAIRS
 
@@ -44,7 +45,6 @@ class Eye(Host):
     """One LAGR eye computer, serving one stereo pair."""
 
     name = "eye"
-    rate_loops = 1  # the poll for a new pair
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -146,22 +146,24 @@ class Eye(Host):
 
     # --- the cycle -----------------------------------------------------------------
 
-    def run(self) -> None:
+    def loops(self) -> list[RateLoop]:
         # A slot with no pair passes on the clock's thread without waking this one (one thread hop less
         # at each empty poll; on the sim clock the answer leaves at once): the same run, sooner.
         # Read without the lock: one reference, which the pair handler sets (on the sim clock, on that thread).
-        for _ in self.clock.every(self.args.poll_hz, self.stop_event, wake_if=lambda: self._pending is not None):
-            with self._lock:
-                pending, self._pending = self._pending, None
-                # The hazards known when the pair was taken: one sent since may have come or not
-                # by now, as the threads fell, and a lock-step run would not repeat.
-                known = [h[1:] for h in self.hazards if h[0] <= pending[0]] if pending is not None else []
-            hazards = np.array(known) if known else None
-            if pending is not None:
-                with self.clock.budget(self.args.latency, self.stop_event):
-                    done = self._process(*pending, hazards)
-                if done is not None:
-                    self._publish(*done)
+        return [RateLoop(self.args.poll_hz, self._poll, wake_if=lambda: self._pending is not None)]
+
+    def _poll(self, _now: float) -> None:
+        with self._lock:
+            pending, self._pending = self._pending, None
+            # The hazards known when the pair was taken: one sent since may have come or not
+            # by now, as the threads fell, and a lock-step run would not repeat.
+            known = [h[1:] for h in self.hazards if h[0] <= pending[0]] if pending is not None else []
+        hazards = np.array(known) if known else None
+        if pending is not None:
+            with self.clock.budget(self.args.latency, self.stop_event):
+                done = self._process(*pending, hazards)
+            if done is not None:
+                self._publish(*done)
 
     def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> tuple | None:
         pose = self.poses.at(stamp)

@@ -10,12 +10,14 @@ clock bumps its ``epoch``, calls every registered jump callback with the old
 and new time, and wakes every waiter so rate loops restart their schedule
 instead of sleeping until the old time comes round again.
 
-``clock.run_every(50.0, tick, stop)`` calls ``tick(t)`` on the same schedule;
-on the sim clock it runs on the thread that receives the clock's samples, as
-each due sample arrives, for a loop whose work is short (the low-level host's
-50 Hz drive frame and pose), without waking a thread of its own; and
-``clock.every(hz, stop, wake_if=test)`` lets the sim clock pass a polling
-loop's empty slots without waking it.
+A host declares its periodic work as :class:`RateLoop` objects
+(``Host.loops()``) and the host framework runs each with :meth:`Clock.run`:
+what a loop asks for (an offset, polling with ``wake_if``, short work run
+inline on the sim clock) is data in the loop, and how the clock keeps the
+schedule and the lock-step answers stays in here. Underneath,
+``clock.every(hz, stop)`` is the generator form and ``clock.run_every`` the
+callback form, which on the sim clock runs on the thread that receives the
+clock's samples.
 """
 
 from __future__ import annotations
@@ -136,6 +138,25 @@ class _InlineLoop:
         return now >= _slot_time(self.slot, self.period, self.offset)
 
 
+@dataclass(frozen=True)
+class RateLoop:
+    """Periodic work on a host's clock: ``tick(t)`` at ``hz``, on whole multiples of the period.
+
+    ``offset`` shifts the schedule (0.01 s: x.01, x.11, … for a loop that should hear what
+    the others sent at their ticks). ``wake_if``, for a loop that only polls, says whether a
+    slot has work; where it says no, the slot passes without waking the loop (see
+    :meth:`Clock.every`). ``short``: the tick is brief and waits for nothing, so on the sim
+    clock it may run on the thread the clock's samples arrive on, before the lock-step
+    answer, and wakes no thread of its own (the low-level host's drive frame and pose).
+    """
+
+    hz: float
+    tick: Callable[[float], None]
+    offset: float = 0.0
+    wake_if: Callable[[], bool] | None = None
+    short: bool = False
+
+
 class Clock:
     """Time source shared by one host's threads."""
 
@@ -251,6 +272,14 @@ class Clock:
         """
         for now in self.every(hz, stop, offset):
             tick(now)
+
+    def run(self, loop: RateLoop, stop: threading.Event) -> None:
+        """Run ``loop`` until ``stop`` is set, then return."""
+        if loop.short:
+            self.run_every(loop.hz, loop.tick, stop, offset=loop.offset)
+            return
+        for now in self.every(loop.hz, stop, offset=loop.offset, wake_if=loop.wake_if):
+            loop.tick(now)
 
     def close(self) -> None:
         pass
@@ -406,10 +435,8 @@ class SimClock(Clock):
         attached clock) as the sample that reaches its slot arrives, before the
         lock-step answer for that tick; the calling thread only waits for
         ``stop``. A loop so run wakes no thread of its own and its answer
-        hops no thread: the low-level host's 50 Hz tick so cost it about 6 %
-        less CPU (paired runs, docs/lowlevel.md, Session 17). It holds up the
-        clock's later samples while it runs, so
-        it must be short, and must not wait for anything the clock's link
+        hops no thread. It holds up the clock's later samples while it runs,
+        so it must be short, and must not wait for anything the clock's link
         would bring; a tick that raises is logged, and the loop goes on.
         """
         period = _period(hz, offset)

@@ -38,7 +38,7 @@ from typing import Any
 import zenoh
 
 from lagr import cpu_latency, messages, realtime, validate
-from lagr.clock import Clock, SimClock, WallClock
+from lagr.clock import Clock, RateLoop, SimClock, WallClock
 from lagr.keys import KeyExprError, Keys
 from lagr.session import (
     RouterUnreachable,
@@ -144,12 +144,6 @@ class Host:
     description = ""
     default_mode = "client"
     clock_source = False  # the simulator publishes the clock rather than following it
-    # False for a host whose messages are all small: Zenoh's shared memory only costs it a
-    # thread's wake-ups (lagr.session.SHARED_MEMORY_OFF)
-    shared_memory = True
-    # How many clock rate loops run() starts (clock.every / run_every). In lock-step the simulator
-    # waits at its first tick until all have, so they begin at the same sim time in every run.
-    rate_loops = 0
     prog: str | None = None  # the command's name in messages (default: python -m PACKAGE)
 
     def __init__(self, args: argparse.Namespace) -> None:
@@ -163,6 +157,7 @@ class Host:
         self.session: zenoh.Session | None = None
         self.clock: Clock = WallClock()
         self._declared: list[Any] = []
+        self._loops: list[RateLoop] = []
         self._status_thread: threading.Thread | None = None
         self._status_publisher: TypedPublisher | None = None
         self._token = None
@@ -183,9 +178,29 @@ class Host:
     def setup(self) -> None:
         """Declare subscriptions and publishers; called once the session is open."""
 
+    def loops(self) -> list[RateLoop]:
+        """The host's periodic work, asked once after ``setup``; ``run`` runs it on the host's clock.
+
+        In lock-step the simulator waits at its first tick until every one of them has
+        started, so they begin at the same sim time in every run.
+        """
+        return []
+
     def run(self) -> None:
-        """The main loop; must return soon after ``stop_event`` is set."""
-        self.stop_event.wait()
+        """The main loop: the host's rate loops, each on a thread of its own but the first; must
+        return soon after ``stop_event`` is set."""
+        if not self._loops:
+            self.stop_event.wait()
+            return
+        others = [threading.Thread(target=self.clock.run, args=(loop, self.stop_event), daemon=True,
+                                   name=f"{self.name}-loop-{i}") for i, loop in enumerate(self._loops[1:], 1)]
+        for thread in others:
+            thread.start()
+        try:
+            self.clock.run(self._loops[0], self.stop_event)
+        finally:
+            for thread in others:
+                thread.join(timeout=2.0)
 
     def teardown(self) -> None:
         """Release what setup made (declared entities are released anyway)."""
@@ -250,7 +265,6 @@ class Host:
         options = SessionOptions.from_args(self.args)
         # In lock-step nothing may be lost, and the simulator waits for a slow host anyway.
         options.lossless = bool(getattr(self.args, "lockstep_participant", False))
-        options.shared_memory = self.shared_memory
         return options
 
     def start(self) -> None:
@@ -268,8 +282,9 @@ class Host:
         self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
         self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
         self.setup()
+        self._loops = self.loops()
         # Join only once set up: a member holds the simulator at its first tick until its rate
-        # loops start (rate_loops), and a slow setup (a first run compiling its caches) would
+        # loops start, and a slow setup (a first run compiling its caches) would
         # hold everyone that long, and past --drop-after be dropped.
         if getattr(self.args, "lockstep_participant", False) and not self.clock_source:
             self._join_lockstep()
@@ -286,7 +301,7 @@ class Host:
         def ack(tick_ns: int, next_ns: int) -> None:
             done.put(messages.default(tick_type, host=self.name, tick=tick_ns, next=next_ns))
 
-        self.clock.enable_lockstep(ack, loops=self.rate_loops)
+        self.clock.enable_lockstep(ack, loops=len(self._loops))
         self._declared.append(self.session.liveliness().declare_token(self.keys.lockstep_member(self.name)))
 
     def status_message(self) -> Any:

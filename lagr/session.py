@@ -9,9 +9,7 @@ a one-line message naming the endpoint, which the host prints and exits on.
 from __future__ import annotations
 
 import argparse
-import ctypes
 import json
-import os
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -23,24 +21,6 @@ import zenoh
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MODES = ("client", "peer", "router")
-# Zenoh runs a client's link in two runtimes: the socket is registered with the application
-# runtime's I/O driver, whose thread wakes when bytes arrive and then wakes a receive-pool thread
-# to read and route them, where our subscribers run (``in_arrival_order``). Handed over to the
-# application runtime, the receive work runs on the thread that was woken: one wake-up a sample
-# instead of two (a Python subscriber of 160 samples/s: 0.0148 against 0.0185 cores; the
-# low-level host against the simulator: docs/lowlevel.md, Session 22). The application runtime
-# then gets a second worker, idle until needed: with one, a subscriber's callback whose put
-# waits (a lossless session's full queue) holds the only thread that drives the socket, and a
-# relay republishing 250 kB samples from its callback stalled in one run of five
-# (tests/test_session_runtime.py). Handing over the network runtime too stalled such a relay
-# every time (492 of 1000 samples in 35 s), and the sending one (96 of 20 000 1 kB samples).
-# Before Session 22 the receive pool kept one worker rather than zenoh's two, which only woke to
-# find nothing to steal. Only where no put waits: a lossless session (a lock-step host's) keeps
-# zenoh's default runtimes, because with the second worker the relay still stalled once (84 of
-# 200 samples in 30 s, a clean-clone CI run in Session 23) — a free-running put waits at most
-# 1 ms (50 for a fragmented sample) before it drops. Read once, when the process opens its first
-# session; a ZENOH_RUNTIME of the user's wins. A router (a link per host) keeps zenoh's default.
-RUNTIME_DEFAULT = "(rx: (worker_threads: 1, handover: app), app: (worker_threads: 2))"
 
 
 # What every publisher of a lossless session does when a queue on the way is full: wait, where
@@ -58,11 +38,6 @@ RUNTIME_DEFAULT = "(rx: (worker_threads: 1, handover: app), app: (worker_threads
 # (a file's priority for ``a/**`` was not applied).
 LOSSLESS_PUBLICATION = {"key_exprs": ["**"], "config": {"congestion_control": "block"}}
 
-# Zenoh's shared-memory transport, on by default, hands messages over 3 kB to a process on the
-# same machine through shared memory; its session wakes a thread 20 times a second for it
-# whether or not it is used (0.0016 cores of an idle session here, 80 us a wake-up). A host
-# whose messages are all smaller gains nothing from it (``SessionOptions.shared_memory``).
-SHARED_MEMORY_OFF = {"enabled": False}
 
 
 class SessionConfigError(ValueError):
@@ -85,8 +60,6 @@ class SessionOptions:
     # Every publisher of the session waits when a queue on the way is full instead of dropping
     # the sample (LOSSLESS_PUBLICATION); lock-step hosts are so.
     lossless: bool = False
-    # False: no shared-memory transport (SHARED_MEMORY_OFF), unless the config file sets it.
-    shared_memory: bool = True
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> SessionOptions:
@@ -168,13 +141,6 @@ def build_config_dict(options: SessionOptions, default_mode: str = "client") -> 
     if not isinstance(multicast, dict):
         raise SessionConfigError("Zenoh config: 'scouting.multicast' must be an object")
     multicast["enabled"] = False  # never multicast, whatever the file says
-    if not options.shared_memory:
-        transport = data.setdefault("transport", {})
-        shared_memory = transport.setdefault("shared_memory", {}) if isinstance(transport, dict) else None
-        if not isinstance(shared_memory, dict):
-            raise SessionConfigError("Zenoh config: 'transport' and 'transport.shared_memory' must be objects")
-        for key, value in SHARED_MEMORY_OFF.items():  # a file's own setting wins
-            shared_memory.setdefault(key, value)
     if options.lossless:
         qos = data.setdefault("qos", {})
         publication = qos.setdefault("publication", []) if isinstance(qos, dict) else None
@@ -200,9 +166,6 @@ def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh
     """Open a session; raise RouterUnreachable naming the endpoints on failure."""
     data = build_config_dict(options, default_mode)
     config = _zenoh_config(data, options)
-    # a router has a link per host; a lossless session's puts may wait (RUNTIME_DEFAULT's comment)
-    if data["mode"] != "router" and not options.lossless:
-        os.environ.setdefault("ZENOH_RUNTIME", RUNTIME_DEFAULT)
     try:
         return zenoh.open(config)
     except zenoh.ZError as exc:
@@ -246,39 +209,6 @@ def in_arrival_order(callback: Callable[[zenoh.Sample], Any]) -> zenoh.handlers.
     handlers of one session see one link's samples in the order they came. A handler
     so run holds up that link's later samples, so it must not wait on anything the
     link would bring (a query's reply, a clock tick).
-
-    The receiving thread is Zenoh's, not Python's, so Python would make it a thread
-    state for each sample and free it after (:func:`keep_python_thread_state`).
     """
-    def on_sample(sample: zenoh.Sample) -> Any:
-        if not getattr(_thread_state_kept, "kept", False):
-            keep_python_thread_state()
-        return callback(sample)
+    return zenoh.handlers.Callback(callback, indirect=False)
 
-    return zenoh.handlers.Callback(on_sample, indirect=False)
-
-
-# Which threads keep their Python thread state: a threading.local lives in the thread state, so
-# a thread whose state is made afresh for each call finds it empty each time, and one whose
-# state is kept finds its mark.
-_thread_state_kept = threading.local()
-
-
-def keep_python_thread_state() -> None:
-    """Keep the calling thread's Python thread state for as long as the thread lives.
-
-    When a thread Python did not start (Zenoh's, running a subscriber's handler) calls
-    into Python, the binding asks the interpreter for the GIL with ``PyGILState_Ensure``
-    and gives it back with ``PyGILState_Release``; the first makes the thread a thread
-    state and the last frees it. So every sample built and freed one: a ``gettid`` and
-    a 16 kB ``mmap`` and ``munmap`` for its frame stack, and a cold start of all it
-    holds. One more ``PyGILState_Ensure``, never released, keeps the count above zero,
-    and the next call finds the state in place; the GIL is still given back after each
-    call. A subscriber of 160 samples a second on the receiving thread: 0.026 against
-    0.019 cores with it (docs/lowlevel.md, Session 26). Call it with the GIL held, from
-    the thread itself. A thread that ends leaves its state behind until the interpreter
-    exits, some 20 kB; Zenoh's runtime threads live as long as the process (the host's
-    memory over a four-minute run: docs/lowlevel.md, Session 26).
-    """
-    ctypes.pythonapi.PyGILState_Ensure()
-    _thread_state_kept.kept = True

@@ -29,6 +29,7 @@ import can
 import numpy as np
 
 from lagr import messages, pose_cdr
+from lagr.clock import RateLoop
 from lagr.host import Host, HostError, float_tuple
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
@@ -45,8 +46,6 @@ class LowLevel(Host):
     """The LAGR low-level computer: the only host on the vehicle's CAN bus."""
 
     name = "lowlevel"
-    shared_memory = False  # every message it sends or hears is under Zenoh's 3 kB threshold for it
-    rate_loops = 1  # the 50 Hz tick (run_every)
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -133,10 +132,13 @@ class LowLevel(Host):
         if self.args.state_file is not None:
             saver = threading.Thread(target=self._keep_state, name="state-saver", daemon=True)
             saver.start()
-        # On the sim clock the tick runs on the thread the clock's samples arrive on (run_every).
-        self.clock.run_every(self.args.rate, self._tick, self.stop_event)
+        super().run()
         if saver is not None:
             saver.join(timeout=1.0)
+
+    def loops(self) -> list[RateLoop]:
+        # Short: on the sim clock the tick runs on the thread the clock's samples arrive on.
+        return [RateLoop(self.args.rate, self._tick, short=True)]
 
     def _tick(self, _now: float) -> None:
         self._read_frames()

@@ -33,6 +33,7 @@ import yaml
 import zenoh
 
 from lagr import messages
+from lagr.clock import RateLoop
 from lagr.host import Host, HostError, float_tuple, positive
 from planner_host import controllers
 from planner_host.arbiter import Arbiter, Decision, Feedback
@@ -86,7 +87,6 @@ class PlannerHost(Host):
     """The LAGR planning computer: mapper, planner, arbiter and feedback."""
 
     name = "planner"
-    rate_loops = 1  # the 10 Hz cycle
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
@@ -238,15 +238,17 @@ class PlannerHost(Host):
 
     # --- the 10 Hz cycle -------------------------------------------------------------
 
-    def run(self) -> None:
+    def loops(self) -> list[RateLoop]:
         offset = CYCLE_OFFSET_S if CYCLE_OFFSET_S < 1.0 / self.args.rate else 0.0
-        for now in self.clock.every(self.args.rate, self.stop_event, offset=offset):
-            try:
-                self.cycle(now)
-            except ValueError as exc:  # e.g. a goal outside the map: say so, keep running
-                self._log_rarely("cycle_errors", "cycle failed: %s", exc)
-                self.count("cycle_errors")
-            self._housekeeping(now)
+        return [RateLoop(self.args.rate, self._cycle_and_housekeeping, offset=offset)]
+
+    def _cycle_and_housekeeping(self, now: float) -> None:
+        try:
+            self.cycle(now)
+        except ValueError as exc:  # e.g. a goal outside the map: say so, keep running
+            self._log_rarely("cycle_errors", "cycle failed: %s", exc)
+            self.count("cycle_errors")
+        self._housekeeping(now)
 
     def cycle(self, now: float) -> None:
         pose, goal = self.pose, self.goal

@@ -77,29 +77,3 @@ def test_a_sample_sent_after_a_clock_tick_finds_the_clock_at_that_tick(client):
     wrong = [(sent, clock_then) for sent, clock_then in got if sent != clock_then]
     assert not wrong, f"{len(wrong)} of {N} samples found the clock elsewhere, e.g. {wrong[:3]}"
 
-
-def test_a_handler_finds_its_threads_python_state_from_the_last_sample(client):
-    # Zenoh's receiving thread is not Python's: without keep_python_thread_state, Python made it
-    # a thread state for each sample and freed it after, so each sample found a fresh one.
-    sender, receiver = client(), client()
-    local = threading.local()
-    calls_seen = Arrivals(200)
-
-    def handler(sample) -> None:
-        local.calls = getattr(local, "calls", 0) + 1
-        calls_seen.add((threading.get_ident(), local.calls))
-
-    subscriber = receiver.declare_subscriber("test/order/state", in_arrival_order(handler))
-    publisher = sender.declare_publisher("test/order/state")
-    try:
-        assert wait_for_subscribers(publisher), "the receiver's subscription did not arrive"
-        for i in range(200):
-            publisher.put(str(i).encode())
-        got = calls_seen.wait()
-    finally:
-        subscriber.undeclare()
-        publisher.undeclare()
-    threads = {thread for thread, _ in got}
-    # each thread's count runs on from one sample to the next: 200 calls in all, not 200 firsts
-    assert sum(max(n for t, n in got if t == thread) for thread in threads) == 200, (
-        f"{sum(1 for _, n in got if n == 1)} of 200 samples found a fresh thread state")

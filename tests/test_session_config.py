@@ -17,8 +17,6 @@ from lagr.session import (
     build_config,
     build_config_dict,
 )
-from lowlevel.host import LowLevel
-from planner_host.host import PlannerHost
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -73,29 +71,6 @@ def test_a_lossless_session_keeps_the_files_publication_rules_and_adds_its_own(t
     path.write_text("{qos: {publication: {}}}")
     with pytest.raises(SessionConfigError, match="qos.publication"):
         build_config(SessionOptions(config_file=path, lossless=True))
-
-
-def test_a_session_without_shared_memory_says_so_unless_the_file_does(tmp_path):
-    data = build_config_dict(SessionOptions(shared_memory=False))
-    assert data["transport"]["shared_memory"] == {"enabled": False}
-    config = build_config(SessionOptions(shared_memory=False))
-    assert config.get_json("transport/shared_memory/enabled") == "false"
-    assert build_config(SessionOptions()).get_json("transport/shared_memory/enabled") == "true"
-    assert "transport" not in build_config_dict(SessionOptions())
-    path = tmp_path / "shm.json5"
-    path.write_text("{transport: {shared_memory: {enabled: true}, unicast: {lowlatency: false}}}")
-    data = build_config_dict(SessionOptions(config_file=path, shared_memory=False))
-    assert data["transport"] == {"shared_memory": {"enabled": True}, "unicast": {"lowlatency": False}}
-    path.write_text("{transport: {shared_memory: 1}}")
-    with pytest.raises(SessionConfigError, match="transport.shared_memory"):
-        build_config(SessionOptions(config_file=path, shared_memory=False))
-
-
-def test_the_low_level_host_runs_without_shared_memory_and_the_others_with_it():
-    lowlevel = LowLevel(LowLevel.build_parser().parse_args(["--connect", "tcp/127.0.0.1:7447"]))
-    assert build_config(lowlevel.session_options()).get_json("transport/shared_memory/enabled") == "false"
-    planner = PlannerHost(PlannerHost.build_parser().parse_args([]))
-    assert build_config(planner.session_options()).get_json("transport/shared_memory/enabled") == "true"
 
 
 def test_defaults_match_the_shipped_client_config():

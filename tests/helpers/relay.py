@@ -1,12 +1,9 @@
 """Separate processes for the relay test (tests/test_session_runtime.py).
 
-``python -m tests.helpers.relay relay ENDPOINT IN_KEY OUT_KEY [lossless|free]`` opens a
-client session as a host does, lossless as a lock-step host's (the default) or free-running
-(its runtimes then as ``lagr.session.RUNTIME_DEFAULT`` sets them up; either way
-``ZENOH_RUNTIME`` wins when given), republishes every sample it hears
-on IN_KEY to OUT_KEY from its subscriber's callback, prints ``ready`` once a subscriber
-matches OUT_KEY (start the counter first), and when its
-standard input closes prints the names of the threads its callback ran on.
+``python -m tests.helpers.relay relay ENDPOINT IN_KEY OUT_KEY`` opens a lossless client
+session as a lock-step host does, republishes every sample it hears on IN_KEY to OUT_KEY
+from its subscriber's callback, prints ``ready`` once a subscriber matches OUT_KEY (start
+the counter first), and stops when its standard input closes.
 
 ``python -m tests.helpers.relay count ENDPOINT KEY N`` counts the samples on KEY,
 prints ``ready``, and prints the count once it reaches N or its standard input closes.
@@ -25,18 +22,11 @@ import time
 from lagr.session import SessionOptions, in_arrival_order, open_session, wait_for_subscribers
 
 
-def _thread_name() -> str:
-    with open(f"/proc/self/task/{threading.get_native_id()}/comm") as f:
-        return f.read().strip()
-
-
-def relay(endpoint: str, in_key: str, out_key: str, kind: str = "lossless") -> int:
-    session = open_session(SessionOptions(connect=[endpoint], lossless={"lossless": True, "free": False}[kind]))
+def relay(endpoint: str, in_key: str, out_key: str) -> int:
+    session = open_session(SessionOptions(connect=[endpoint], lossless=True))
     publisher = session.declare_publisher(out_key)
-    threads: set[str] = set()
 
     def republish(sample) -> None:
-        threads.add(_thread_name())
         publisher.put(sample.payload.to_bytes())
 
     if not wait_for_subscribers(publisher):
@@ -46,7 +36,6 @@ def relay(endpoint: str, in_key: str, out_key: str, kind: str = "lossless") -> i
     print("ready", flush=True)
     sys.stdin.read()
     subscriber.undeclare()
-    print(" ".join(sorted(threads)), flush=True)
     session.close()
     return 0
 

@@ -12,21 +12,15 @@ alternating repeats, at the default scheduling with no latency request; then
 both again with every core kept busy. Each latency figure's note quotes the
 hypervisor's share of CPU time during its runs (``machine.steal_share``): on
 a virtual machine whose idle cores halt, the outliers come while it takes the
-cores, and the latency request is what keeps them from halting (Session 24).
+cores, and the latency request is what keeps them from halting.
 CPU: the host's share of one core while it runs against the simulator at real time
 (50 Hz drive frames and pose, 410 feedback frames a second, commands at
-10 Hz), the feedback frames batched one sample per bus cycle (the default)
-and, side by side, one sample per frame (``--can-frame-samples``), and on the
-system clock as on a robot (no clock samples to follow); the median of
-alternating repeats of each.
-
-Why the share is what it is: ``lowlevel.bus_cycle_us`` runs one bus cycle's
-frames through the host's core in this process, idle 20 ms before each cycle
-as at 50 Hz, and side by side the same cycles back to back. On this machine
-the same work costs several times more CPU after 20 ms idle (cold caches, a
-woken CPU) than warm: the host's share is set by how much code each of its
-wake-ups runs (about 210 a second: 160 samples heard, 50 ticks), more than by
-what that code computes.
+10 Hz) on the simulator's clock, and on the system clock as on a robot (no
+clock samples to follow); the median of alternating repeats of each. The
+figure guards against regressions (``<= 0.08``): a robot's low-level
+computer has a core of its own, and on a virtual machine most of the share
+is the cost of waking up 50-110 times a second, not the host's work
+(docs/lowlevel.md, performance notes).
 """
 
 from __future__ import annotations
@@ -40,13 +34,11 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-import can
 import zenoh
 
 from bench.figures import Figure, percentile
 from bench.machine import StealTally
-from bench.zenoh_floor import subscriber_cpu
-from deploy.processes import Child, cpu_seconds, python_module, router_process, thread_cpu_seconds, thread_wakeups
+from deploy.processes import Child, cpu_seconds, python_module, router_process
 from lagr import can_db, cpu_latency, messages, realtime
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
@@ -61,9 +53,6 @@ CPU_LATENCY_US = "0"  # theirs too
 # takes several (7.5 ms in one of four runs), which would be one of every run's worst few.
 WARM_UP = 3
 COMMAND_SOURCE_PRIORITY = 60
-# What the host hears on the sim clock (bench.zenoh_floor); 250 until Session 16, which counted the
-# host's own drive frames, no longer sent back to it.
-FLOOR_SAMPLES_PER_S = 160.0
 
 
 def _twist(v: float, omega: float, t: float) -> bytes:
@@ -155,21 +144,13 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
     return latencies
 
 
-def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
-               keep_frames: list | None = None, host_module: tuple[str, ...] = ("lowlevel",),
-               threads: dict[str, float] | None = None, wakeups: dict[str, float] | None = None) -> float:
+def _cpu_share(wall_s: float, clock: str = "sim") -> float:
     """The host's CPU against the simulator at real time, on the simulator's clock or (``clock="wall"``,
-    as on a robot, where nothing publishes a clock) the system clock; ``keep_frames`` collects a few
-    seconds of the vehicle's frames; ``host_module``: the module that runs the host and its first
-    arguments (``bench.lowlevel_parts`` runs an instrumented one); ``threads`` gets each of the host's
-    threads' share of a core over the same time, by thread name, and ``wakeups`` how often a second each
-    was woken."""
+    as on a robot, where nothing publishes a clock) the system clock."""
     with router_process() as endpoint:
-        sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras",
-                                  *(["--can-frame-samples"] if frame_samples else [])), name="sim")
-        host = Child(python_module(*host_module, "--connect", endpoint, "--clock", clock), name="lowlevel")
+        sim = Child(python_module("sim_bridge", "--connect", endpoint, "--no-cameras"), name="sim")
+        host = Child(python_module("lowlevel", "--connect", endpoint, "--clock", clock), name="lowlevel")
         session = open_client(endpoint)
-        bus = None
         try:
             sim.wait_for_line("started", 30)
             host.wait_for_line("started", 30)
@@ -177,58 +158,19 @@ def _cpu_share(wall_s: float, frame_samples: bool = False, clock: str = "sim",
             sim_time = [0.0]
             sub = session.declare_subscriber(KEYS.clock(), lambda s: sim_time.__setitem__(0, messages.seconds(
                 messages.decode_sample(s.payload.to_bytes(), str(s.encoding), "rosgraph_msgs/msg/Clock").clock)))
-            if keep_frames is not None:
-                bus = ZenohBus("vehicle", session=session)
-                bus.add_listener(lambda f: len(keep_frames) < 2000 and keep_frames.append(f))
             time.sleep(1.0)
-            threads0 = thread_cpu_seconds(host.proc.pid) if threads is not None else {}
-            wakeups0 = thread_wakeups(host.proc.pid) if wakeups is not None else {}
             cpu0, t0 = cpu_seconds(host.proc.pid), time.monotonic()
             while time.monotonic() - t0 < wall_s:
                 # stamped in the host's clock, or its freshness check drops them
                 pub.put(_twist(0.4, 0.2, sim_time[0] if clock == "sim" else time.time()))
                 time.sleep(0.1)
             cpu1, t1 = cpu_seconds(host.proc.pid), time.monotonic()
-            if threads is not None:
-                for (tid, name), seconds in thread_cpu_seconds(host.proc.pid).items():
-                    share = (seconds - threads0.get((tid, name), 0.0)) / (t1 - t0)
-                    threads[name] = threads.get(name, 0.0) + share
-            if wakeups is not None:
-                for (tid, name), count in thread_wakeups(host.proc.pid).items():
-                    wakeups[name] = wakeups.get(name, 0.0) + (count - wakeups0.get((tid, name), 0)) / (t1 - t0)
             sub.undeclare()
         finally:
-            if bus is not None:
-                bus.shutdown()
             session.close()
             host.stop()
             sim.stop()
     return (cpu1 - cpu0) / (t1 - t0)
-
-
-def _bus_cycle_us(frames: list, gap_s: float) -> float:
-    """Median thread CPU (µs) of the host's work on one bus cycle of ``frames`` (the vehicle's 8 frames of
-    a 20 ms cycle, decoded and handled by the host's core, its IMU republished as a message), with
-    ``gap_s`` of idle before each cycle, in this process."""
-    from lowlevel.core import LowLevelCore, Outputs
-
-    def imu(*_):
-        messages.encode(messages.default("sensor_msgs/msg/Imu"))
-
-    bus = can.Bus(interface="virtual", channel="bench-cycle")
-    try:
-        core = LowLevelCore(bus, lambda: frames[-1].timestamp, Outputs(imu=imu), initial_pose=(0.0, 0.0, 0.0))
-        costs = []
-        for start in range(0, len(frames) - 8, 8):
-            if gap_s:
-                time.sleep(gap_s)
-            t0 = time.thread_time_ns()
-            for frame in frames[start:start + 8]:
-                core.on_frame(frame)
-            costs.append((time.thread_time_ns() - t0) / 1e3)
-    finally:
-        bus.shutdown()
-    return statistics.median(costs)
 
 
 def _over_2_ms(latencies: list[float]) -> int:
@@ -243,7 +185,7 @@ def _note(*parts: str) -> str:
 def run(quick: bool = False) -> list[Figure]:
     rt = realtime.permitted()
     latencies, default_latencies, busy_latencies, busy_default = [], [], [], []
-    steal = StealTally()  # the latency outliers come when the hypervisor takes the cores (Session 24)
+    steal = StealTally()  # the latency outliers come when the hypervisor takes the cores
     count = 60 if quick else 150
     for _ in range(1 if quick else 2):  # alternate, so a noisy spell hits both
         if rt:
@@ -258,14 +200,11 @@ def run(quick: bool = False) -> list[Figure]:
     if not rt:
         latencies = default_latencies
     wall = 3.0 if quick else 10.0
-    batched, per_frame, system_clock, frames = [], [], [], []
-    for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits all
+    sim_clock, system_clock = [], []
+    for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits both
         with steal.measure("sim clock"):
-            batched.append(_cpu_share(wall, keep_frames=frames if not frames else None))
-        per_frame.append(_cpu_share(wall, frame_samples=True))
+            sim_clock.append(_cpu_share(wall))
         system_clock.append(_cpu_share(wall, clock="wall"))
-    # the floor: a Python process that only receives the samples the host hears (bench.zenoh_floor)
-    floor = subscriber_cpu(FLOOR_SAMPLES_PER_S, wall)
     scheduling = (f"host and router as the systemd units run them: {' '.join(units_scheduling())}" if rt else
                   "default scheduling: this process may not ask for a real-time priority")
     return [
@@ -284,18 +223,10 @@ def run(quick: bool = False) -> list[Figure]:
                              f"above them (n={len(busy_latencies)}); peer: host and router at the default scheduling",
                              steal.describe("busy, as the units", "busy, default")))]
           if rt else []),
-        Figure("lowlevel.cpu_share", statistics.median(batched), "cores", "<= 0.05", peer="a sample per frame",
-               peer_value=statistics.median(per_frame),
-               note=_note("against the simulator at real time, its feedback frames one Zenoh sample per bus "
-                          "cycle; peer: the same with one sample per CAN frame", steal.describe("sim clock"))),
+        Figure("lowlevel.cpu_share", statistics.median(sim_clock), "cores", "<= 0.08",
+               note=_note("against the simulator at real time, on its clock; a regression guard",
+                          steal.describe("sim clock"))),
         Figure("lowlevel.cpu_share_system_clock", statistics.median(system_clock), "cores", peer="sim clock",
-               peer_value=statistics.median(batched),
+               peer_value=statistics.median(sim_clock),
                note="the same on the system clock, as on a robot: no clock samples to follow"),
-        Figure("lowlevel.bus_cycle_us", _bus_cycle_us(frames, 0.02), "us", peer="back to back",
-               peer_value=_bus_cycle_us(frames, 0.0),
-               note="thread CPU of one 20 ms bus cycle's 8 frames through the host's core, idle 20 ms "
-                    "before each as at 50 Hz; peer: the same cycles one after another (warm caches)"),
-        Figure("lowlevel.zenoh_floor", floor, "cores",
-               note=f"a Python process that only receives {FLOOR_SAMPLES_PER_S:.0f} Zenoh samples/s, what the host "
-                    "hears on the sim clock (100 clock ticks, 50 frame batches, 10 commands)"),
     ]

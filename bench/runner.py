@@ -27,7 +27,6 @@ SUITES: dict[str, str] = {
     "zenoh": "bench.zenoh_latency",
     "sim": "bench.sim",
     "lowlevel": "bench.lowlevel",
-    "lowlevel_parts": "bench.lowlevel_parts",
     "eye": "bench.eye",
     "planner": "bench.planner",
     "record": "bench.record",

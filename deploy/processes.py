@@ -130,32 +130,6 @@ def cpu_seconds(pid: int) -> float:
         return _stat_cpu_seconds(f.read())
 
 
-def _thread_files(pid: int, name: str) -> Iterator[tuple[str, str]]:
-    """(thread id, text of ``/proc/<pid>/task/<tid>/<name>``) for each thread of ``pid``; OSError if gone."""
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{tid}/{name}") as f:
-                yield tid, f.read()
-        except FileNotFoundError:  # the thread ended meanwhile
-            continue
-
-
-def thread_cpu_seconds(pid: int) -> dict[tuple[str, str], float]:
-    """CPU seconds of each thread of process ``pid`` so far, by (thread id, thread name); OSError if gone."""
-    return {(tid, stat[stat.index("(") + 1:stat.rindex(")")]): _stat_cpu_seconds(stat)
-            for tid, stat in _thread_files(pid, "stat")}
-
-
-def thread_wakeups(pid: int) -> dict[tuple[str, str], int]:
-    """Times each thread of process ``pid`` has gone to sleep and been woken so far (its voluntary
-    context switches), by (thread id, thread name); OSError if gone."""
-    wakeups = {}
-    for tid, text in _thread_files(pid, "status"):
-        status = dict(line.split(":", 1) for line in text.splitlines() if ":" in line)
-        wakeups[tid, status["Name"].strip()] = int(status["voluntary_ctxt_switches"])
-    return wakeups
-
-
 def python_module(module: str, *args: str) -> list[str]:
     return [sys.executable, "-m", module, *args]
 

@@ -70,8 +70,6 @@ class SimBridge(Host):
         group.add_argument("--no-cameras", action="store_true", help="do not render (physics and CAN only)")
         group.add_argument("--physics-hz", type=positive, default=200.0, help="physics step rate (default 200)")
         group.add_argument("--can-channel", default="vehicle", help="CAN channel on the zenoh bus (default vehicle)")
-        group.add_argument("--can-frame-samples", action="store_true",
-                           help="send each CAN frame as its own Zenoh sample, not one batch per bus cycle")
         group.add_argument("--duration", type=positive, default=None, metavar="S", help="stop after S sim seconds")
         group.add_argument("--expect", action="append", default=[], metavar="HOST",
                            help="in lock-step, wait for this participant before the first tick (repeatable)")
@@ -99,7 +97,7 @@ class SimBridge(Host):
         self.vehicle = Vehicle(self.world)
         self.sensors = Sensors(self.world, self.vehicle, self.rng)
         self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
-        self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors, batch=not args.can_frame_samples)
+        self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors)
         width, height = args.camera_size
         self.rig = CameraRig(RigParams(width=width, height=height))
         self.scene = None if args.no_cameras else Scene(self.world, args.seed)

@@ -26,9 +26,9 @@ FEEDBACK = ("WHEEL_SPEEDS", "ENCODERS", "MOTOR_CURRENTS", "VEHICLE_STATUS", "RC_
 
 
 class VehicleCanSide:
-    def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors, batch: bool = True) -> None:
+    def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors) -> None:
         self.bus = bus
-        self.batch = batch and hasattr(bus, "send_batch")  # a cycle's frames as one sample (the zenoh bus)
+        self.batch = hasattr(bus, "send_batch")  # a cycle's frames as one sample (the zenoh bus)
         self.vehicle = vehicle
         self.sensors = sensors
         self.counters = can_db.CounterSource()

@@ -6,13 +6,12 @@ import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
 import zenoh
 
-from deploy.processes import Child, python_module, thread_wakeups
+from deploy.processes import Child, python_module
 from lagr import messages
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
@@ -151,20 +150,3 @@ def test_bad_namespace_is_a_clear_error():
     assert "invalid namespace" in result.stderr
     assert "Traceback" not in result.stderr
 
-
-def test_thread_wakeups_count_each_time_a_thread_slept_and_was_woken():
-    counts: dict[str, int] = {}
-
-    def sleeper() -> None:
-        me = str(threading.get_native_id())
-        counts["before"] = next(n for (tid, _), n in thread_wakeups(os.getpid()).items() if tid == me)
-        for _ in range(20):
-            time.sleep(0.002)
-        counts["after"] = next(n for (tid, _), n in thread_wakeups(os.getpid()).items() if tid == me)
-
-    thread = threading.Thread(target=sleeper)
-    thread.start()
-    thread.join(10)
-    assert counts["after"] - counts["before"] >= 20
-    with pytest.raises(OSError):
-        thread_wakeups(2**22 + 12345)  # no such process

@@ -5,7 +5,7 @@ round. Alternating runs of one code spread by more than the changes we weigh
 (0.065-0.09 cores within one code, Session 17); runs side by side gave A/A
 ratios of 1.01-1.05. Prints each round and the medians and ratio range.
 
-    python3 -m bench.paired --base HEAD~1 --rounds 6 --clock sim
+    python3 -m tools.paired --base HEAD~1 --rounds 6 --clock sim
 
 The base is checked out with ``git worktree add`` into a temporary directory and
 removed after; each side's benchmark runs in its own checkout, with that
@@ -30,7 +30,7 @@ MEASURE = "from bench.lowlevel import _cpu_share; print(_cpu_share({seconds}, cl
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python3 -m bench.paired", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python3 -m tools.paired", description=__doc__.split("\n\n")[0])
     parser.add_argument("--base", default="HEAD", help="git revision to compare the working tree with (default HEAD)")
     parser.add_argument("--rounds", type=positive_int, default=6, help="rounds, order swapped each (default 6)")
     parser.add_argument("--seconds", type=positive, default=15.0, help="measured time a round (default 15)")
@@ -61,7 +61,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         made = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-q", str(base_tree), args.base],
                               capture_output=True, text=True)
         if made.returncode != 0:
-            print(f"bench.paired: cannot check out {args.base!r}: {made.stderr.strip()}", file=sys.stderr)
+            print(f"tools.paired: cannot check out {args.base!r}: {made.stderr.strip()}", file=sys.stderr)
             return 2
         try:
             trees = {"base": base_tree, "tree": ROOT}

@@ -7,7 +7,7 @@ about 160 a second on the simulator's clock (100 clock ticks, 50 batches of the
 vehicle's frames, 10 commands; its own frames are not sent back to it) and 60 on
 the system clock.
 
-    python3 -m bench.zenoh_floor 160
+    python3 -m tools.zenoh_floor 160
 """
 
 from __future__ import annotations

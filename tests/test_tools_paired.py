@@ -1,4 +1,4 @@
-"""``python3 -m bench.paired``: the host's CPU in a git revision's checkout and the working
+"""``python3 -m tools.paired``: the host's CPU in a git revision's checkout and the working
 tree at once — its refusals, and one real round of the same code on both sides."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from bench import paired
+from tools import paired
 
 
 def _worktrees() -> str:

@@ -1,5 +1,9 @@
-"""Shared fixtures: a real ``lagr router`` on a free loopback port, client
-sessions that are always closed, and host processes that are always stopped."""
+"""Shared fixtures: a real Zenoh router on a free loopback port (in this process),
+client sessions that are always closed, and host processes that are always stopped.
+
+A test that starts a process must be marked ``scenario``: the quick subset
+(``-m "not scenario"``) starts none, and here any attempt fails the test.
+"""
 
 from __future__ import annotations
 
@@ -10,13 +14,15 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import subprocess
 import threading
 from collections.abc import Iterator
 
 import pytest
 
-from deploy.processes import Child, python_module, router_process
-from lagr.session import open_client
+from deploy.processes import Child, python_module
+from lagr.netutil import free_port, tcp_endpoint
+from lagr.session import SessionOptions, open_client, open_session
 from tests.helpers.cul_de_sac import cul_de_sac_mission
 
 
@@ -26,10 +32,26 @@ def feedback_mission(tmp_path_factory) -> dict:
     return cul_de_sac_mission(tmp_path_factory.mktemp("cul_de_sac_feedback"), "feedback", "--timeout", "240")
 
 
+@pytest.fixture(autouse=True)
+def _no_process_outside_scenarios(request, monkeypatch) -> None:
+    if request.node.get_closest_marker("scenario") is not None:
+        return
+
+    def refuse(self, args, *_, **__):
+        raise AssertionError(f"{request.node.nodeid} starts a process ({args!r}): mark it scenario")
+
+    monkeypatch.setattr(subprocess.Popen, "__init__", refuse)
+
+
 @pytest.fixture
 def router() -> Iterator[str]:
-    with router_process() as endpoint:
+    """A Zenoh router session in this process, listening on a free loopback port; its endpoint."""
+    endpoint = tcp_endpoint(free_port())
+    session = open_session(SessionOptions(mode="router", listen=[endpoint]), "router")
+    try:
         yield endpoint
+    finally:
+        session.close()
 
 
 @pytest.fixture

@@ -60,6 +60,7 @@ CASES = [
 ]
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
 def test_bad_input_gives_one_clear_message(case, tmp_path, router):
     _, argv, expected, needs_router = case

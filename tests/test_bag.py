@@ -100,6 +100,7 @@ def test_every_channel_decodes_with_rosbags(recording):
     assert abs(truth[-1].log_time_ns / 1e9 - messages.seconds(last.header.stamp)) < 0.05, "log time is sim time"
 
 
+@pytest.mark.scenario
 def test_bag_info_lists_keys_types_counts_rates_and_duration(recording):
     result = subprocess.run(["lagr", "bag", "info", str(recording)], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
@@ -110,6 +111,7 @@ def test_bag_info_lists_keys_types_counts_rates_and_duration(recording):
     assert 95 <= clock.rate_hz <= 105
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("suffix", [".asc", ".blf"])
 def test_export_can_writes_frames_python_can_reads_back(recording, tmp_path, suffix):
     out = tmp_path / f"can{suffix}"
@@ -131,6 +133,7 @@ def test_export_can_writes_frames_python_can_reads_back(recording, tmp_path, suf
     assert {f.arbitration_id for f in frames} >= {0x100, 0x201, 0x300}
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(120)
 def test_data_reaches_the_file_every_second_and_a_killed_recording_is_recovered(router, tmp_path):
     out = tmp_path / "killed.mcap"
@@ -160,6 +163,7 @@ def test_data_reaches_the_file_every_second_and_a_killed_recording_is_recovered(
     assert summary is not None and summary.statistics.message_count == len(survived)
 
 
+@pytest.mark.scenario
 def test_bag_commands_fail_clearly_on_bad_files(tmp_path):
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"not an mcap file at all")
@@ -173,6 +177,7 @@ def test_bag_commands_fail_clearly_on_bad_files(tmp_path):
     assert bad_out.returncode == 2 and ".mcap" in bad_out.stderr
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(120)
 def test_replay_publishes_with_original_timing_and_hosts_follow_its_clock(recording, router, client):
     session = client()
@@ -223,6 +228,7 @@ def test_mcap_doctor_reports_no_error(recording):
     assert "error" not in (result.stdout + result.stderr).lower()
 
 
+@pytest.mark.scenario
 def test_lagr_up_record_option_is_documented():
     result = subprocess.run(["lagr", "up", "--help"], capture_output=True, text=True, timeout=60)
     assert "--record" in result.stdout
@@ -297,6 +303,7 @@ def test_recording_passes_the_checks_mcap_doctor_makes(recording):
         assert index.message_start_time <= chunk.log_time <= index.message_end_time
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(120)
 def test_a_looping_replay_jumps_the_clock_back_and_hosts_reset_and_carry_on(recording, router, client):
     session = client()

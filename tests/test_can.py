@@ -13,6 +13,7 @@ from deploy.processes import Child, python_module
 from lagr import can_db
 
 
+@pytest.mark.scenario
 def test_cantools_dump_reads_the_dbc():
     result = subprocess.run([sys.executable, "-m", "cantools", "dump", can_db.dbc_path()], capture_output=True,
                             text=True, timeout=60)
@@ -74,6 +75,7 @@ def _send_from_another_process(router: str, *sends: str) -> None:
     assert sender.returncode == 0, sender.stderr
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
 def test_zenoh_bus_between_processes_with_filters_and_own_messages(router, polled):
     a = can.Bus(interface="zenoh", channel="vehicle", connect=router, polled=polled)
@@ -98,6 +100,7 @@ def test_zenoh_bus_between_processes_with_filters_and_own_messages(router, polle
         b.shutdown()
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
 def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_counted(router, polled):
     import zenoh
@@ -133,6 +136,7 @@ def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_co
         b.shutdown()
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
 def test_drain_takes_every_frame_received_so_far_in_order(router, polled):
     from lagr.can_zenoh import ZenohBus
@@ -171,6 +175,7 @@ def test_a_polled_bus_takes_no_listener_and_its_options_parse_as_flags(router):
         ZenohBus("vehicle", connect=router, polled="sometimes")
 
 
+@pytest.mark.scenario
 def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):
     trace = tmp_path / "trace.asc"
     logger = Child([sys.executable, "-m", "can.logger", "-i", "zenoh", "-c", "vehicle", "--bus-kwargs",

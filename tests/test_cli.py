@@ -15,6 +15,7 @@ def run(*argv, timeout=60):
     return subprocess.run(list(argv), capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("module", ["eye", "planner_host", "lowlevel", "sim_bridge", "deploy"])
 def test_host_help(module):
     result = run(sys.executable, "-m", module, "--help")
@@ -22,6 +23,7 @@ def test_host_help(module):
     assert "usage:" in result.stdout
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("command", sorted(SUBCOMMANDS))
 def test_lagr_subcommand_help(command):
     result = run("lagr", command, "--help")
@@ -29,6 +31,7 @@ def test_lagr_subcommand_help(command):
     assert "usage:" in result.stdout
 
 
+@pytest.mark.scenario
 def test_unknown_subcommand_is_a_clear_error():
     result = run("lagr", "fly")
     assert result.returncode == 2
@@ -36,6 +39,7 @@ def test_unknown_subcommand_is_a_clear_error():
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.scenario
 def test_bench_prints_a_table_and_writes_json(tmp_path):
     out = tmp_path / "figures.json"
     result = run("lagr", "bench", "--only", "codec", "--quick", "--json", str(out), timeout=120)
@@ -52,6 +56,7 @@ def test_bench_prints_a_table_and_writes_json(tmp_path):
     assert 0.0 <= steal["value"] <= 1.0 and steal["peer"] == "most, in codec"
 
 
+@pytest.mark.scenario
 def test_bench_rejects_unknown_names():
     result = run("lagr", "bench", "--only", "warp")
     assert result.returncode == 2

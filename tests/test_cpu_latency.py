@@ -70,6 +70,7 @@ def test_the_request_is_in_force_while_held_and_gone_after():
     request.release()  # a second release does nothing
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 @needs_device
 def test_a_host_holds_the_request_while_it_runs(router, client):
@@ -95,6 +96,7 @@ def _can_stand_in_for_the_device() -> bool:
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(not _can_stand_in_for_the_device(),
                     reason="needs root, a mount namespace and the device to stand a read-only file in its place")
+@pytest.mark.scenario
 def test_a_host_without_access_stops_with_a_clear_message():
     host = shlex.join(python_module("lowlevel", "--cpu-latency-us", "0", "--connect", "tcp/127.0.0.1:1"))
     script = f"mount --bind {READ_ONLY_FILE} {cpu_latency.DEVICE} && exec {host}"
@@ -104,6 +106,7 @@ def test_a_host_without_access_stops_with_a_clear_message():
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("value", ["-1", "soon"])
 def test_a_bad_value_is_a_usage_error(value):
     result = subprocess.run(python_module("lowlevel", "--cpu-latency-us", value, "--connect", "tcp/127.0.0.1:1"),

@@ -79,6 +79,7 @@ def test_vote_plot_finds_the_moment_the_plan_is_vetoed(tmp_path):
     assert figure.read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.scenario
 def test_experiment_rejects_unknown_modes_and_worlds():
     import subprocess
 

@@ -46,6 +46,7 @@ def robot(router, tmp_path):
         child.stop()
 
 
+@pytest.mark.scenario
 def test_eyes_publish_terrain_at_4hz_in_the_right_place(robot, client, inbox):
     world, children = robot
     session = client()

@@ -49,6 +49,7 @@ def test_bad_calibration_files_name_the_field(tmp_path, change, message):
         load_calibration(path)
 
 
+@pytest.mark.scenario
 def test_eye_on_videocapture_sees_the_tree(router, client, host_process, tmp_path, inbox):
     world = parse_world(WORLD)
     rig, scene = CameraRig(), Scene(world, seed=0)
@@ -90,6 +91,7 @@ def test_eye_on_videocapture_sees_the_tree(router, client, host_process, tmp_pat
     assert "cameras" in child.text()
 
 
+@pytest.mark.scenario
 def test_video_source_needs_its_options(router):
     import subprocess
 

@@ -31,6 +31,7 @@ HOSTS = [
 ]
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(90)
 @pytest.mark.parametrize("name, command, first_need_ns", HOSTS, ids=[h[0] for h in HOSTS])
 def test_a_lockstep_host_answers_the_first_tick_only_once_its_loop_has_started(

@@ -83,6 +83,7 @@ class DriveFrames:
         self.bus.shutdown()
 
 
+@pytest.mark.scenario
 def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, world_file, inbox):
     session = client()
     truth = TruthRecorder(session)
@@ -109,6 +110,7 @@ def test_commands_move_the_vehicle_and_a_dead_source_stops_it(router, client, wo
     assert abs(truth.at(4.2).v) < 0.05
 
 
+@pytest.mark.scenario
 def test_bumper_reflex_and_bumper_hazard(router, client, world_file, inbox):
     session = client()
     truth = TruthRecorder(session)
@@ -137,6 +139,7 @@ def test_bumper_reflex_and_bumper_hazard(router, client, world_file, inbox):
     assert math.hypot(hits[0].position.x - 2.8, hits[0].position.y) < 0.3, "at the contact point"
 
 
+@pytest.mark.scenario
 def test_wheel_slip_in_mud_is_a_hazard_in_the_mud(router, client, inbox):
     session = client()
     sub = session.declare_subscriber(KEYS.hazard(), lambda s: inbox.add(messages.decode_sample(
@@ -194,6 +197,7 @@ def test_pose_tracks_truth_over_two_minutes(router, client, world_file):
     assert rms_heading <= 3.0
 
 
+@pytest.mark.scenario
 def test_a_recorded_can_trace_replays_into_the_host(router, client, tmp_path, host_process, inbox):
     trace = tmp_path / "drive.blf"
     logger = Child([sys.executable, "-m", "can.logger", "-i", "zenoh", "-c", "vehicle", "--bus-kwargs",
@@ -224,6 +228,7 @@ def test_a_recorded_can_trace_replays_into_the_host(router, client, tmp_path, ho
 
 
 
+@pytest.mark.scenario
 def test_garbage_on_the_bus_and_on_the_command_key_is_counted(router, client, host_process, inbox):
     session = client()
     sub = session.declare_subscriber(KEYS.status("lowlevel"), lambda s: inbox.add(status_values(s)))
@@ -252,6 +257,7 @@ def test_garbage_on_the_bus_and_on_the_command_key_is_counted(router, client, ho
         sub.undeclare()
 
 
+@pytest.mark.scenario
 def test_bad_lowlevel_arguments_are_clear(router):
     import subprocess
 
@@ -263,6 +269,7 @@ def test_bad_lowlevel_arguments_are_clear(router):
     assert "cannot open CAN bus nonexistent_iface:vehicle" in result.stderr and "Traceback" not in result.stderr
 
 
+@pytest.mark.scenario
 def test_a_restarted_host_starts_from_the_pose_it_saved(router, client, tmp_path, host_process):
     """--state-file: the pose is saved ten times a second and a new host starts from it."""
     from lowlevel.state import load_state

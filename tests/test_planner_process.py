@@ -70,6 +70,7 @@ def test_planning_host_drives_round_a_tree_to_the_goal(router, client, tmp_path)
     assert (tmp_path / "map.npz").exists(), "the map was saved"
 
 
+@pytest.mark.scenario
 def test_map_restores_after_a_restart_and_is_served_on_request(router, client, tmp_path, host_process):
     from planner_host.gridmap import GridSpec
     from planner_host.mapper import Mapper

@@ -25,6 +25,7 @@ def _decode(sample, typename):
     return messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), typename)
 
 
+@pytest.mark.scenario
 def test_two_processes_exchange_messages_through_the_router(router, client, inbox):
     session = client()
     key = KEYS.bench("odom_exchange")
@@ -46,6 +47,7 @@ def _publish_clock(publisher, t):
     publisher.put(messages.encode(messages.default("rosgraph_msgs/msg/Clock", clock=messages.time_msg(t))))
 
 
+@pytest.mark.scenario
 def test_host_follows_sim_clock_and_reports_a_backwards_jump(router, client, host_process, inbox):
     session = client()
     sub = session.declare_subscriber(KEYS.status("planner"), lambda s: inbox.add(status_values(s)))
@@ -102,6 +104,7 @@ def _alive(pid: int) -> bool:
     ("lowlevel", (), "lowlevel"),
     ("sim_bridge", (), "sim"),
 ])
+@pytest.mark.scenario
 def test_host_stops_on_sigterm_within_2s_and_drops_its_token(router, client, host_process, inbox, module, args, name):
     session = client()
     token_key = KEYS.alive(name)
@@ -121,6 +124,7 @@ def test_host_stops_on_sigterm_within_2s_and_drops_its_token(router, client, hos
     sub.undeclare()
 
 
+@pytest.mark.scenario
 def test_unreachable_router_is_one_clear_line():
     endpoint = tcp_endpoint(free_port())
     result = subprocess.run(
@@ -132,6 +136,7 @@ def test_unreachable_router_is_one_clear_line():
     assert f"cannot reach the Zenoh router at {endpoint}" in result.stderr
 
 
+@pytest.mark.scenario
 def test_bad_config_file_is_a_clear_error(tmp_path):
     path = tmp_path / "broken.json5"
     path.write_text("{mode: ")
@@ -144,6 +149,7 @@ def test_bad_config_file_is_a_clear_error(tmp_path):
     assert "not valid JSON5" in result.stderr
 
 
+@pytest.mark.scenario
 def test_bad_namespace_is_a_clear_error():
     result = subprocess.run(python_module("planner_host", "--ns", "a*b"), capture_output=True, text=True, timeout=30)
     assert result.returncode == 2

@@ -45,6 +45,7 @@ def test_zero_leaves_scheduling_alone():
     assert os.sched_getscheduler(0) == before
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("value", ["100", "x"])
 def test_bad_value_is_a_usage_error(value):
     result = subprocess.run(python_module("lowlevel", "--rt-priority", value, "--connect", "tcp/127.0.0.1:1"),
@@ -53,6 +54,7 @@ def test_bad_value_is_a_usage_error(value):
     assert "--rt-priority" in result.stderr and "99" in result.stderr
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(not FIFO_PERMITTED, reason="this machine does not allow SCHED_FIFO")
 def test_every_thread_runs_at_the_priority(router, client):
@@ -69,6 +71,7 @@ def test_every_thread_runs_at_the_priority(router, client):
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(os.geteuid() != 0 or shutil.which("setpriv") is None,
                     reason="needs root and setpriv to take CAP_SYS_NICE away")
+@pytest.mark.scenario
 def test_not_permitted_stops_the_host_with_a_clear_message():
     # Root without CAP_SYS_NICE in its bounding set loses it on exec: as a user without the right.
     argv = ["setpriv", "--bounding-set=-sys_nice", "--inh-caps=-sys_nice",
@@ -78,6 +81,7 @@ def test_not_permitted_stops_the_host_with_a_clear_message():
     assert "CAP_SYS_NICE" in result.stderr and f"priority {PRIORITY}" in result.stderr
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 @pytest.mark.skipif(not FIFO_PERMITTED, reason="this machine does not allow SCHED_FIFO")
 def test_reset_puts_every_thread_back():

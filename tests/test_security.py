@@ -63,6 +63,7 @@ def test_certs_have_one_identity_per_host_and_keys_are_private(pki):
     assert router["scouting"]["multicast"]["enabled"] is False
 
 
+@pytest.mark.scenario
 def test_a_client_with_no_certificate_cannot_connect(pki, secure_router):
     # It trusts the CA, so the only thing missing is its own certificate.
     no_cert = {"mode": "client", "scouting": {"multicast": {"enabled": False}},
@@ -73,6 +74,7 @@ def test_a_client_with_no_certificate_cannot_connect(pki, secure_router):
     session_as(pki, "tools", secure_router).close()
 
 
+@pytest.mark.scenario
 def test_a_certificate_from_another_ca_is_refused(pki, secure_router, tmp_path):
     subprocess.run(["lagr", "certs", str(tmp_path / "other")], check=True, capture_output=True, timeout=60)
     stranger = secure_config("planner", str(tmp_path / "other"))
@@ -81,6 +83,7 @@ def test_a_certificate_from_another_ca_is_refused(pki, secure_router, tmp_path):
         session_as(pki, "stranger", secure_router, stranger)
 
 
+@pytest.mark.scenario
 def test_an_eye_certificate_cannot_command_the_low_level_host_but_the_planner_can(pki, secure_router):
     lowlevel = Child(python_module("lowlevel", "--zenoh-config", str(pki / "zenoh" / "lowlevel.json5"),
                                    "--connect", secure_router), name="lowlevel")
@@ -128,6 +131,7 @@ def test_an_eye_certificate_cannot_command_the_low_level_host_but_the_planner_ca
         lowlevel.stop()
 
 
+@pytest.mark.scenario
 def test_each_host_may_publish_only_under_its_own_keys(pki, secure_router):
     listener = session_as(pki, "tools", secure_router)
     got: list[tuple[str, str]] = []  # (key, who sent it: the payload)

@@ -21,6 +21,7 @@ from deploy.processes import Child, python_module
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 def test_a_storm_of_stop_signals_while_the_main_thread_holds_the_events_lock_deadlocks_nothing():
     proc = subprocess.Popen([sys.executable, "-m", "tests.helpers.signal_storm", "1.5"], cwd=ROOT,
@@ -42,6 +43,7 @@ def test_a_storm_of_stop_signals_while_the_main_thread_holds_the_events_lock_dea
     assert out.split()[0] == "stopped" and 0 < calls <= sent
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 def test_a_host_stops_cleanly_on_a_pair_of_sigterms(router):
     host = Child(python_module("lowlevel", "--connect", router, "--clock", "wall"), name="lowlevel")

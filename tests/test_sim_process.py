@@ -33,6 +33,7 @@ def truth(client):
     recorder.close()
 
 
+@pytest.mark.scenario
 def test_can_commands_drive_and_turn_the_vehicle(router, truth):
     def schedule(t):
         return (0.6, 0.6) if t < 3.0 else (-0.3, 0.3)
@@ -51,6 +52,7 @@ def test_can_commands_drive_and_turn_the_vehicle(router, truth):
     assert turning.omega == pytest.approx(0.6 / 0.52, rel=0.05)
 
 
+@pytest.mark.scenario
 def test_watchdog_stops_the_vehicle_within_half_a_second(router, truth):
     child = sim(router, "--lockstep", "--expect", "test/driver", "--duration", "4")
     driver = Driver(router, lambda t: (0.8, 0.8) if t < 2.0 else None)  # the command source dies at t = 2
@@ -69,6 +71,7 @@ def test_watchdog_stops_the_vehicle_within_half_a_second(router, truth):
     assert abs(truth.at(3.5).v) < 0.02, "and the vehicle has stopped"
 
 
+@pytest.mark.scenario
 def test_lockstep_waits_for_a_slow_participant(router, truth):
     child = sim(router, "--lockstep", "--expect", "test/slow", "--duration", "1.0")
     driver = Driver(router, lambda t: (0.5, 0.5), name="test/slow", ack_delay_s=0.015)
@@ -84,6 +87,7 @@ def test_lockstep_waits_for_a_slow_participant(router, truth):
     assert "dropping" not in child.text()
 
 
+@pytest.mark.scenario
 def test_lockstep_names_and_drops_a_dead_participant(router, client, truth):
     session = client()
     token = session.liveliness().declare_token(KEYS.lockstep_member("test/dead"))  # joins, never answers
@@ -120,6 +124,7 @@ def _trajectory(router, truth_states_factory, seed):
     return {round(messages.seconds(m.header.stamp), 2): (m.x, m.y, m.yaw) for m in recorder.states}
 
 
+@pytest.mark.scenario
 def test_same_seed_reproduces_the_trajectory_on_a_busy_machine(router, client):
     session = client()
     first = _trajectory(router, lambda: TruthRecorder(session), 5)
@@ -138,6 +143,7 @@ def test_same_seed_reproduces_the_trajectory_on_a_busy_machine(router, client):
     assert math.dist(first[common[-1]][:2], (0.0, 0.0)) > 2.0, "the robot actually drove"
 
 
+@pytest.mark.scenario
 def test_sim_publishes_clock_and_stereo_pairs(router, client, inbox):
     session = client()
     sub = session.declare_subscriber(KEYS.stereo("left"), lambda s: inbox.add(messages.decode_sample(
@@ -157,6 +163,7 @@ def test_sim_publishes_clock_and_stereo_pairs(router, client, inbox):
     assert pair.right_info.p[3] == pytest.approx(-pair.right_info.p[0] * pair.baseline_m)
 
 
+@pytest.mark.scenario
 def test_bad_world_is_one_clear_line(router):
     child = Child(python_module("sim_bridge", "--connect", router, "--world", "atlantis"), name="sim")
     assert child.proc.wait(timeout=30) == 2
@@ -165,6 +172,7 @@ def test_bad_world_is_one_clear_line(router):
     assert "Traceback" not in child.text()
 
 
+@pytest.mark.scenario
 def test_bad_camera_size_is_a_usage_error():
     child = Child(python_module("sim_bridge", "--camera-size", "4000x3000"), name="sim")
     assert child.proc.wait(timeout=30) == 2
@@ -174,6 +182,7 @@ def test_bad_camera_size_is_a_usage_error():
 
 
 
+@pytest.mark.scenario
 def test_a_can_sample_that_does_not_decode_is_counted_and_the_vehicle_carries_on(router, client, inbox):
     from lagr.can_zenoh import ZenohBus
     from tests.helpers.status import status_values

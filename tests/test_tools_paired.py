@@ -22,6 +22,7 @@ def test_a_round_count_below_one_is_refused(capsys):
     assert "--rounds: must be at least 1" in capsys.readouterr().err
 
 
+@pytest.mark.scenario
 def test_a_revision_git_does_not_know_is_named_and_leaves_no_worktree(capsys):
     before = _worktrees()
     assert paired.main(["--base", "no-such-revision-anywhere", "--rounds", "1"]) == 2

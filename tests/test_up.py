@@ -105,6 +105,7 @@ def test_ctrl_c_mid_run_stops_every_process_within_3_s_and_a_killed_host_is_rest
         launcher.stop()
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 def test_supervisor_restarts_a_crashing_host_with_growing_back_off():
     lines: list[str] = []
@@ -120,6 +121,7 @@ def test_supervisor_restarts_a_crashing_host_with_growing_back_off():
     assert any(line.startswith("crasher  | up") for line in lines), "output carries the host's name"
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(60)
 def test_supervisor_stop_kills_a_host_that_ignores_sigterm():
     supervisor = Supervisor(lambda line: None)
@@ -140,12 +142,14 @@ def test_supervisor_stop_kills_a_host_that_ignores_sigterm():
     (["--mode", "yolo"], "invalid choice"),
     (["--timeout", "nan"], "expected a finite number"),
 ])
+@pytest.mark.scenario
 def test_lagr_up_rejects_bad_arguments_clearly(argv, message):
     result = subprocess.run(["lagr", "up", *argv], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert message in result.stderr
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("own_router", [False, True], ids=["sim-as-router", "own-router"])
 def test_lagr_up_on_a_port_in_use_says_so_and_exits(tmp_path, own_router):

@@ -28,6 +28,7 @@ KEYS = Keys()
 LAYOUT = ROOT / "deploy" / "foxglove" / "lagr.json"
 
 
+@pytest.mark.scenario
 @pytest.mark.timeout(120)
 def test_live_traffic_reaches_a_foxglove_client_with_schemas_and_derived_cameras(router):
     viewer = Child(python_module("bag.view", "--connect", router, "--port", "0", "--clock", "sim"), name="viewer")
@@ -100,6 +101,7 @@ def test_the_layout_shows_map_path_trajectory_four_cameras_and_votes_from_topics
     assert {"/" + KEYS.map(), "/" + KEYS.path(), "/" + KEYS.view("trajectory"), "/" + KEYS.votes()} <= topics
 
 
+@pytest.mark.scenario
 def test_add_view_gives_a_recording_the_layouts_topics(tmp_path):
     from bag.mcap_io import McapSink, read_messages
 

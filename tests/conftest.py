@@ -32,15 +32,24 @@ def feedback_mission(tmp_path_factory) -> dict:
     return cul_de_sac_mission(tmp_path_factory.mktemp("cul_de_sac_feedback"), "feedback", "--timeout", "240")
 
 
-@pytest.fixture(autouse=True)
-def _no_process_outside_scenarios(request, monkeypatch) -> None:
-    if request.node.get_closest_marker("scenario") is not None:
-        return
+# The test being set up, run or torn down, and whether it may start processes: set before any of
+# its fixtures (a module's included) are made.
+_running: dict[str, object] = {"test": None, "scenario": True}
+_popen_init = subprocess.Popen.__init__
 
-    def refuse(self, args, *_, **__):
-        raise AssertionError(f"{request.node.nodeid} starts a process ({args!r}): mark it scenario")
 
-    monkeypatch.setattr(subprocess.Popen, "__init__", refuse)
+def _popen_only_in_scenarios(self, args, *rest, **kwargs):
+    if not _running["scenario"]:
+        raise AssertionError(f"{_running['test']} starts a process ({args!r}): mark it scenario")
+    _popen_init(self, args, *rest, **kwargs)
+
+
+subprocess.Popen.__init__ = _popen_only_in_scenarios
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item) -> None:
+    _running.update(test=item.nodeid, scenario=item.get_closest_marker("scenario") is not None)
 
 
 @pytest.fixture

@@ -59,6 +59,7 @@ def recording(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.scenario
 def test_recording_is_ros2_mcap_with_one_channel_per_key_and_full_schemas(recording):
     with open(recording, "rb") as f:
         reader = make_reader(f)
@@ -76,6 +77,7 @@ def test_recording_is_ros2_mcap_with_one_channel_per_key_and_full_schemas(record
     assert any(c.compression == "zstd" for c in summary.chunk_indexes)
 
 
+@pytest.mark.scenario
 def test_every_channel_decodes_with_mcap_ros2_support(recording):
     counts: dict[str, int] = {}
     with open(recording, "rb") as f:
@@ -86,6 +88,7 @@ def test_every_channel_decodes_with_mcap_ros2_support(recording):
     assert counts["/" + KEYS.stereo("left")] >= SIM_SECONDS * 4 - 1
 
 
+@pytest.mark.scenario
 def test_every_channel_decodes_with_rosbags(recording):
     from rosbags.highlevel import AnyReader
 
@@ -278,6 +281,7 @@ def test_a_fresh_planner_against_a_recording_plans_and_votes_like_the_recorded_o
     assert votes.agree_fraction >= 0.8, votes
 
 
+@pytest.mark.scenario
 def test_recording_passes_the_checks_mcap_doctor_makes(recording):
     """What `mcap doctor` checks, with the mcap package (the Go tool cannot be installed here):
     every CRC, the statistics against the messages, each chunk's time range against its messages."""

@@ -53,6 +53,7 @@ def session_as(pki: Path, identity: str, endpoint: str, config: dict | None = No
     return open_session(SessionOptions(config_file=path, connect=[endpoint], connect_timeout_s=4.0), "client")
 
 
+@pytest.mark.scenario
 def test_certs_have_one_identity_per_host_and_keys_are_private(pki):
     for identity in IDENTITIES:
         assert (pki / f"{identity}.pem").exists()

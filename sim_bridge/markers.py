@@ -6,7 +6,7 @@ import math
 
 from lagr import messages
 from sim_bridge.render import OBSTACLE_COLOURS
-from sim_bridge.world import Bush, Log, Rock, Tree, World
+from sim_bridge.world import Log, Rock, Round, World
 
 CYLINDER, CUBE, SPHERE = 3, 1, 2
 
@@ -32,7 +32,7 @@ def world_markers(world: World, t: float):
     markers = []
     for i, o in enumerate(world.obstacles):
         colour = OBSTACLE_COLOURS[o.kind]
-        if isinstance(o, Tree | Bush):
+        if isinstance(o, Round):
             markers.append(_marker(t, i, CYLINDER, o.kind, o.x, o.y, o.height / 2, 2 * o.radius, 2 * o.radius,
                                    o.height, colour))
         elif isinstance(o, Log):

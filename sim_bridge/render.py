@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from sim_bridge.world import Bush, Log, Tree, World
+from sim_bridge.world import Log, Round, World
 
 LABELS = {"sky": 0, "grass": 1, "dirt": 2, "mud": 3, "tree": 10, "log": 11, "rock": 12, "bush": 13}
 GROUND_COLOURS = {"grass": (72, 118, 42), "dirt": (128, 98, 68), "mud": (78, 60, 44)}
@@ -218,7 +218,7 @@ class Camera:
 
 def _solid_box(solid) -> tuple[np.ndarray, float]:
     """Footprint box corners (4×2) and height of a solid."""
-    if isinstance(solid, Tree | Bush):
+    if isinstance(solid, Round):
         r = solid.radius
         xs, ys, h = (solid.x - r, solid.x + r), (solid.y - r, solid.y + r), solid.height
     elif isinstance(solid, Log):
@@ -355,7 +355,7 @@ def _intersect_prism(o, d, solid):
 
 def _intersect(o, d, solid):
     """Ray lengths to ``solid`` and a function shading the hits: (normal, u, v) of hit points."""
-    if isinstance(solid, Tree | Bush):
+    if isinstance(solid, Round):
         return _intersect_cylinder(o, d, solid), lambda p, hit: _surface_cylinder(p, solid)
     if isinstance(solid, Log):
         return _intersect_capsule(o, d, solid), lambda p, hit: _surface_capsule(p, solid)

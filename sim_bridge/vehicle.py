@@ -20,7 +20,7 @@ import numpy as np
 import pymunk
 
 from lagr import robot
-from sim_bridge.world import Bush, Log, Rock, Tree, World
+from sim_bridge.world import Log, Rock, Round, World
 
 GRAVITY = 9.81
 
@@ -71,7 +71,7 @@ def obstacle_shapes(space: pymunk.Space, world: World) -> list[pymunk.Shape]:
     shapes: list[pymunk.Shape] = []
     body = space.static_body
     for index, obstacle in enumerate(world.obstacles):
-        if isinstance(obstacle, Tree | Bush):
+        if isinstance(obstacle, Round):
             shape = pymunk.Circle(body, obstacle.radius, (obstacle.x, obstacle.y))
         elif isinstance(obstacle, Log):
             shape = pymunk.Segment(body, obstacle.start, obstacle.end, obstacle.radius)

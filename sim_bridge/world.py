@@ -1,6 +1,6 @@
 """World files: YAML descriptions of an outdoor test site, loaded and checked.
 
-The format is the one in DESIGN.md ("World files"): metres in the ``map``
+The format is the one docs/simulator.md describes ("World files"): metres in the ``map``
 frame, yaw in radians. A world is named (a file shipped in
 ``sim_bridge/worlds/``) or given by path. Every mistake is one
 :class:`WorldError` naming the file and the field, e.g.
@@ -31,21 +31,14 @@ class WorldError(ValueError):
 
 
 @dataclass(frozen=True)
-class Tree:
+class Round:
+    """A tree or a bush: a vertical cylinder (``kind`` says which, for its colour and label)."""
+
     x: float
     y: float
     radius: float
     height: float
     kind: str = "tree"
-
-
-@dataclass(frozen=True)
-class Bush:
-    x: float
-    y: float
-    radius: float
-    height: float
-    kind: str = "bush"
 
 
 @dataclass(frozen=True)
@@ -67,7 +60,7 @@ class Rock:
     kind: str = "rock"
 
 
-Obstacle = Tree | Bush | Log | Rock
+Obstacle = Round | Log | Rock
 
 
 @dataclass(frozen=True)
@@ -140,7 +133,7 @@ def _segment_distance(px: float, py: float, a, b) -> float:
 
 def obstacle_distance(obstacle: Obstacle, x: float, y: float) -> float:
     """Signed distance from (x, y) to an obstacle's footprint (negative inside)."""
-    if isinstance(obstacle, Tree | Bush):
+    if isinstance(obstacle, Round):
         return math.hypot(x - obstacle.x, y - obstacle.y) - obstacle.radius
     if isinstance(obstacle, Log):
         return _segment_distance(x, y, obstacle.start, obstacle.end) - obstacle.radius
@@ -255,12 +248,12 @@ class _Parser:
             self.fail(f"{where}.kind", f"unknown kind {kind!r} (expected one of {', '.join(OBSTACLE_KINDS)})")
         if kind in ("tree", "bush"):
             self.only(item, {"kind", "x", "y", "radius", "height"}, where)
-            cls = Tree if kind == "tree" else Bush
-            return cls(
+            return Round(
                 self.number(item, "x", where),
                 self.number(item, "y", where),
                 self.number(item, "radius", where, positive=True),
                 self.number(item, "height", where, positive=True),
+                kind,
             )
         if kind == "log":
             self.only(item, {"kind", "from", "to", "radius"}, where)

@@ -98,7 +98,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     text = page()
     if args.check:
         current = PAGE.exists() and PAGE.read_text() == text
-        print(f"{PAGE.relative_to(ROOT)} is {'current' if current else 'NOT current: run python3 -m tools.cli_reference'}")
+        verdict = "current" if current else "NOT current: run python3 -m tools.cli_reference"
+        print(f"{PAGE.relative_to(ROOT)} is {verdict}")
         return 0 if current else 1
     PAGE.write_text(text)
     print(f"wrote {PAGE.relative_to(ROOT)}")

@@ -127,9 +127,3 @@ class NetnsLab:
         self.remove()
 
 
-def remove_stale(prefix: str) -> list[str]:
-    """Delete namespaces named ``<prefix>-*``; returns their names."""
-    gone = [ns for ns in namespace_names() if ns.startswith(f"{prefix}-")]
-    for ns in gone:
-        subprocess.run(["ip", "netns", "del", ns], capture_output=True)
-    return gone

@@ -71,10 +71,6 @@ class Matcher:
         return raw
 
 
-def depth_from_disparity(disparity: np.ndarray, fx: float, baseline: float) -> np.ndarray:
-    return fx * baseline / disparity
-
-
 def points_camera(disparity: np.ndarray, fx: float, cx: float, cy: float, baseline: float,
                   step: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """3-D points (N×3, optical frame) of every ``step``-th valid pixel, and their (row, col)."""

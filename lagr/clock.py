@@ -340,7 +340,6 @@ class SimClock(Clock):
         self._ack_lock = threading.Lock()  # one answer at a time, in the order they were decided
         self._acked_next: int | None = None  # the "next" of the last answer
         self._closed = False
-        self.acks = 0
 
     def attach(self, session, key: str) -> None:
         messages.prepare(_CLOCK_TYPE)
@@ -607,7 +606,6 @@ class SimClock(Clock):
                 self._acked_next = need
             try:
                 self._ack(tick, need)
-                self.acks += 1
             except Exception:  # a closing session must not break the thread that answered
                 pass
 

@@ -36,21 +36,11 @@ def body_corners(margin: float = 0.0) -> np.ndarray:
     return np.array([[front, half], [-rear, half], [-rear, -half], [front, -half]])
 
 
-def pessimistic_corners(margin: float = DEFAULT_SAFETY_MARGIN_M) -> np.ndarray:
-    """The controllers' footprint: the real rectangle plus a safety margin."""
-    return body_corners(margin)
-
-
 def footprint_in_map(x: float, y: float, yaw: float, margin: float = 0.0) -> np.ndarray:
     """Body corners in the map frame for a robot at (x, y, yaw)."""
     c, s = math.cos(yaw), math.sin(yaw)
     rot = np.array([[c, -s], [s, c]])
     return body_corners(margin) @ rot.T + np.array([x, y])
-
-
-def circumscribed_radius(margin: float = 0.0) -> float:
-    """Radius swept by the body turning in place about base_link."""
-    return math.hypot(REAR_M + margin, WIDTH_M / 2.0 + margin)
 
 
 def wheel_speeds(v: float, omega: float) -> tuple[float, float]:
@@ -59,6 +49,3 @@ def wheel_speeds(v: float, omega: float) -> tuple[float, float]:
     return v - omega * half, v + omega * half
 
 
-def body_twist(left: float, right: float) -> tuple[float, float]:
-    """Body twist (v, ω) from left and right wheel ground speeds."""
-    return (left + right) / 2.0, (right - left) / WHEEL_SEPARATION_M

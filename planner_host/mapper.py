@@ -54,7 +54,6 @@ class Mapper:
         n = grid.cells
         self.cost = np.full((n, n), UNKNOWN, np.uint8)
         self.lock = threading.RLock()
-        self.integrated = 0
 
     def __getattr__(self, name: str) -> np.ndarray:
         """A layer's grid by its name (``mapper.terrain``, ``mapper.feedback``)."""
@@ -106,7 +105,6 @@ class Mapper:
 
     def _recompute(self, ix: np.ndarray, iy: np.ndarray) -> Cells:
         """Recompute the combined cost of cells from every layer; return those that changed."""
-        self.integrated += 1
         if len(ix) == 0:
             return ix, iy
         cells = CellCost(len(ix))

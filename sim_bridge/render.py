@@ -154,11 +154,6 @@ class Scene:
         return (sampled.reshape(-1)[:n].astype(np.float32) - np.float32(128.0)) * np.float32(1 / 128.0)
 
 
-def camera_rotation(robot_yaw: float, mount_yaw: float, pitch_down: float) -> np.ndarray:
-    """Rotation taking optical-frame vectors into the map frame."""
-    return rot_z(robot_yaw) @ rot_z(mount_yaw) @ rot_y(pitch_down) @ OPTICAL_IN_BODY
-
-
 class Camera:
     """One rectified pinhole camera's rays, prepared once."""
 
@@ -205,15 +200,6 @@ class Camera:
             self._noise_pool = rng.standard_normal(size * 4, dtype=np.float32)
         offset = int(rng.integers(0, size * 3))
         return (self._noise_pool[offset:offset + size] * sigma).reshape(-1, 3)
-
-    def project(self, points_map: np.ndarray, position: np.ndarray, rotation: np.ndarray) -> np.ndarray:
-        """Pixel coordinates (u, v, z) of map points."""
-        local = (points_map - position) @ rotation  # rotation.T applied to row vectors
-        z = local[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = self.k.fx * local[:, 0] / z + self.k.cx
-            v = self.k.fx * local[:, 1] / z + self.k.cy
-        return np.stack([u, v, z], -1)
 
 
 def _solid_box(solid) -> tuple[np.ndarray, float]:

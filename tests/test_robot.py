@@ -20,8 +20,7 @@ def test_body_about_the_turning_axis():
 def test_footprints():
     assert robot.OPTIMISTIC_RADIUS_M == pytest.approx(0.30)
     assert robot.CIRCUMSCRIBED_RADIUS_M == pytest.approx(0.81, abs=0.01)
-    assert robot.circumscribed_radius(0.1) > robot.CIRCUMSCRIBED_RADIUS_M
-    grown = robot.pessimistic_corners()
+    grown = robot.body_corners(robot.DEFAULT_SAFETY_MARGIN_M)
     assert grown[:, 0].max() == pytest.approx(0.15 + robot.DEFAULT_SAFETY_MARGIN_M)
     assert grown[:, 1].max() - grown[:, 1].min() == pytest.approx(0.60 + 2 * robot.DEFAULT_SAFETY_MARGIN_M)
     assert robot.TOP_SPEED_MPS == pytest.approx(1.3)
@@ -34,6 +33,6 @@ def test_footprint_in_map_rotates_about_base_link():
     assert np.allclose(pts.mean(axis=0), [1.0, 2.0 - 0.30])
 
 
-def test_wheel_speed_round_trip():
+def test_wheel_speeds_of_a_twist():
     left, right = robot.wheel_speeds(0.8, 0.5)
-    assert robot.body_twist(left, right) == pytest.approx((0.8, 0.5))
+    assert ((left + right) / 2, (right - left) / robot.WHEEL_SEPARATION_M) == pytest.approx((0.8, 0.5))

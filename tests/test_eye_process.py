@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from deploy.processes import Child, python_module
 from lagr import messages
 from lagr.keys import Keys
 from sim_bridge.world import obstacle_distance, parse_world
 from tests.helpers.driver import Commander
+from tests.helpers.hosts import lockstep_lowlevel_and_eyes, lockstep_sim
 from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
@@ -26,17 +26,8 @@ WORLD = world_yaml("two_trees", ["{kind: tree, x: 3.0, y: 1.2, radius: 0.25, hei
 def robot(router, tmp_path):
     path = tmp_path / "two_trees.yaml"
     path.write_text(WORLD)
-    children = [
-        Child(python_module("sim_bridge", "--connect", router, "--world", str(path), "--lockstep", "--expect",
-                            "lowlevel", "--expect", "eye/left", "--expect", "eye/right", "--expect", "test/commander",
-                            "--duration", "6"), name="sim"),
-        Child(python_module("lowlevel", "--connect", router, "--clock", "sim", "--lockstep", "--datum",
-                            "33.7756,-84.3963", "--initial-pose", "0,0,0"), name="lowlevel"),
-        Child(python_module("eye", "--pair", "left", "--connect", router, "--clock", "sim", "--lockstep"),
-              name="eye/left"),
-        Child(python_module("eye", "--pair", "right", "--connect", router, "--clock", "sim", "--lockstep"),
-              name="eye/right"),
-    ]
+    children = [lockstep_sim(router, str(path), ["lowlevel", "eye/left", "eye/right", "test/commander"], 6),
+                *lockstep_lowlevel_and_eyes(router)]
     for child in children:
         child.wait_for_line("started", 30)
     commander = Commander(router, lambda t: (0.0, 0.0))

@@ -12,6 +12,7 @@ from deploy.processes import Child, python_module
 from lagr import messages
 from lagr.keys import Keys
 from tests.helpers.driver import TruthRecorder
+from tests.helpers.hosts import lockstep_lowlevel_and_eyes, lockstep_sim
 
 KEYS = Keys()
 GOAL = "9,0"
@@ -30,16 +31,9 @@ obstacles:
 def start_robot(router: str, world: str, map_file: str, mode: str = "feedback", duration: float = 40.0,
                 fresh: bool = True) -> list[Child]:
     hosts = ["lowlevel", "eye/left", "eye/right", "planner"]
-    expect = [a for h in hosts for a in ("--expect", h)]
     children = [
-        Child(python_module("sim_bridge", "--connect", router, "--world", world, "--lockstep", *expect,
-                            "--duration", str(duration)), name="sim"),
-        Child(python_module("lowlevel", "--connect", router, "--clock", "sim", "--lockstep", "--datum",
-                            "33.7756,-84.3963", "--initial-pose", "0,0,0"), name="lowlevel"),
-        Child(python_module("eye", "--pair", "left", "--connect", router, "--clock", "sim", "--lockstep"),
-              name="eye/left"),
-        Child(python_module("eye", "--pair", "right", "--connect", router, "--clock", "sim", "--lockstep"),
-              name="eye/right"),
+        lockstep_sim(router, world, hosts, duration),
+        *lockstep_lowlevel_and_eyes(router),
         Child(python_module("planner_host", "--connect", router, "--clock", "sim", "--lockstep", "--goal", GOAL,
                             "--control", mode, "--map-file", map_file, "--map-size", "60",
                             *(["--fresh-map"] if fresh else [])), name="planner"),

@@ -26,6 +26,7 @@ import zenoh
 from bag.keyfilter import KeyFilter
 from bag.mcap_io import McapSink
 from lagr import messages
+from lagr.argtypes import positive
 from lagr.host import Host, HostError
 
 FLUSH_PERIOD_S = 1.0
@@ -47,7 +48,7 @@ class Recorder(Host):
                             help="leave out keys matching EXPR, e.g. the camera streams NS/sim/camera/** (repeatable)")
         parser.add_argument("--compression", choices=("zstd", "lz4", "none"), default="zstd",
                             help="chunk compression (default zstd)")
-        parser.add_argument("--flush-period", type=float, default=FLUSH_PERIOD_S, metavar="S",
+        parser.add_argument("--flush-period", type=positive, default=FLUSH_PERIOD_S, metavar="S",
                             help="close a chunk and write it out at least this often (default 1 s)")
 
     def __init__(self, args: argparse.Namespace) -> None:

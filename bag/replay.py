@@ -21,7 +21,8 @@ import zenoh
 from bag.keyfilter import KeyFilter
 from bag.mcap_io import read_messages
 from lagr import messages
-from lagr.host import Host, HostError, positive
+from lagr.argtypes import non_negative, positive
+from lagr.host import Host, HostError
 
 PROGRESS_PERIOD_S = 5.0
 
@@ -41,7 +42,7 @@ class Replay(Host):
         parser.add_argument("--exclude", action="append", default=[], metavar="EXPR",
                             help="leave out keys matching EXPR, e.g. the planner's own outputs, "
                                  "NS/planner/** (repeatable)")
-        parser.add_argument("--start", type=float, default=0.0, metavar="S", help="skip the first S seconds")
+        parser.add_argument("--start", type=non_negative, default=0.0, metavar="S", help="skip the first S seconds")
         parser.add_argument("--loop", action="store_true", help="start again at the end until stopped")
 
     def __init__(self, args: argparse.Namespace) -> None:

@@ -20,6 +20,7 @@ import zenoh
 
 from bag.view_topics import ViewDeriver
 from lagr import messages
+from lagr.argtypes import port
 from lagr.host import Host, HostError
 
 
@@ -33,7 +34,7 @@ class Viewer(Host):
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--host", default="127.0.0.1", help="address the WebSocket server listens on "
                             "(default 127.0.0.1)")
-        parser.add_argument("--port", type=int, default=8765, help="WebSocket port (default 8765; 0 picks a free one)")
+        parser.add_argument("--port", type=port, default=8765, help="WebSocket port (default 8765; 0 picks a free one)")
         parser.add_argument("--keys", action="append", metavar="EXPR", help="forward only these key expressions "
                             "(repeatable; default <ns>/**)")
 

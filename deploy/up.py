@@ -32,7 +32,7 @@ from deploy.processes import READY_MARK, Child, ProcessStartError, python_module
 from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
-from lagr.host import positive
+from lagr.argtypes import non_negative_int, positive
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import RouterUnreachable, SessionOptions, open_session
@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="sim time waits for every host each tick (default; reproducible on any machine)")
     timing.add_argument("--rtf", type=positive, default=None, metavar="X",
                         help="free-run the simulator at X times real time instead of lock-step")
-    p.add_argument("--seed", type=int, default=0, help="seed of the simulator's noise (default 0)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulator's noise (default 0)")
     p.add_argument("--timeout", type=positive, default=300.0, metavar="SIM_SECONDS",
                    help="end the run after this much sim time (default 300)")
     p.add_argument("--stuck-after", type=positive, default=90.0, metavar="SIM_SECONDS",

@@ -28,7 +28,7 @@ from experiments.random_worlds import write_random_worlds
 from experiments.runs import RunSpec, run_one
 from experiments.table import rows, write
 from experiments.vote_plot import vote_figure
-from lagr.host import positive_int
+from lagr.argtypes import non_negative_int, positive, positive_int
 from planner_host.modes import MODES, PAPER_MODES
 from sim_bridge.world import WorldError, load_world
 
@@ -145,8 +145,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         q.add_argument("--runs", type=positive_int, default=10, help="seeded runs per world and mode (default 10)")
         q.add_argument("--out", type=Path, default=None, help="output directory (default experiments-out/NAME)")
         q.add_argument("--modes", default=None, help="comma-separated subset of the modes")
-        q.add_argument("--timeout", type=float, default=240.0, help="sim seconds per run (default 240)")
-    suite.add_argument("--random-worlds", type=int, default=3, metavar="K",
+        q.add_argument("--timeout", type=positive, default=240.0, help="sim seconds per run (default 240)")
+    suite.add_argument("--random-worlds", type=non_negative_int, default=3, metavar="K",
                        help="random cul-de-sacs in the suite (default 3)")
     suite.add_argument("--worlds", default=None, help="comma-separated subset of the shipped worlds")
     args = p.parse_args(argv)

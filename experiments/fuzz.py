@@ -31,6 +31,7 @@ import numpy as np
 import zenoh
 
 from lagr import messages
+from lagr.argtypes import non_negative_int, positive
 from lagr.keys import Keys
 from lagr.session import SessionOptions, add_session_arguments, open_session
 from lagr.signals import stop_on_signals
@@ -192,9 +193,9 @@ class Fuzzer:
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.fuzz", description=__doc__.split("\n\n")[0])
-    p.add_argument("--rate", type=float, default=200.0, help="messages per second (default 200)")
-    p.add_argument("--duration", type=float, default=None, help="stop after S seconds (default: until Ctrl-C)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rate", type=positive, default=200.0, help="messages per second (default 200)")
+    p.add_argument("--duration", type=positive, default=None, help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--ns", default=None)
     add_session_arguments(p)
     args = p.parse_args(argv)

@@ -26,6 +26,7 @@ import numpy as np
 
 from bag.mcap_io import NotMcap, read_messages
 from lagr import messages
+from lagr.argtypes import positive
 
 TRUTH, TWIST = "lagr_msgs/msg/SimTruth", "geometry_msgs/msg/TwistStamped"
 BINS = ((0.5, 1.0), (1.0, 1.5), (1.5, math.inf))  # rad/s
@@ -93,11 +94,9 @@ def read_run(path: Path) -> tuple[np.ndarray, np.ndarray]:
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="lagr experiment coast", description=__doc__.split("\n\n")[0])
     p.add_argument("recordings", nargs="+", type=Path, help="run.mcap files of runs (lagr up --record)")
-    p.add_argument("--min-rate", type=float, default=0.5, metavar="RAD_S",
+    p.add_argument("--min-rate", type=positive, default=0.5, metavar="RAD_S",
                    help="only turns at least this fast (default 0.5 rad/s)")
     args = p.parse_args(argv)
-    if not (math.isfinite(args.min_rate) and args.min_rate > 0):
-        p.error("--min-rate must be a positive number of rad/s")
     found: list[Coast] = []
     for path in args.recordings:
         try:

@@ -24,21 +24,15 @@ from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
 from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
 from lagr import images, messages
+from lagr.argtypes import image_size, non_negative, positive
 from lagr.clock import RateLoop
-from lagr.host import Host, HostError, non_negative, positive
+from lagr.host import Host, HostError
 from lagr.keys import PAIRS
 
 WHEEL_SLIP = 2  # lagr_msgs/Hazard.WHEEL_SLIP
 
 
-def image_size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"image size must be WxH, e.g. 320x240, got {text!r}") from None
-    if not (32 <= w <= 4096 and 24 <= h <= 4096):
-        raise argparse.ArgumentTypeError(f"image size {w}x{h} is out of range")
-    return w, h
+pair_size = image_size((32, 24), (4096, 4096))
 
 
 class Eye(Host):
@@ -49,7 +43,7 @@ class Eye(Host):
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--pair", choices=PAIRS, required=True, help="which stereo pair this eye serves")
-        parser.add_argument("--image-size", type=image_size, default=(320, 240), metavar="WxH",
+        parser.add_argument("--image-size", type=pair_size, default=(320, 240), metavar="WxH",
                             help="expected image size; other sizes are dropped and counted (default 320x240)")
         parser.add_argument("--poll-hz", type=positive, default=20.0,
                             help="how often to look for a new pair, in the system clock (default 20)")
@@ -63,7 +57,7 @@ class Eye(Host):
         video.add_argument("--video-right", metavar="CAM", help="right camera")
         video.add_argument("--calibration", metavar="FILE", help="stereo calibration YAML "
                            "(see eye/calibration_example.yaml)")
-        video.add_argument("--video-fps", type=float, default=0.0,
+        video.add_argument("--video-fps", type=non_negative, default=0.0,
                            help="pace reading at this rate (for files; 0 = as fast as the cameras give)")
 
     @classmethod

@@ -19,6 +19,8 @@ from typing import Any
 import json5
 import zenoh
 
+from lagr.argtypes import positive
+
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MODES = ("client", "peer", "router")
 
@@ -91,7 +93,7 @@ def add_session_arguments(parser: argparse.ArgumentParser, default_mode: str = "
     group.add_argument("--listen", action="append", metavar="ENDPOINT", help="endpoint to listen on (repeatable)")
     group.add_argument(
         "--connect-timeout",
-        type=float,
+        type=positive,
         default=10.0,
         metavar="S",
         help="seconds to wait for the router before giving up (default 10)",

@@ -16,6 +16,8 @@ import argparse
 import can
 import can.util
 
+from lagr.argtypes import positive_int
+
 DEFAULT_INTERFACE = "zenoh"
 DEFAULT_CHANNEL = "vehicle"
 
@@ -24,7 +26,7 @@ def add_bus_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("CAN bus (python-can)")
     group.add_argument("--can-interface", metavar="NAME", help="python-can interface, e.g. socketcan (default zenoh)")
     group.add_argument("--can-channel", metavar="NAME", help="channel, e.g. can0 (default vehicle)")
-    group.add_argument("--can-bitrate", type=int, metavar="BPS", help="bitrate, e.g. 500000")
+    group.add_argument("--can-bitrate", type=positive_int, metavar="BPS", help="bitrate, e.g. 500000")
     group.add_argument("--can-context", metavar="SECTION", help="section of a python-can config file")
 
 

@@ -29,8 +29,9 @@ import can
 import numpy as np
 
 from lagr import messages, pose_cdr
+from lagr.argtypes import float_tuple, positive
 from lagr.clock import RateLoop
-from lagr.host import Host, HostError, float_tuple
+from lagr.host import Host, HostError
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
@@ -60,7 +61,7 @@ class LowLevel(Host):
                                 "exists, e.g. after a crash; it wins over --initial-pose")
         group.add_argument("--fresh-state", action="store_true",
                            help="do not start from an existing --state-file (a new mission); it is overwritten")
-        parser.add_argument("--rate", type=float, default=50.0, help="drive command and pose rate, Hz (default 50)")
+        parser.add_argument("--rate", type=positive, default=50.0, help="drive command and pose rate, Hz (default 50)")
 
     def setup(self) -> None:
         try:

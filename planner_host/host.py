@@ -33,8 +33,9 @@ import yaml
 import zenoh
 
 from lagr import messages
+from lagr.argtypes import float_tuple, positive
 from lagr.clock import RateLoop
-from lagr.host import Host, HostError, float_tuple, positive
+from lagr.host import Host, HostError
 from planner_host import controllers
 from planner_host.arbiter import Arbiter, Decision, Feedback
 from planner_host.controllers import ACTIONS, Context
@@ -93,7 +94,7 @@ class PlannerHost(Host):
         parser.add_argument("--control", dest="control_mode", choices=MODES, default=DEFAULT_MODE,
                             help=f"control mode (default {DEFAULT_MODE}): {help_text()}")
         parser.add_argument("--goal", type=point, metavar="X,Y", help="goal in map (default: from <ns>/goal)")
-        parser.add_argument("--map-size", type=float, default=200.0, metavar="M",
+        parser.add_argument("--map-size", type=positive, default=200.0, metavar="M",
                             help="side of the square global map around the origin, metres (default 200)")
         parser.add_argument("--map-file", metavar="FILE",
                             help="where the map is saved and restored (default ~/.cache/lagr/<ns>/map.npz)")
@@ -103,9 +104,9 @@ class PlannerHost(Host):
                             help="the planner's stereo cells weigh up to N looks (e.g. 3); 0 (the default) is "
                                  "the paper's rule, the newest look wins (see docs/planner.md)")
         parser.add_argument("--fresh-map", action="store_true", help="do not restore a saved map")
-        parser.add_argument("--save-every", type=float, default=5.0, metavar="S", help="map save period, s")
+        parser.add_argument("--save-every", type=positive, default=5.0, metavar="S", help="map save period, s")
         parser.add_argument("--rate", type=positive, default=10.0, help="arbiter rate, Hz (default 10)")
-        parser.add_argument("--max-speed", type=float, default=0.8, help="forward speed limit, m/s (default 0.8)")
+        parser.add_argument("--max-speed", type=positive, default=0.8, help="forward speed limit, m/s (default 0.8)")
         parser.add_argument("--controllers", metavar="FILE",
                             help="YAML of controller weights and parameters, e.g. {follow-plan: {weight: 1.0}, "
                                  "veto-stereo: {margin_m: 0.15}} (see docs/planner.md)")

@@ -22,9 +22,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from lagr import images, messages
+from lagr.argtypes import image_size, non_negative, non_negative_int, positive
 from lagr.can_zenoh import ZenohBus
 from lagr.clock import CLOCK_PERIOD_S, SimClock
-from lagr.host import Host, HostError, non_negative, positive
+from lagr.host import Host, HostError
 from lagr.keys import PAIRS
 from sim_bridge.camera_pipeline import CameraPipeline
 from sim_bridge.cameras import CameraRig, RigParams
@@ -39,14 +40,7 @@ from sim_bridge.world import WorldError, load_world
 TICK_S = CLOCK_PERIOD_S  # the clock every host follows is published every tick
 
 
-def camera_size(text: str) -> tuple[int, int]:
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"camera size must be WxH, e.g. 320x240, got {text!r}") from None
-    if not (64 <= w <= 640 and 48 <= h <= 480):
-        raise argparse.ArgumentTypeError(f"camera size {w}x{h} is outside 64x48 .. 640x480")
-    return w, h
+camera_size = image_size((64, 48), (640, 480), "camera size")
 
 
 class SimBridge(Host):
@@ -60,7 +54,8 @@ class SimBridge(Host):
         group = parser.add_argument_group("simulation")
         group.add_argument("--world", default="cul_de_sac", help="shipped world name or path to a world YAML")
         group.add_argument("--rtf", type=positive, default=1.0, help="free-run at this real-time factor (default 1)")
-        group.add_argument("--seed", type=int, default=0, help="seed of sensor and image noise (default 0)")
+        group.add_argument("--seed", type=non_negative_int, default=0,
+                           help="seed of sensor and image noise (default 0)")
         group.add_argument("--camera-size", type=camera_size, default=(320, 240), metavar="WxH",
                            help="image size per camera, up to 640x480 (default 320x240)")
         group.add_argument("--camera-hz", type=positive, default=4.0, help="stereo pair rate per pair (default 4)")

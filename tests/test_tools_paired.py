@@ -19,7 +19,7 @@ def test_a_round_count_below_one_is_refused(capsys):
     with pytest.raises(SystemExit) as exit_info:
         paired.main(["--rounds", "0"])
     assert exit_info.value.code == 2
-    assert "--rounds: must be at least 1" in capsys.readouterr().err
+    assert "--rounds: expected a whole number of at least 1" in capsys.readouterr().err
 
 
 @pytest.mark.scenario

@@ -13,8 +13,8 @@ cores away for a while (Linux counts it as *steal* time in ``/proc/stat``),
 and a command that arrives meanwhile waits. ``cpu_times()`` and
 ``steal_share()`` measure that share of the machine's CPU time over a
 stretch; ``lagr bench`` prints it per suite as ``machine.steal_share``, and
-the low-level latency figures quote it for their own runs. Session 24 found
-the low-level host's command-to-frame outliers follow it (docs/lowlevel.md).
+the low-level latency figures quote it for their own runs: the low-level
+host's command-to-frame outliers follow it (docs/lowlevel.md).
 """
 
 from __future__ import annotations

@@ -297,9 +297,9 @@ class WallClock(Clock):
             if remaining <= 0:
                 return True
             if remaining <= _SLEEP_AT_MOST_S:
-                # A plain sleep, not stop.wait: a rate loop waits like this at every slot, and an
-                # empty 50 Hz loop used 7.3 ms of CPU a second waiting on the Event (its waiter lock
-                # made and queued every time) against 5.2 sleeping (docs/lowlevel.md, Session 27).
+                # A plain sleep, not stop.wait: a rate loop waits like this at every slot, and
+                # waiting on the Event makes and queues a waiter lock every time, which costs an
+                # empty 50 Hz loop about 40 % more CPU than sleeping (docs/lowlevel.md, Performance notes).
                 # A stop is then seen at the slot, at most _SLEEP_AT_MOST_S late.
                 time.sleep(remaining)
                 if stop.is_set():

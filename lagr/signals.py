@@ -4,8 +4,8 @@ A Python signal handler runs on the main thread between two bytecodes: perhaps
 while that thread holds the lock inside a ``threading.Event`` (``Event.wait`` and
 ``Event.set`` take it) or while an earlier handler does. A handler that sets the
 event itself then waits for a lock its own thread holds, for ever: a simulator
-hung so after two stop signals in quick succession (Session 23), and only
-SIGKILL ended it. The handler here only writes a byte to a pipe; a watcher
+can hang so after two stop signals in quick succession, and only SIGKILL
+ends it. The handler here only writes a byte to a pipe; a watcher
 thread reads it and calls ``on_stop``, where taking locks is safe::
 
     with stop_on_signals(host.request_stop):

@@ -17,7 +17,7 @@ from tests.test_eye_processing import RIG, calibration
 
 
 def fit_ground_one_at_a_time(points: np.ndarray, params: TerrainParams, rng: np.random.Generator) -> np.ndarray:
-    """The loop ``fit_ground`` had until Session 20, kept as the reference (the refinement is unchanged)."""
+    """``fit_ground`` as a plain loop over its candidate planes, kept as the reference (the refinement is the same)."""
     flat = np.hypot(points[:, 0], points[:, 1])
     candidates = points[(flat < params.near_field) & (np.abs(points[:, 2]) < 0.3)]
     if len(candidates) < 50:

@@ -1,4 +1,4 @@
-"""The LAGR geometry of DESIGN.md and the paper."""
+"""The LAGR robot's geometry, as the paper gives it and docs/architecture.md declares it."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Stop signals never deadlock a process (``lagr.signals``), and a host stops on one.
 
 A handler that set a ``threading.Event`` itself could interrupt the main thread while it held
-that event's lock, and wait for it for ever (a simulator hung so in Session 23); the same storm
+that event's lock, and wait for it for ever (a simulator can hang so); the same storm
 of signals against such a handler failed five runs in five (hung or killed by a RecursionError
 of nested handlers), against none with ``stop_on_signals``.
 """

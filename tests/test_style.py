@@ -1,9 +1,10 @@
-"""The code base is ruff clean and keeps the dependency rule."""
+"""The code base is ruff clean, keeps the dependency rule, and stands alone."""
 
 from __future__ import annotations
 
 import ast
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -34,9 +35,48 @@ def _imported_top_levels(path: pathlib.Path) -> set[str]:
 def test_dependency_rule():
     broken = []
     for package in ["lagr", *HOSTS]:
-        forbidden = {"deploy", "bench", "experiments", *HOSTS} - {package}
+        forbidden = {"deploy", "bench", "experiments", "tools", *HOSTS} - {package}
         for path in (ROOT / package).rglob("*.py"):
             bad = _imported_top_levels(path) & forbidden
             if bad:
                 broken.append(f"{path.relative_to(ROOT)} imports {sorted(bad)}")
     assert not broken, "\n".join(broken)
+
+
+# Built from pieces so that this file does not match itself.
+_HISTORY = re.compile("|".join([
+    r"\b" + "sess" + r"ions? ?[0-9]",  # work numbered by stages of development
+    r"\.\./" + "shared",  # a path out of the repository
+    "DES" + r"IGN\.md",  # the design brief the repository must not need
+    "before" + "-stop",  # a hook outside the repository
+]), re.IGNORECASE)
+
+
+_TEXT_SUFFIXES = {".py", ".md", ".yaml", ".toml", ".txt", ".cfg", ".json5", ".dbc", ".sh", ".csv", ""}
+
+
+def _repository_text_files() -> list[pathlib.Path]:
+    """The checkout's own text files: not git's, caches, build output or experiment results."""
+    def ours(path: pathlib.Path) -> bool:
+        parts = path.relative_to(ROOT).parts
+        return not any(p.startswith(".") and p != ".ci" or p == "__pycache__" or p.endswith(".egg-info")
+                       or p in {"experiments-out", "build", "dist"} for p in parts)
+    return [p for p in ROOT.rglob("*") if p.is_file() and p.suffix in _TEXT_SUFFIXES and ours(p)
+            and p.name != "CHANGELOG.md"]
+
+
+def test_no_file_tells_of_development_stages_or_leans_outside_the_repository():
+    """Docs, code and tests describe the system as it is; the story goes in the changelog and commits."""
+    found = []
+    for path in _repository_text_files():
+        rel = path.relative_to(ROOT)
+        if _HISTORY.search(str(rel)):
+            found.append(f"{rel} (its name)")
+        try:
+            text = path.read_text()
+        except UnicodeDecodeError:
+            continue
+        for n, line in enumerate(text.splitlines(), 1):
+            if _HISTORY.search(line):
+                found.append(f"{rel}:{n}: {line.strip()[:80]}")
+    assert not found, "\n".join(found[:40])

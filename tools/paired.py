@@ -2,7 +2,7 @@
 the working tree, each its own router, simulator and host, started together so
 that both see the same spell of a noisy machine, with the order swapped every
 round. Alternating runs of one code spread by more than the changes we weigh
-(0.065-0.09 cores within one code, Session 17); runs side by side gave A/A
+(0.065-0.09 cores within one code); runs side by side gave A/A
 ratios of 1.01-1.05. Prints each round and the medians and ratio range.
 
     python3 -m tools.paired --base HEAD~1 --rounds 6 --clock sim

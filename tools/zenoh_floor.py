@@ -1,8 +1,7 @@
 """The floor under ``lowlevel.cpu_share``: the CPU of a Python process whose Zenoh
 subscriber receives N samples a second and does nothing with them but copy the
 payload, on the thread the samples arrive on, as a host's subscribers run
-(``lagr.session.in_arrival_order``; before Session 26 the floor ran on a Python
-thread of zenoh-python's, which the host never used). The low-level host hears
+(``lagr.session.in_arrival_order``). The low-level host hears
 about 160 a second on the simulator's clock (100 clock ticks, 50 batches of the
 vehicle's frames, 10 commands; its own frames are not sent back to it) and 60 on
 the system clock.

@@ -11,6 +11,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+import lagr
+
 # name -> (module with main(argv), one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "router": ("deploy.router", "run the robot's Zenoh router (tcp/127.0.0.1:7447 by default)"),
@@ -32,12 +34,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Control-driven mapping and planning (Wooden et al.) as a distributed robot over Zenoh.",
         epilog="Hosts start on their own too: python -m sim_bridge | lowlevel | eye | planner_host --help",
     )
+    parser.add_argument("--version", action="version", version=f"lagr {lagr.__version__}")
     parser.add_argument("command", choices=sorted(SUBCOMMANDS), metavar="COMMAND",
                         help="; ".join(f"{name}: {text}" for name, (_, text) in sorted(SUBCOMMANDS.items())))
     parser.add_argument("args", nargs=argparse.REMAINDER, help="arguments of the command (COMMAND --help)")
     if not argv or argv[0] in ("-h", "--help"):
         parser.print_help()
         return 0
+    if argv[0] == "--version":
+        parser.parse_args(argv[:1])
     parsed = parser.parse_args(argv[:1])
     module = importlib.import_module(SUBCOMMANDS[parsed.command][0])
     return int(module.main(argv[1:]) or 0)

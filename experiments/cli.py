@@ -148,7 +148,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         q.add_argument("--timeout", type=positive, default=240.0, help="sim seconds per run (default 240)")
     suite.add_argument("--random-worlds", type=non_negative_int, default=3, metavar="K",
                        help="random cul-de-sacs in the suite (default 3)")
-    suite.add_argument("--worlds", default=None, help="comma-separated subset of the shipped worlds")
+    suite.add_argument("--worlds", default=None, help="comma-separated shipped world names or world YAML files "
+                       "(default: the shipped suite)")
     args = p.parse_args(argv)
     out = args.out or Path("experiments-out") / args.which
     modes = PAPER_MODES if args.which == "paper" else tuple(MODES)
@@ -161,7 +162,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         worlds = [("cul_de_sac", "cul_de_sac")]
     else:
         names = SUITE_WORLDS if not args.worlds else tuple(w.strip() for w in args.worlds.split(","))
-        worlds = [(w, w) for w in names]
+        worlds = [(w, Path(w).stem if w.endswith((".yaml", ".yml")) else w) for w in names]
         for path in write_random_worlds(out / "worlds", list(range(1, args.random_worlds + 1))):
             worlds.append((str(path), path.stem))
     try:

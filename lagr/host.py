@@ -3,7 +3,8 @@
 A host subclasses :class:`Host`, sets ``name`` (its key path, such as
 ``planner`` or ``eye/left``), and overrides :meth:`setup` (declare
 subscriptions and publishers; nothing of the kind happens in ``__init__``),
-:meth:`run` (the main loop; the default waits for the stop signal) and
+:meth:`loops` (its periodic work as :class:`lagr.clock.RateLoop` s, which the
+default :meth:`run` runs on the host's clock, lock-step or not) and
 :meth:`teardown`. ``Host.main`` parses the command line, opens the Zenoh
 session, announces a liveliness token ``<ns>/alive/<name>``, publishes its
 counters on ``<ns>/<name>/status`` at 1 Hz as a DiagnosticArray, and stops

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -173,12 +174,23 @@ def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh
     except zenoh.ZError as exc:
         endpoints = data.get("connect", {}).get("endpoints") or data.get("listen", {}).get("endpoints") or []
         where = ", ".join(map(str, endpoints)) or "(no endpoint)"
+        if "address already in use" in str(exc).lower():
+            listening = ", ".join(map(str, data.get("listen", {}).get("endpoints") or [])) or where
+            raise RouterUnreachable(
+                f"cannot listen on {listening}: the port is in use (another `lagr up` or router?); "
+                "stop it, or choose another port (--listen, or lagr up --router auto)") from None
         if data["mode"] == "router" or "listen" in str(exc).lower() or "bind" in str(exc).lower():
-            raise RouterUnreachable(f"cannot open Zenoh {data['mode']} session on {where}: {exc}") from None
+            raise RouterUnreachable(
+                f"cannot open Zenoh {data['mode']} session on {where}: {_first_line(exc)}") from None
         raise RouterUnreachable(
             f"cannot reach the Zenoh router at {where} within {options.connect_timeout_s:g} s"
             " (is `lagr router` running? use --connect to point elsewhere)"
         ) from None
+
+
+def _first_line(exc: Exception) -> str:
+    """Zenoh's error without the source locations it appends (`` at /path/file.rs:61.``)."""
+    return re.sub(r" at \S+\.rs:\d+\.?", "", str(exc)).strip()
 
 
 def open_client(endpoints: list[str] | str, timeout_s: float = 10.0) -> zenoh.Session:

@@ -19,3 +19,17 @@ def test_the_cli_reference_covers_every_command_and_host():
         assert f"\n## python -m {host}\n" in text and f"usage: python -m {host}" in text
     for mode in ("planner-only", "reactive-only", "planner-reactive", "feedback", "pessimistic"):
         assert mode in text.split("## lagr up\n")[1].split("## lagr view")[0], "lagr up --help lists the modes"
+
+
+def test_lagr_version_is_the_project_s(capsys):
+    import tomllib
+    from pathlib import Path
+
+    import pytest
+
+    from deploy.cli import main
+
+    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())["project"]
+    with pytest.raises(SystemExit) as stopped:
+        main(["--version"])
+    assert stopped.value.code == 0 and capsys.readouterr().out.strip() == f"lagr {project['version']}"

@@ -13,9 +13,11 @@ from deploy.configs import HOST_CONFIGS, config_dir
 from lagr.session import (
     LOSSLESS_PUBLICATION,
     SessionConfigError,
+    RouterUnreachable,
     SessionOptions,
     build_config,
     build_config_dict,
+    open_session,
 )
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -97,3 +99,11 @@ def test_missing_config_file(tmp_path):
 
 def test_config_is_a_real_zenoh_config():
     assert isinstance(build_config(SessionOptions()), zenoh.Config)
+
+
+def test_a_port_in_use_is_said_in_one_line_without_zenoh_s_source_locations(router):
+    with pytest.raises(RouterUnreachable) as refused:
+        open_session(SessionOptions(mode="router", listen=[router]), "router")
+    message = str(refused.value)
+    assert f"cannot listen on {router}: the port is in use" in message and "--router auto" in message
+    assert "\n" not in message and ".rs:" not in message

@@ -1,4 +1,4 @@
-"""The vehicle's CAN protocol: one DBC file (``lagr/vehicle.dbc``) read with
+"""The vehicle's CAN protocol: one DBC file (``lagr/vehicles/lagr.dbc``) read with
 cantools by both sides of the bus, the simulator's vehicle and the low-level
 host, plus the checks cantools leaves to the application: checksum, signal
 ranges and rolling counters.
@@ -33,7 +33,7 @@ class CanFrameError(ValueError):
 
 
 def dbc_path() -> str:
-    return str(resources.files("lagr") / "vehicle.dbc")
+    return str(resources.files("lagr") / "vehicles" / "lagr.dbc")
 
 
 @cache

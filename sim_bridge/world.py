@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from lagr import robot
+from lagr.yaml_fields import FieldReader, parse_yaml
 
 OBSTACLE_KINDS = ("tree", "log", "rock", "bush")
 ZONE_KINDS = ("grass", "dirt", "mud")
@@ -183,48 +183,12 @@ def load_world(name_or_path: str) -> World:
 
 
 def parse_world(text: str, source: str = "<world>") -> World:
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise WorldError(f"{source}: YAML syntax error{where}: {problem}") from None
-    return _Parser(source).world(data)
+    return _Parser(source).world(parse_yaml(text, source, WorldError))
 
 
-class _Parser:
+class _Parser(FieldReader):
     def __init__(self, source: str) -> None:
-        self.source = source
-
-    def fail(self, where: str, message: str):
-        raise WorldError(f"{self.source}: {where}: {message}")
-
-    def mapping(self, value: Any, where: str) -> dict:
-        if not isinstance(value, dict):
-            self.fail(where, f"must be a mapping, got {type(value).__name__}")
-        return value
-
-    def number(self, parent: dict, key: str, where: str, default: float | None = None, positive: bool = False) -> float:
-        if key not in parent:
-            if default is not None:
-                return default
-            self.fail(f"{where}.{key}" if where else key, "missing")
-        value = parent[key]
-        label = f"{where}.{key}" if where else key
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            self.fail(label, f"must be a number, got {value!r}")
-        if positive and value <= 0:
-            self.fail(label, f"must be positive, got {value!r}")
-        return float(value)
-
-    def point(self, value: Any, where: str) -> tuple[float, float]:
-        if not isinstance(value, list | tuple) or len(value) != 2:
-            self.fail(where, f"must be a point [x, y], got {value!r}")
-        for i, v in enumerate(value):
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                self.fail(f"{where}[{i}]", f"must be a number, got {v!r}")
-        return float(value[0]), float(value[1])
+        super().__init__(source, WorldError)
 
     def polygon(self, parent: dict, where: str) -> tuple[tuple[float, float], ...]:
         if "polygon" not in parent:
@@ -233,11 +197,6 @@ class _Parser:
         if not isinstance(value, list) or len(value) < 3:
             self.fail(f"{where}.polygon", "must be a list of at least 3 points")
         return tuple(self.point(p, f"{where}.polygon[{i}]") for i, p in enumerate(value))
-
-    def only(self, item: dict, allowed: set[str], where: str) -> None:
-        unknown = sorted(set(item) - allowed)
-        if unknown:
-            self.fail(where, f"unknown field(s) {', '.join(map(str, unknown))} (allowed: {', '.join(sorted(allowed))})")
 
     def obstacle(self, item: Any, where: str) -> Obstacle:
         item = self.mapping(item, where)

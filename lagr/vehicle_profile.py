@@ -1,0 +1,169 @@
+"""Vehicle profiles: everything the stack needs to know about a robot base, in one YAML file.
+
+A profile gives the body (length, width, height, mass, where the turning
+axis sits), the wheels (track, radius), the limits (speed, acceleration,
+yaw rate), the controllers' safety margin, the CAN protocol and bitrate the
+base speaks (with the DBC that declares its frames), and which sensors the
+base itself provides. The planner's optimistic circle and pessimistic
+inflation, the controllers' swept footprint, the simulator's body, the
+low-level host's command limits and the mission's clearance all come from
+it. Shipped profiles live in ``lagr/vehicles/``; ``--vehicle NAME|PATH``
+picks one (default ``lagr``, the paper's robot). A file with a missing or
+impossible value is refused with one line naming the file and the field.
+
+``base_link`` is the turning axis: the body reaches ``front_m`` ahead of it
+and ``rear_m`` behind it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from lagr.yaml_fields import FieldReader, parse_yaml
+
+DEFAULT_VEHICLE = "lagr"
+PROTOCOLS = ("lagr", "agilex_v2")  # the CAN protocols the low-level host and the simulator speak
+SENSORS = ("wheel_odometry", "imu", "gps", "bumper", "motor_currents", "estop", "rc")
+_SECTIONS = {"name", "description", "body", "wheels", "limits", "safety_margin_m", "can", "sensors"}
+
+
+class VehicleError(ValueError):
+    """A profile that cannot be used: the message names the file and the field."""
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    name: str
+    description: str
+    length_m: float
+    width_m: float
+    height_m: float
+    mass_kg: float
+    axis_from_front_m: float  # the turning axis (base_link), this far behind the body's front
+    track_m: float  # drive wheel centres, left to right
+    wheel_radius_m: float
+    top_speed_mps: float
+    max_accel_mps2: float  # per wheel
+    max_yaw_rate_rps: float
+    safety_margin_m: float  # the controllers veto what the body grown by this would hit
+    protocol: str
+    dbc: Path
+    bitrate: int
+    sensors: tuple[str, ...]
+    source: str = ""
+
+    @property
+    def front_m(self) -> float:
+        return self.axis_from_front_m
+
+    @property
+    def rear_m(self) -> float:
+        return self.length_m - self.axis_from_front_m
+
+    @property
+    def optimistic_radius_m(self) -> float:
+        """The planner's optimistic footprint: the circle the body's width spans (paper §III-A)."""
+        return self.width_m / 2.0
+
+    @property
+    def circumscribed_radius_m(self) -> float:
+        """The circle the body sweeps turning in place: what a pessimistic planner grows obstacles by."""
+        return math.hypot(max(self.front_m, self.rear_m), self.width_m / 2.0)
+
+    def has(self, sensor: str) -> bool:
+        return sensor in self.sensors
+
+    def body_corners(self, margin: float = 0.0) -> np.ndarray:
+        """The body rectangle in base_link, grown by ``margin``: 4×2, CCW from front-left."""
+        front, rear, half = self.front_m + margin, self.rear_m + margin, self.width_m / 2.0 + margin
+        return np.array([[front, half], [-rear, half], [-rear, -half], [front, -half]])
+
+    def footprint_in_map(self, x: float, y: float, yaw: float, margin: float = 0.0) -> np.ndarray:
+        """Body corners in the map frame for a robot at (x, y, yaw)."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        return self.body_corners(margin) @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+    def wheel_speeds(self, v: float, omega: float) -> tuple[float, float]:
+        """Left and right wheel ground speeds for the body twist (v, ω)."""
+        half = self.track_m / 2.0
+        return v - omega * half, v + omega * half
+
+    def twist(self, left: float, right: float) -> tuple[float, float]:
+        """The body twist (v, ω) of left and right wheel ground speeds."""
+        return (left + right) / 2.0, (right - left) / self.track_m
+
+
+def shipped_vehicles() -> list[str]:
+    folder = resources.files("lagr") / "vehicles"
+    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def resolve_vehicle_path(name_or_path: str) -> Path:
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
+        return candidate
+    shipped = Path(str(resources.files("lagr") / "vehicles" / f"{name_or_path}.yaml"))
+    if shipped.exists():
+        return shipped
+    raise VehicleError(f"no vehicle named {name_or_path!r}; shipped vehicles: {', '.join(shipped_vehicles())} "
+                       "(or give a profile's path)")
+
+
+@cache
+def load_vehicle(name_or_path: str = DEFAULT_VEHICLE) -> Vehicle:
+    """A profile by shipped name or by path; raise VehicleError on any mistake."""
+    path = resolve_vehicle_path(name_or_path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise VehicleError(f"{path}: cannot read vehicle profile: {exc.strerror}") from None
+    return parse_vehicle(text, str(path), path.parent)
+
+
+def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = None) -> Vehicle:
+    data = parse_yaml(text, source, VehicleError)
+    r = FieldReader(source, VehicleError)
+    if data is None:
+        r.fail("(top level)", "the file is empty")
+    data = r.mapping(data, "(top level)")
+    r.only(data, _SECTIONS, "(top level)")
+    body, wheels, limits, bus = (r.section(data, key) for key in ("body", "wheels", "limits", "can"))
+    r.only(body, {"length_m", "width_m", "height_m", "mass_kg", "axis_from_front_m"}, "body")
+    r.only(wheels, {"track_m", "radius_m"}, "wheels")
+    r.only(limits, {"top_speed_mps", "max_accel_mps2", "max_yaw_rate_rps"}, "limits")
+    r.only(bus, {"protocol", "dbc", "bitrate"}, "can")
+    length = r.number(body, "length_m", "body", positive=True, high=10.0)
+    width = r.number(body, "width_m", "body", positive=True, high=10.0)
+    dbc_name = r.string(bus, "dbc", "can")
+    dbc = (folder or Path(".")) / dbc_name
+    if not dbc.is_file():
+        r.fail("can.dbc", f"no such file {str(dbc)!r}")
+    vehicle = Vehicle(
+        name=r.string(data, "name"),
+        description=str(data.get("description", "")),
+        length_m=length,
+        width_m=width,
+        height_m=r.number(body, "height_m", "body", positive=True, high=10.0),
+        mass_kg=r.number(body, "mass_kg", "body", positive=True, high=10000.0),
+        axis_from_front_m=r.number(body, "axis_from_front_m", "body", low=0.0, high=length),
+        track_m=r.number(wheels, "track_m", "wheels", positive=True, high=width),
+        wheel_radius_m=r.number(wheels, "radius_m", "wheels", positive=True, high=2.0),
+        top_speed_mps=r.number(limits, "top_speed_mps", "limits", positive=True, high=10.0),
+        max_accel_mps2=r.number(limits, "max_accel_mps2", "limits", positive=True, high=20.0),
+        max_yaw_rate_rps=r.number(limits, "max_yaw_rate_rps", "limits", positive=True, high=20.0),
+        safety_margin_m=r.number(data, "safety_margin_m", low=0.0, high=2.0),
+        protocol=r.choice(bus, "protocol", PROTOCOLS, "can"),
+        dbc=dbc,
+        bitrate=int(r.number(bus, "bitrate", "can", low=10_000, high=1_000_000)),
+        sensors=r.names(data, "sensors", SENSORS),
+        source=source,
+    )
+    if vehicle.bitrate != r.number(bus, "bitrate", "can"):
+        r.fail("can.bitrate", f"must be a whole number of bit/s, got {bus['bitrate']!r}")
+    return vehicle

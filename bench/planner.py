@@ -26,6 +26,7 @@ from planner_host.controllers import Context
 from planner_host.dstar import DStarLite
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import Mapper
+from planner_host.modes import mode
 from planner_host.planner import GridPlanner
 
 
@@ -71,7 +72,7 @@ def _arbiter_ms(repeat: int) -> float:
     rng = np.random.default_rng(1)
     stereo = rng.uniform(-4, 4, (500, 2))
     colour = rng.uniform(-4, 4, (200, 2))
-    arbiter = Arbiter("feedback")
+    arbiter = Arbiter(mode("feedback").build_controllers())
     context = Context((0.0, 0.0, 0.0), stereo, colour, 0.3, 0.2)
     return median_ms(lambda: arbiter.decide(context), repeat)
 

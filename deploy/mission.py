@@ -28,6 +28,7 @@ import zenoh
 
 from lagr import messages
 from lagr.keys import Keys
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 from sim_bridge.world import World, footprint_clearance
 
 OUTCOMES = ("goal", "collision", "stuck", "timeout")
@@ -73,8 +74,10 @@ class MissionMonitor:
     """See the module docstring. Call :meth:`close` when done."""
 
     def __init__(self, session: zenoh.Session, keys: Keys, world: World, rules: MissionRules,
-                 emit: Callable[[str], None] = print, hosts: tuple[str, ...] = ()) -> None:
+                 emit: Callable[[str], None] = print, hosts: tuple[str, ...] = (),
+                 vehicle: VehicleProfile | None = None) -> None:
         self.session = session
+        self.vehicle = vehicle or load_vehicle()
         self.keys = keys
         self.world = world
         self.rules = rules
@@ -148,7 +151,7 @@ class MissionMonitor:
         if t - self._last_clearance_t >= CLEARANCE_PERIOD_S or m.in_contact:
             self._last_clearance_t = t
             s.min_clearance_m = min(s.min_clearance_m, 0.0 if m.in_contact else
-                                    max(0.0, footprint_clearance(self.world, m.x, m.y, m.yaw)))
+                                    max(0.0, footprint_clearance(self.world, m.x, m.y, m.yaw, self.vehicle)))
         s.goal_distance_m = math.hypot(r.goal[0] - m.x, r.goal[1] - m.y)
         if s.goal_distance_m < self._best - r.progress_m:
             self._best, self._best_at = s.goal_distance_m, t

@@ -16,8 +16,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Patch  # noqa: E402
+from matplotlib.patches import Circle, Patch, Polygon  # noqa: E402
 
+from lagr.vehicle_profile import VehicleProfile, load_vehicle  # noqa: E402
 from planner_host.mapper import T_FAR, T_GROUND, T_OBSTACLE, MapperParams  # noqa: E402
 from sim_bridge.world import Log, World  # noqa: E402
 
@@ -74,8 +75,10 @@ def draw_world_outline(ax, world: World) -> None:
 
 
 def mission_figure(path: Path, world: World, trajectory: np.ndarray, plan: list[tuple[float, float]],
-                   map_file: Path | None, summary: dict, title: str | None = None) -> Path:
-    """Draw the run and save it as ``path`` (PNG); returns the path."""
+                   map_file: Path | None, summary: dict, title: str | None = None,
+                   vehicle: VehicleProfile | None = None) -> Path:
+    """Draw the run and save it as ``path`` (PNG), with ``vehicle``'s body at the start; returns the path."""
+    vehicle = vehicle or load_vehicle()
     fig, ax = plt.subplots(figsize=(9, 6.5), dpi=110)
     b = world.bounds
     loaded = load_layers(map_file) if map_file is not None else None
@@ -89,6 +92,9 @@ def mission_figure(path: Path, world: World, trajectory: np.ndarray, plan: list[
     if plan:
         p = np.array(plan)
         ax.plot(p[:, 0], p[:, 1], "--", color="tab:green", lw=1.6, label="last plan", zorder=3)
+    body = vehicle.footprint_in_map(*world.start)
+    ax.add_patch(Polygon(body, closed=True, fill=False, ec="black", lw=1.0, zorder=5,
+                         label=f"{vehicle.name} body at the start"))
     ax.plot(*world.start[:2], "o", ms=9, mfc="white", mec="black", label="start", zorder=5)
     ax.plot(*world.goal, "*", ms=16, mfc="gold", mec="black", label="goal", zorder=5)
     handles, _ = ax.get_legend_handles_labels()

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from deploy.processes import python_module
 from deploy.supervisor import HostSpec
+from lagr.vehicle_profile import VehicleProfile, command_line_name, load_vehicle
 from sim_bridge.world import World
 
 ROBOT_HOSTS = ("sim", "lowlevel", "eye/left", "eye/right", "planner")
@@ -39,6 +40,7 @@ class MissionOptions:
     zenoh_configs: dict[str, Path] = field(default_factory=dict)
     wrap: dict[str, list[str]] = field(default_factory=dict)  # e.g. ip netns exec per host
     planner_args: list[str] = field(default_factory=list)
+    vehicle: VehicleProfile = field(default_factory=load_vehicle)
 
 
 def map_size_for(world: World, margin_m: float = 10.0) -> float:
@@ -73,14 +75,16 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
     lat, lon = w.gps_origin
     x, y, yaw = w.start
     gx, gy = w.goal
+    vehicle = ["--vehicle", command_line_name(o.vehicle)]
     b = w.bounds
-    planner = [f"--goal={gx:g},{gy:g}", "--control", o.mode, "--map-size", f"{map_size_for(w):g}",
+    planner = [f"--goal={gx:g},{gy:g}", "--control", o.mode, *vehicle, "--map-size", f"{map_size_for(w):g}",
                f"--area={b.xmin:g},{b.ymin:g},{b.xmax:g},{b.ymax:g}",  # "=": the values may start with "-"
                "--map-file", str(o.map_file), *o.planner_args]
-    lowlevel = [*_common(o, "lowlevel"), f"--datum={lat:.9f},{lon:.9f}", f"--initial-pose={x:g},{y:g},{yaw:g}",
+    lowlevel = [*_common(o, "lowlevel"), *vehicle, f"--datum={lat:.9f},{lon:.9f}",
+                f"--initial-pose={x:g},{y:g},{yaw:g}",
                 "--state-file", str(o.map_file.with_name("lowlevel-state.json"))]
     specs = [
-        HostSpec("sim", python_module("sim_bridge", *_common(o, "sim"), "--world", str(o.world_path),
+        HostSpec("sim", python_module("sim_bridge", *_common(o, "sim"), "--world", str(o.world_path), *vehicle,
                                       "--seed", str(o.seed), *timing)),
         # A fresh pose for the mission, whatever an earlier run left in the directory (a resumed
         # experiment's interrupted run did: its robot started 25 m off); the pose file then lets

@@ -37,6 +37,7 @@ from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import RouterUnreachable, SessionOptions, open_session
 from lagr.signals import stop_on_signals
+from lagr.vehicle_profile import add_vehicle_argument
 from planner_host.modes import DEFAULT_MODE, MODES, help_text
 from sim_bridge.world import WorldError, load_world, resolve_world_path
 
@@ -63,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default cul_de_sac)")
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help=f"control mode (default {DEFAULT_MODE}): {help_text()}")
+    add_vehicle_argument(p)
     timing = p.add_mutually_exclusive_group()
     timing.add_argument("--lockstep", action="store_true", default=True,
                         help="sim time waits for every host each tick (default; reproducible on any machine)")
@@ -110,7 +112,7 @@ class Launch:
         self.args = args
         self.console = console
         self.world_path = resolve_world_path(args.world)
-        self.world = load_world(args.world)
+        self.world = load_world(args.world, args.vehicle)
         stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
         self.out = args.out or Path("runs") / f"{self.world.name}-{args.mode}-{stamp}"
         if args.record is not None and (args.record.suffix != ".mcap" or not args.record.parent.is_dir()):
@@ -142,7 +144,7 @@ class Launch:
     def mission_options(self) -> MissionOptions:
         a = self.args
         return MissionOptions(
-            world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None,
+            world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None, vehicle=a.vehicle,
             rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
             connect={h: self.router for h in ROBOT_HOSTS},
             sim_listen=None if self.own_router else self.router,
@@ -190,7 +192,8 @@ class Launch:
         self.session = open_session(SessionOptions(config_file=tools, connect=[self.router],
                                                    connect_timeout_s=10.0), "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
-        self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS)
+        self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS,
+                                      vehicle=self.args.vehicle)
         if self.args.record is not None:
             specs.insert(0, self.recorder_spec())
         for spec in specs:
@@ -258,6 +261,7 @@ class Launch:
         summary = self.monitor.summary(self.world.name, self.args.mode, self.args.seed,
                                        time.monotonic() - self.started_at)
         summary["outcome"] = outcome
+        summary["vehicle"] = self.args.vehicle.name
         if self.args.record is not None:
             summary["recording"] = str(self.args.record)
         peaks = getattr(self, "peak_rss_mb", {})
@@ -270,7 +274,7 @@ class Launch:
         self.summary_path.parent.mkdir(parents=True, exist_ok=True)
         self.summary_path.write_text(json.dumps(summary, indent=2) + "\n")
         mission_figure(self.figure_path, self.world, self.monitor.trajectory(), self.monitor.state.last_plan,
-                       self.map_file if self.map_file.exists() else None, summary)
+                       self.map_file if self.map_file.exists() else None, summary, vehicle=self.args.vehicle)
         return summary
 
 

@@ -29,6 +29,7 @@ from experiments.runs import RunSpec, run_one
 from experiments.table import rows, write
 from experiments.vote_plot import vote_figure
 from lagr.argtypes import non_negative_int, positive, positive_int
+from lagr.vehicle_profile import add_vehicle_argument, command_line_name
 from planner_host.modes import MODES, PAPER_MODES
 from sim_bridge.world import WorldError, load_world
 
@@ -146,6 +147,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         q.add_argument("--out", type=Path, default=None, help="output directory (default experiments-out/NAME)")
         q.add_argument("--modes", default=None, help="comma-separated subset of the modes")
         q.add_argument("--timeout", type=positive, default=240.0, help="sim seconds per run (default 240)")
+        add_vehicle_argument(q)
     suite.add_argument("--random-worlds", type=non_negative_int, default=3, metavar="K",
                        help="random cul-de-sacs in the suite (default 3)")
     suite.add_argument("--worlds", default=None, help="comma-separated shipped world names or world YAML files "
@@ -167,10 +169,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             worlds.append((str(path), path.stem))
     try:
         for world, _ in worlds:
-            load_world(world)
+            load_world(world, args.vehicle)
     except WorldError as exc:
         p.error(str(exc))
-    specs = [RunSpec(world, name, mode, seed, out / name / mode / f"seed-{seed}", timeout_s=args.timeout)
+    specs = [RunSpec(world, name, mode, seed, out / name / mode / f"seed-{seed}", timeout_s=args.timeout,
+                     vehicle=command_line_name(args.vehicle))
              for world, name in worlds for mode in modes for seed in range(args.runs)]
     print(f"lagr experiment {args.which}: {len(specs)} runs ({len(worlds)} world(s) x {len(modes)} mode(s) x "
           f"{args.runs} seed(s)) into {out}", flush=True)

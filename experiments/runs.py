@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lagr.keys import Keys
+from lagr.vehicle_profile import DEFAULT_VEHICLE
 
 
 @dataclass(frozen=True)
@@ -27,6 +28,7 @@ class RunSpec:
     out: Path
     timeout_s: float = 240.0
     stuck_after_s: float = 90.0
+    vehicle: str = DEFAULT_VEHICLE  # what lagr up --vehicle takes
 
     @property
     def summary_path(self) -> Path:
@@ -57,7 +59,7 @@ def run_one(spec: RunSpec, ns: str | None = None) -> dict:
     excludes = [keys.camera_all(), *keys.truth_images()]
     argv = ["lagr", "up", "--world", spec.world, "--mode", spec.mode, "--seed", str(spec.seed),
             "--out", str(spec.out), "--router", "auto", "--quiet", "--timeout", f"{spec.timeout_s:g}",
-            "--stuck-after", f"{spec.stuck_after_s:g}", "--record", str(spec.recording),
+            "--stuck-after", f"{spec.stuck_after_s:g}", "--record", str(spec.recording), "--vehicle", spec.vehicle,
             *[a for e in excludes for a in ("--record-exclude", e)]]
     t0 = time.monotonic()
     with open(spec.out / "launcher.log", "w") as log:

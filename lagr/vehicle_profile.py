@@ -17,6 +17,7 @@ and ``rear_m`` behind it.
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import dataclass
 from functools import cache
@@ -38,7 +39,7 @@ class VehicleError(ValueError):
 
 
 @dataclass(frozen=True)
-class Vehicle:
+class VehicleProfile:
     name: str
     description: str
     length_m: float
@@ -116,7 +117,7 @@ def resolve_vehicle_path(name_or_path: str) -> Path:
 
 
 @cache
-def load_vehicle(name_or_path: str = DEFAULT_VEHICLE) -> Vehicle:
+def load_vehicle(name_or_path: str = DEFAULT_VEHICLE) -> VehicleProfile:
     """A profile by shipped name or by path; raise VehicleError on any mistake."""
     path = resolve_vehicle_path(name_or_path)
     try:
@@ -126,7 +127,7 @@ def load_vehicle(name_or_path: str = DEFAULT_VEHICLE) -> Vehicle:
     return parse_vehicle(text, str(path), path.parent)
 
 
-def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = None) -> Vehicle:
+def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = None) -> VehicleProfile:
     data = parse_yaml(text, source, VehicleError)
     r = FieldReader(source, VehicleError)
     if data is None:
@@ -144,7 +145,7 @@ def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = No
     dbc = (folder or Path(".")) / dbc_name
     if not dbc.is_file():
         r.fail("can.dbc", f"no such file {str(dbc)!r}")
-    vehicle = Vehicle(
+    vehicle = VehicleProfile(
         name=r.string(data, "name"),
         description=str(data.get("description", "")),
         length_m=length,
@@ -167,3 +168,24 @@ def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = No
     if vehicle.bitrate != r.number(bus, "bitrate", "can"):
         r.fail("can.bitrate", f"must be a whole number of bit/s, got {bus['bitrate']!r}")
     return vehicle
+
+
+def command_line_name(vehicle: VehicleProfile) -> str:
+    """What ``--vehicle`` takes for this profile: its name if it is a shipped one, else its file."""
+    if vehicle.name in shipped_vehicles() and load_vehicle(vehicle.name) == vehicle:
+        return vehicle.name
+    return str(Path(vehicle.source).resolve())
+
+
+def vehicle_argument(text: str) -> VehicleProfile:
+    """An argparse type: a vehicle profile by shipped name or path, refused in one line."""
+    try:
+        return load_vehicle(text)
+    except VehicleError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_vehicle_argument(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    parser.add_argument("--vehicle", type=vehicle_argument, default=DEFAULT_VEHICLE, metavar="NAME|PATH",
+                        help=f"vehicle profile: {', '.join(shipped_vehicles())} or a profile's YAML "
+                             f"(default {DEFAULT_VEHICLE}; see docs/vehicles.md)")

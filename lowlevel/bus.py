@@ -26,7 +26,8 @@ def add_bus_arguments(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("CAN bus (python-can)")
     group.add_argument("--can-interface", metavar="NAME", help="python-can interface, e.g. socketcan (default zenoh)")
     group.add_argument("--can-channel", metavar="NAME", help="channel, e.g. can0 (default vehicle)")
-    group.add_argument("--can-bitrate", type=positive_int, metavar="BPS", help="bitrate, e.g. 500000")
+    group.add_argument("--can-bitrate", type=positive_int, metavar="BPS",
+                       help="bitrate, e.g. 500000 (default: the vehicle profile's, where the interface sets one)")
     group.add_argument("--can-context", metavar="SECTION", help="section of a python-can config file")
 
 
@@ -51,6 +52,9 @@ def bus_config(args: argparse.Namespace) -> dict:
 
 def open_bus(args: argparse.Namespace, session=None, ns: str | None = None) -> can.BusABC:
     config = bus_config(args)
+    vehicle = getattr(args, "vehicle", None)
+    if vehicle is not None and config["interface"] != "zenoh":
+        config.setdefault("bitrate", vehicle.bitrate)  # an interface that sets the bus's rate sets the base's
     # the host reads its frames once per cycle (drain): let them wait in Zenoh, no Python per sample
     extra = {"session": session, "ns": ns, "polled": True} if config["interface"] == "zenoh" else {}
     try:

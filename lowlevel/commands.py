@@ -12,9 +12,9 @@ either is active the shaper sends zero with ``Enable`` off.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 
 ABSURD_SPEED = 10.0  # m/s: beyond any ground robot, a corrupted command
 ABSURD_YAW_RATE = 20.0  # rad/s
@@ -22,9 +22,12 @@ ABSURD_YAW_RATE = 20.0  # rad/s
 
 @dataclass
 class CommandLimits:
-    max_speed: float = robot.TOP_SPEED_MPS
-    max_yaw_rate: float = robot.MAX_YAW_RATE_RPS
-    max_accel: float = 1.5  # m/s², per wheel
+    """The command shaper's limits; speed, yaw rate and acceleration are the vehicle profile's
+    (:meth:`for_vehicle`), the defaults the default vehicle's."""
+
+    max_speed: float = field(default_factory=lambda: load_vehicle().top_speed_mps)
+    max_yaw_rate: float = field(default_factory=lambda: load_vehicle().max_yaw_rate_rps)
+    max_accel: float = field(default_factory=lambda: load_vehicle().max_accel_mps2)  # m/s², per wheel
     # m/s, one step of DRIVE_CMD's wheel speeds: a frame moves the wheels by at least this towards
     # the target. A command that came within 0.3 ms of the last frame would otherwise be allowed
     # less than one step and first show in the next 50 Hz frame, 20 ms late.
@@ -35,6 +38,11 @@ class CommandLimits:
     max_age_s: float = 0.5  # a command stamped longer ago than this is stale
     max_future_s: float = 0.5  # ... or this far ahead of our clock
 
+    @classmethod
+    def for_vehicle(cls, vehicle: VehicleProfile, **overrides: float) -> CommandLimits:
+        return cls(max_speed=vehicle.top_speed_mps, max_yaw_rate=vehicle.max_yaw_rate_rps,
+                   max_accel=vehicle.max_accel_mps2, **overrides)
+
 
 class CommandRejected(ValueError):
     def __init__(self, kind: str, message: str) -> None:
@@ -43,8 +51,9 @@ class CommandRejected(ValueError):
 
 
 class CommandShaper:
-    def __init__(self, limits: CommandLimits | None = None) -> None:
-        self.limits = limits or CommandLimits()
+    def __init__(self, limits: CommandLimits | None = None, vehicle: VehicleProfile | None = None) -> None:
+        self.vehicle = vehicle or load_vehicle()
+        self.limits = limits or CommandLimits.for_vehicle(self.vehicle)
         self.target = (0.0, 0.0)  # wheel speeds the planner asks for
         self.output = (0.0, 0.0)  # wheel speeds last sent (after limits)
         self.last_command_time: float | None = None
@@ -64,7 +73,7 @@ class CommandShaper:
         lim = self.limits
         v = max(-lim.max_speed, min(lim.max_speed, v))
         omega = max(-lim.max_yaw_rate, min(lim.max_yaw_rate, omega))
-        left, right = robot.wheel_speeds(v, omega)
+        left, right = self.vehicle.wheel_speeds(v, omega)
         # keep the turn rate when a wheel saturates: scale both wheels together
         scale = max(1.0, abs(left) / lim.max_speed, abs(right) / lim.max_speed)
         self.target = (left / scale, right / scale)

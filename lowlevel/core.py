@@ -21,10 +21,11 @@ from dataclasses import dataclass, field
 
 import can
 
-from lagr import can_db, geo, robot
+from lagr import can_db, geo
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 from lowlevel.commands import CommandRejected, CommandShaper
 from lowlevel.hazards import HazardDetector
-from lowlevel.pose import PoseFilter, wheel_yaw_rate
+from lowlevel.pose import PoseFilter
 
 log = logging.getLogger("lowlevel")
 
@@ -75,8 +76,10 @@ def _jump(travel: tuple[float, float]) -> bool:
 class LowLevelCore:
     def __init__(self, bus: can.BusABC, now: Callable[[], float], outputs: Outputs | None = None,
                  datum: tuple[float, float] | None = None, initial_pose: tuple[float, float, float] | None = None,
-                 shaper: CommandShaper | None = None, send_at_once: bool = True) -> None:
+                 shaper: CommandShaper | None = None, send_at_once: bool = True,
+                 vehicle: VehicleProfile | None = None) -> None:
         self.bus = bus
+        self.vehicle = vehicle or load_vehicle()
         # A command's frame goes out as it comes (a planner 20 ms nearer the wheels). In lock-step it
         # waits for the 50 Hz tick: a frame sent between ticks reaches the simulator before or after
         # its next physics step as the machine's threads fall, and the run is not repeatable.
@@ -84,11 +87,11 @@ class LowLevelCore:
         self.now = now
         self.out = outputs or Outputs()
         self.datum = datum
-        self.shaper = shaper or CommandShaper()
+        self.shaper = shaper or CommandShaper(vehicle=self.vehicle)
         self.pose = PoseFilter()
         if initial_pose is not None:
             self.pose.set_pose(*initial_pose)
-        self.hazards = HazardDetector()
+        self.hazards = HazardDetector(vehicle=self.vehicle)
         self.state = VehicleState()
         self.rolling = can_db.RollingCounter()
         self.counters = can_db.CounterSource()
@@ -168,10 +171,10 @@ class LowLevelCore:
         self._ticks = ticks
         unseen, self._unseen = self._unseen, False
         if unseen:
-            self.pose.dead_reckon_unseen((dl + dr) / 2.0, (dr - dl) / robot.WHEEL_SEPARATION_M)
+            self.pose.dead_reckon_unseen(*self.vehicle.twist(dl, dr))
             return
         gyro = self.state.gyro[2]
-        wheel_rate = wheel_yaw_rate(*self.state.wheel_speeds)
+        wheel_rate = self.vehicle.twist(*self.state.wheel_speeds)[1]
         grip = self.hazards.grip  # < 1 while slipping: scale the travel by what the robot really made
         self.pose.predict(grip * (dl + dr) / 2.0, gyro, dt, slipping=grip < 1.0)
         self.hazards.wheels((dl + dr) / 2.0, wheel_rate, gyro - self.pose.x[3], dt)
@@ -296,7 +299,7 @@ class LowLevelCore:
             self._last_encoder_time = None
             self._ticks = None
             self._unseen = False
-            self.hazards = HazardDetector(self.hazards.params)
+            self.hazards = HazardDetector(self.hazards.params, self.vehicle)
 
     def status(self) -> dict[str, str]:
         with self.lock:

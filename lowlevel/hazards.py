@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 
 BUMPER, MOTOR_CURRENT, WHEEL_SLIP = 0, 1, 2
 
@@ -56,8 +56,9 @@ class Hazard:
 
 
 class HazardDetector:
-    def __init__(self, params: HazardParams | None = None) -> None:
+    def __init__(self, params: HazardParams | None = None, vehicle: VehicleProfile | None = None) -> None:
         self.params = params or HazardParams()
+        self.vehicle = vehicle or load_vehicle()
         self._bumper = False
         self._current_since: float | None = None
         self._current_armed = True
@@ -72,10 +73,11 @@ class HazardDetector:
         self.slip_since: float | None = None  # start of the window that found the slip, while slipping
         self.slip_began = False  # slip found at the last fix and not at the one before
 
-    @staticmethod
-    def front_point(pose: tuple[float, float, float]) -> tuple[float, float]:
+    def front_point(self, pose: tuple[float, float, float]) -> tuple[float, float]:
+        """Where the body's front is: what a bump or a stalled push met."""
         x, y, yaw = pose
-        return x + robot.FRONT_M * math.cos(yaw), y + robot.FRONT_M * math.sin(yaw)
+        front = self.vehicle.front_m
+        return x + front * math.cos(yaw), y + front * math.sin(yaw)
 
     def _emit(self, kind: int, point: tuple[float, float], magnitude: float, now: float) -> list[Hazard]:
         if now - self._last.get(kind, -math.inf) < self.params.repeat_s:

@@ -32,6 +32,7 @@ from lagr import messages, pose_cdr
 from lagr.argtypes import float_tuple, positive
 from lagr.clock import RateLoop
 from lagr.host import Host, HostError
+from lagr.vehicle_profile import add_vehicle_argument
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
@@ -50,6 +51,7 @@ class LowLevel(Host):
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
+        add_vehicle_argument(parser)
         add_bus_arguments(parser)
         group = parser.add_argument_group("pose")
         group.add_argument("--datum", type=float_tuple(2, "--datum"), metavar="LAT,LON",
@@ -86,6 +88,7 @@ class LowLevel(Host):
             Outputs(odom=self._publish_odom, imu=self._publish_imu, gps=self._publish_gps,
                     hazard=self._publish_hazard),
             datum=datum, initial_pose=initial_pose, send_at_once=not self.args.lockstep_participant,
+            vehicle=self.args.vehicle,
         )
         if saved is not None and saved.filter is not None:
             try:

@@ -28,8 +28,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr import robot
-
 # Odometry's pose covariance (x, y, z, roll, pitch, yaw) from the filter's (x, y, yaw): these
 # cells of the filter's P go to those of the 6×6, z, roll and pitch get a small constant.
 _POSE_COVARIANCE_CELLS = np.ravel_multi_index(([0, 0, 1, 1, 0, 1, 0, 1, 2], [0, 1, 0, 1, 2, 2, 2, 2, 2]), (6, 6))
@@ -288,7 +286,3 @@ class PoseFilter:
         cov = _ODOM_COVARIANCE_BASE.copy()
         cov[_ODOM_COVARIANCE_CELLS] = self.P.ravel()[_POSE_COVARIANCE_CELLS]
         return cov
-
-
-def wheel_yaw_rate(left_speed: float, right_speed: float) -> float:
-    return (right_speed - left_speed) / robot.WHEEL_SEPARATION_M

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 from planner_host.controllers import ACTIONS, BodyGuard, Context, Controller, wrap
 
 
@@ -131,8 +131,11 @@ class FeedbackParams:
 class Feedback:
     """Turns a vetoed plan direction into a point in the map (see module docstring)."""
 
-    def __init__(self, params: FeedbackParams | None = None) -> None:
+    def __init__(self, params: FeedbackParams | None = None, vehicle: VehicleProfile | None = None) -> None:
         self.params = params or FeedbackParams()
+        vehicle = vehicle or load_vehicle()
+        # a plan point nearer a sensed obstacle than this squeezes the body (plus margin) through it
+        self.squeeze_m = vehicle.width_m / 2 + vehicle.safety_margin_m + 0.3
         self._last = -math.inf
         self.points = 0
 
@@ -162,8 +165,7 @@ class Feedback:
         # i.e. where the optimistic plan squeezes through what the real body cannot
         d = np.hypot(ahead[:, None, 0] - obstacles_map[None, :, 0], ahead[:, None, 1] - obstacles_map[None, :, 1])
         clearance = d.min(axis=1)
-        reach = robot.WIDTH_M / 2 + robot.DEFAULT_SAFETY_MARGIN_M + 0.3
-        squeezed = np.nonzero(clearance < reach)[0]
+        squeezed = np.nonzero(clearance < self.squeeze_m)[0]
         if len(squeezed) == 0:
             return None
         i = squeezed[np.argmin(clearance[squeezed])]

@@ -26,7 +26,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 
 ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
 SWEEP_STEP = np.deg2rad(2.5)
@@ -160,10 +160,10 @@ class _Footprint:
     ``extra`` (per point, or one for all) grows the margin further for some points.
     """
 
-    def __init__(self, margin_m: float, travel_m: float) -> None:
-        self.front = robot.FRONT_M + margin_m
-        self.rear = robot.REAR_M + margin_m
-        self.half = robot.WIDTH_M / 2 + margin_m
+    def __init__(self, vehicle: VehicleProfile, margin_m: float, travel_m: float) -> None:
+        self.front = vehicle.front_m + margin_m
+        self.rear = vehicle.rear_m + margin_m
+        self.half = vehicle.width_m / 2 + margin_m
         self.travel = travel_m
 
     def inside(self, x: np.ndarray, y: np.ndarray, front: float | None = None, extra=0.0) -> np.ndarray:
@@ -220,15 +220,19 @@ class Veto:
     robot may only back out of its margin, never go deeper.
     """
 
-    def __init__(self, source: str, margin_m: float = robot.DEFAULT_SAFETY_MARGIN_M, travel_m: float = 1.0,
-                 drift_m_per_s: float = 0.015, drift_max_m: float = 0.15) -> None:
+    def __init__(self, source: str, margin_m: float | None = None, travel_m: float = 1.0,
+                 drift_m_per_s: float = 0.015, drift_max_m: float = 0.15,
+                 vehicle: VehicleProfile | None = None) -> None:
+        """``margin_m``: the safety margin round the body (default: the vehicle profile's)."""
+        vehicle = vehicle or load_vehicle()
+        margin_m = vehicle.safety_margin_m if margin_m is None else margin_m
         self.source = source
         self.name = f"veto-{source}"
         self.margin, self.travel = margin_m, travel_m
         self.drift_rate, self.drift_max = drift_m_per_s, drift_max_m
-        self.with_margin = _Footprint(margin_m, travel_m)
-        self.bare = _Footprint(0.0, travel_m)
-        self.backing = _Footprint(margin_m / 2, travel_m)
+        self.with_margin = _Footprint(vehicle, margin_m, travel_m)
+        self.bare = _Footprint(vehicle, 0.0, travel_m)
+        self.backing = _Footprint(vehicle, margin_m / 2, travel_m)
         self.front, self.rear, self.half = self.with_margin.front, self.with_margin.rear, self.with_margin.half
         self.turn_radius = math.hypot(max(self.front, self.rear), self.half)  # of the grown body about its axis
 
@@ -310,10 +314,15 @@ CONTROLLERS: Mapping[str, Callable[..., Controller]] = {
 }
 
 
-def parameters(name: str) -> dict[str, float]:
-    """A controller's settable parameters and their defaults (its constructor's keyword arguments)."""
+def parameters(name: str) -> dict[str, float | None]:
+    """A controller's settable parameters and their defaults (its constructor's keyword arguments;
+    None: the vehicle profile's value). The vehicle itself is the robot's, not a setting."""
     return {p.name: p.default for p in inspect.signature(CONTROLLERS[name]).parameters.values()
-            if p.default is not inspect.Parameter.empty}
+            if p.default is not inspect.Parameter.empty and p.name != "vehicle"}
+
+
+def _takes_vehicle(name: str) -> bool:
+    return "vehicle" in inspect.signature(CONTROLLERS[name]).parameters
 
 
 def check_settings(settings: Mapping) -> None:
@@ -331,8 +340,11 @@ def check_settings(settings: Mapping) -> None:
                 raise ValueError(f"{name}.{key}: must be a number, got {value!r}")
 
 
-def build(names: tuple[str, ...], settings: Mapping | None = None) -> list[Controller]:
-    """The named controllers, with parameters from ``settings`` ({name: {param: value}})."""
+def build(names: tuple[str, ...], settings: Mapping | None = None,
+          vehicle: VehicleProfile | None = None) -> list[Controller]:
+    """The named controllers, with parameters from ``settings`` ({name: {param: value}}), for ``vehicle``'s body."""
     settings = settings or {}
     check_settings(settings)
-    return [CONTROLLERS[name](**settings.get(name, {})) for name in names]
+    vehicle = vehicle or load_vehicle()
+    return [CONTROLLERS[name](**settings.get(name, {}), **({"vehicle": vehicle} if _takes_vehicle(name) else {}))
+            for name in names]

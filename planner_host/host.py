@@ -36,6 +36,7 @@ from lagr import messages
 from lagr.argtypes import float_tuple, positive
 from lagr.clock import RateLoop
 from lagr.host import Host, HostError
+from lagr.vehicle_profile import add_vehicle_argument
 from planner_host import controllers
 from planner_host.arbiter import Arbiter, Decision, Feedback
 from planner_host.controllers import ACTIONS, Context
@@ -43,7 +44,7 @@ from planner_host.dstar import warm_up
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import LETHAL, T_FAR, T_OBSTACLE, Mapper, MapperParams
 from planner_host.modes import DEFAULT_MODE, MODES, help_text
-from planner_host.planner import OPTIMISTIC, GridPlanner
+from planner_host.planner import GridPlanner
 
 LOCAL_RADIUS_M = 4.0
 LOOKAHEAD_M = 1.2
@@ -93,6 +94,7 @@ class PlannerHost(Host):
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--control", dest="control_mode", choices=MODES, default=DEFAULT_MODE,
                             help=f"control mode (default {DEFAULT_MODE}): {help_text()}")
+        add_vehicle_argument(parser)
         parser.add_argument("--goal", type=point, metavar="X,Y", help="goal in map (default: from <ns>/goal)")
         parser.add_argument("--map-size", type=positive, default=200.0, metavar="M",
                             help="side of the square global map around the origin, metres (default 200)")
@@ -129,11 +131,13 @@ class PlannerHost(Host):
                 self.log.info("restored the map from %s (%d known cells)", self.map_file, known)
             else:
                 self.log.warning("could not restore %s (other grid or damaged); starting a fresh map", self.map_file)
-        inflation = self.mode.inflation_m
-        self.planner = GridPlanner(self.grid, self.mapper.cost, inflation, area=args.area)
-        self.arbiter = Arbiter(self.mode.build_controllers(self._controller_settings()))
-        self.arbiter.drive.max_speed = args.max_speed
-        self.feedback = Feedback() if self.mode.feedback else None
+        vehicle = self.vehicle = args.vehicle
+        inflation = self.mode.inflation_m(vehicle)
+        self.planner = GridPlanner(self.grid, self.mapper.cost, inflation, area=args.area,
+                                   standing_m=vehicle.optimistic_radius_m)
+        self.arbiter = Arbiter(self.mode.build_controllers(self._controller_settings(), vehicle))
+        self.arbiter.drive.max_speed = min(args.max_speed, vehicle.top_speed_mps)
+        self.feedback = Feedback(vehicle=vehicle) if self.mode.feedback else None
         self.lock = threading.RLock()
         self.pose: tuple[float, float, float] | None = None
         self.goal: tuple[float, float] | None = args.goal
@@ -159,7 +163,8 @@ class PlannerHost(Host):
         self.subscribe(k.goal(), "geometry_msgs/msg/PoseStamped", self._on_goal)
         self._declared.append(self.session.declare_queryable(k.map(), self._on_map_query))
         self.planner.update(*np.nonzero(self.mapper.cost.T != 255))  # a restored map counts from the start
-        self.log.info("mode %s, %g m map, planner inflation %.2f m", self.mode.name, args.map_size, inflation)
+        self.log.info("mode %s, vehicle %s, %g m map, planner inflation %.2f m", self.mode.name, vehicle.name,
+                      args.map_size, inflation)
 
     def _controller_settings(self) -> dict:
         if not self.args.controllers:
@@ -283,7 +288,7 @@ class PlannerHost(Host):
                 # A hazard is the robot's own report of where it stood (a slip, a bump); a ring of
                 # them round it, grown by the planner's circle, can wall it in where it stands,
                 # which the ground there did not: when no way is left, forget those within reach.
-                reach = self.planner.inflation_m + OPTIMISTIC + self.grid.resolution
+                reach = self.planner.inflation_m + self.vehicle.optimistic_radius_m + self.grid.resolution
                 changed = self.mapper.clear_hazards_near(pose[0], pose[1], reach)
                 if len(changed[0]):
                     self.log.warning("no path with hazards within %.2f m of the robot: forgetting them", reach)

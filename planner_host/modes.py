@@ -10,19 +10,19 @@ mode's name.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile
 from planner_host import controllers
 
 # The reactive controllers: avoid and veto on stereo obstacles and on colour obstacles.
 REACTIVE = ("avoid-stereo", "avoid-colour", "veto-stereo", "veto-colour")
 
-# The footprints the planner may plan with: the radius it grows every lethal cell by.
-FOOTPRINTS = {
-    "optimistic": robot.OPTIMISTIC_RADIUS_M,  # the circle inside the body: optimistic about gaps
-    "pessimistic": robot.CIRCUMSCRIBED_RADIUS_M,  # the circle round the body: never too narrow
+# The footprints the planner may plan with: the radius it grows every lethal cell by, for a body.
+FOOTPRINTS: Mapping[str, Callable[[VehicleProfile], float]] = {
+    "optimistic": lambda v: v.optimistic_radius_m,  # the circle inside the body: optimistic about gaps
+    "pessimistic": lambda v: v.circumscribed_radius_m,  # the circle round the body: never too narrow
 }
 
 
@@ -39,13 +39,13 @@ class ControlMode:
     def plans(self) -> bool:
         return self.planner is not None
 
-    @property
-    def inflation_m(self) -> float:
-        """The radius the planner grows lethal cells by (the optimistic circle's without a planner)."""
-        return FOOTPRINTS[self.planner or "optimistic"]
+    def inflation_m(self, vehicle: VehicleProfile) -> float:
+        """The radius the planner grows lethal cells by for ``vehicle`` (the optimistic circle's without a planner)."""
+        return FOOTPRINTS[self.planner or "optimistic"](vehicle)
 
-    def build_controllers(self, settings: Mapping | None = None) -> list[controllers.Controller]:
-        return controllers.build(self.controllers, settings)
+    def build_controllers(self, settings: Mapping | None = None,
+                          vehicle: VehicleProfile | None = None) -> list[controllers.Controller]:
+        return controllers.build(self.controllers, settings, vehicle)
 
 
 MODES: Mapping[str, ControlMode] = {m.name: m for m in (

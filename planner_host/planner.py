@@ -22,13 +22,10 @@ import math
 import cv2
 import numpy as np
 
-from lagr import robot
+from lagr.vehicle_profile import load_vehicle
 from planner_host.dstar import DStarLite
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import LETHAL, UNKNOWN
-
-OPTIMISTIC = robot.OPTIMISTIC_RADIUS_M
-PESSIMISTIC = robot.CIRCUMSCRIBED_RADIUS_M
 
 
 def circle_kernel(radius_cells: float) -> np.ndarray:
@@ -46,9 +43,14 @@ def circle_kernel(radius_cells: float) -> np.ndarray:
 
 
 class GridPlanner:
-    def __init__(self, grid: GridSpec, map_cost: np.ndarray, inflation_m: float = OPTIMISTIC,
+    def __init__(self, grid: GridSpec, map_cost: np.ndarray, inflation_m: float | None = None,
                  soft_weight: float = 3.0, clearance_m: float = 0.5, clearance_weight: float = 2.0,
-                 area: tuple[float, float, float, float] | None = None) -> None:
+                 area: tuple[float, float, float, float] | None = None, standing_m: float | None = None) -> None:
+        """``inflation_m``: the radius lethal cells grow by; ``standing_m``: the disk round the robot
+        that stays drivable whatever the map says. Both default to the default vehicle's optimistic circle."""
+        optimistic = load_vehicle().optimistic_radius_m
+        inflation_m = optimistic if inflation_m is None else inflation_m
+        self.standing_m = optimistic if standing_m is None else standing_m
         self.grid = grid
         self.map_cost = map_cost  # the mapper's combined cost, shared (read only here)
         self.inflation_m = inflation_m
@@ -138,7 +140,7 @@ class GridPlanner:
         start = (int(sx), int(sy))
         # Where the robot stands is drivable, whatever the map says (a hazard it just reported,
         # an obstacle it brushes): cells it covers may be left, at a price, so it can plan away.
-        cx, cy = self.grid.disk(*robot_xy, OPTIMISTIC)
+        cx, cy = self.grid.disk(*robot_xy, self.standing_m)
         under = np.isinf(self.dstar.cost[cy, cx])
         if under.any():
             self.dstar.set_costs(np.stack([cx[under], cy[under]], -1), np.full(int(under.sum()), 20.0))

@@ -27,6 +27,7 @@ from lagr.can_zenoh import ZenohBus
 from lagr.clock import CLOCK_PERIOD_S, SimClock
 from lagr.host import Host, HostError
 from lagr.keys import PAIRS
+from lagr.vehicle_profile import add_vehicle_argument
 from sim_bridge.camera_pipeline import CameraPipeline
 from sim_bridge.cameras import CameraRig, RigParams
 from sim_bridge.lockstep import LockstepCoordinator
@@ -53,6 +54,7 @@ class SimBridge(Host):
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:
         group = parser.add_argument_group("simulation")
         group.add_argument("--world", default="cul_de_sac", help="shipped world name or path to a world YAML")
+        add_vehicle_argument(group)
         group.add_argument("--rtf", type=positive, default=1.0, help="free-run at this real-time factor (default 1)")
         group.add_argument("--seed", type=non_negative_int, default=0,
                            help="seed of sensor and image noise (default 0)")
@@ -76,7 +78,7 @@ class SimBridge(Host):
     def __init__(self, args: argparse.Namespace) -> None:
         super().__init__(args)
         try:
-            self.world = load_world(args.world)
+            self.world = load_world(args.world, args.vehicle)
         except WorldError as exc:
             raise HostError(str(exc)) from None
         self.lockstep = bool(args.lockstep_participant)
@@ -89,7 +91,7 @@ class SimBridge(Host):
     def setup(self) -> None:
         args = self.args
         self.rng = np.random.default_rng(args.seed)
-        self.vehicle = Vehicle(self.world)
+        self.vehicle = Vehicle(self.world, vehicle=args.vehicle)
         self.sensors = Sensors(self.world, self.vehicle, self.rng)
         self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
         self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors)

@@ -1,8 +1,10 @@
-"""The LAGR vehicle in a pymunk world: body, drive wheels, traction, contacts.
+"""The simulated vehicle in a pymunk world: body, drive wheels, traction, contacts.
 
 Top-down rigid-body physics at a fixed step (200 Hz by default). The body is
-the 0.90 × 0.60 m rectangle of ``lagr.robot`` about the turning axis; the two
-drive wheels sit on that axis, the rear casters roll freely. Each drive wheel
+the vehicle profile's rectangle about its turning axis (``lagr``: 0.90 × 0.60 m,
+the axis just behind the front); the drive wheels sit on that axis, a track
+apart. The LAGR robot's rear casters roll freely; a skid-steer base that turns
+about its centre drives on all its weight. Each drive wheel
 has a motor (first-order lag toward its speed set-point, force-limited) and a
 tyre whose grip is limited by friction (μ·N, lower in mud): push the robot
 against a log and the body stops while the wheels spin — slip — with the
@@ -19,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 from sim_bridge.world import Log, Rock, Round, World
 
 GRAVITY = 9.81
@@ -35,7 +37,7 @@ def _clip(x: float, lo: float, hi: float) -> float:
 class VehicleParams:
     """Physical constants of the simulated vehicle (SI units)."""
 
-    mass: float = robot.MASS_KG
+    mass: float = field(default_factory=lambda: load_vehicle().mass_kg)
     motor_lag_s: float = 0.08  # first-order lag of the wheel speed loop
     motor_force_max: float = 260.0  # per wheel, at the tyre; above grass grip so a stall slips
     wheel_inertia: float = 12.0  # reflected inertia of wheel + gearbox, as a mass at the tyre (kg)
@@ -47,7 +49,16 @@ class VehicleParams:
     mud_drag: float = 220.0  # N per m/s of body speed while in mud
     current_idle_a: float = 0.8
     current_per_newton: float = 0.11  # 260 N -> about 29 A
-    top_speed: float = robot.TOP_SPEED_MPS
+    top_speed: float = field(default_factory=lambda: load_vehicle().top_speed_mps)
+
+    @classmethod
+    def for_vehicle(cls, vehicle: VehicleProfile) -> VehicleParams:
+        """The physics of ``vehicle``'s base. A base that turns about its centre is a skid-steer
+        on four driven wheels: no casters to drag, the whole weight on the driven wheels."""
+        params = cls(mass=vehicle.mass_kg, top_speed=vehicle.top_speed_mps)
+        if vehicle.front_m >= vehicle.rear_m:
+            params.caster_drag, params.drive_axle_load = 0.0, 1.0
+        return params
 
 
 @dataclass
@@ -91,16 +102,18 @@ def obstacle_shapes(space: pymunk.Space, world: World) -> list[pymunk.Shape]:
 class Vehicle:
     """The simulated vehicle; ``step(dt)`` advances it, its fields are the truth."""
 
-    def __init__(self, world: World, params: VehicleParams | None = None) -> None:
+    def __init__(self, world: World, params: VehicleParams | None = None,
+                 vehicle: VehicleProfile | None = None) -> None:
         self.world = world
-        self.params = params or VehicleParams()
+        self.vehicle = vehicle or load_vehicle()
+        self.params = params or VehicleParams.for_vehicle(self.vehicle)
         self.space = pymunk.Space()
         self.space.gravity = (0.0, 0.0)
         self.space.iterations = 20
         self.obstacles = obstacle_shapes(self.space, world)
-        corners = [tuple(c) for c in robot.body_corners()]
+        corners = [tuple(c) for c in self.vehicle.body_corners()]
         centroid = (float(np.mean([c[0] for c in corners])), 0.0)
-        moment = pymunk.moment_for_box(self.params.mass, (robot.LENGTH_M, robot.WIDTH_M))
+        moment = pymunk.moment_for_box(self.params.mass, (self.vehicle.length_m, self.vehicle.width_m))
         moment += self.params.mass * centroid[0] ** 2  # parallel axis: base_link is not the centroid
         self.body = pymunk.Body(self.params.mass, moment)
         self.body.center_of_gravity = centroid
@@ -180,7 +193,7 @@ class Vehicle:
         p = self.params
         kind = self.ground_kind()
         mu = p.friction.get(kind, p.friction["grass"])
-        half = robot.WHEEL_SEPARATION_M / 2.0
+        half = self.vehicle.track_m / 2.0
         self._drive_wheel(self.left, half, mu, dt)
         self._drive_wheel(self.right, -half, mu, dt)
         # casters and mud resist motion of the whole body
@@ -220,5 +233,5 @@ class Vehicle:
         self.in_contact = touching
         self.contact_points = points
         self.contact_obstacles = obstacles
-        front = robot.FRONT_M - 0.05
+        front = self.vehicle.front_m - 0.05
         self.bumper = any(self.body.world_to_local(p).x >= front for p in points)

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from lagr import robot
+from lagr.vehicle_profile import VehicleProfile, load_vehicle
 from lagr.yaml_fields import FieldReader, parse_yaml
 
 OBSTACLE_KINDS = ("tree", "log", "rock", "bush")
@@ -142,9 +142,9 @@ def obstacle_distance(obstacle: Obstacle, x: float, y: float) -> float:
     return -edge if point_in_polygon(x, y, poly) else edge
 
 
-def footprint_clearance(world: World, x: float, y: float, yaw: float) -> float:
-    """Smallest distance from the robot body's outline to any obstacle."""
-    corners = robot.footprint_in_map(x, y, yaw)
+def footprint_clearance(world: World, x: float, y: float, yaw: float, vehicle: VehicleProfile | None = None) -> float:
+    """Smallest distance from the robot body's outline (the default vehicle's unless given) to any obstacle."""
+    corners = (vehicle or load_vehicle()).footprint_in_map(x, y, yaw)
     samples = []
     for i in range(4):
         a, b = corners[i], corners[(i + 1) % 4]
@@ -172,23 +172,25 @@ def resolve_world_path(name_or_path: str) -> Path:
     raise WorldError(f"no world named {name_or_path!r}; shipped worlds: {', '.join(shipped_worlds())} (or give a path)")
 
 
-def load_world(name_or_path: str) -> World:
-    """Load a world by shipped name or by path; raise WorldError on any mistake."""
+def load_world(name_or_path: str, vehicle: VehicleProfile | None = None) -> World:
+    """Load a world by shipped name or by path; raise WorldError on any mistake (a start that puts
+    ``vehicle``'s body, the default vehicle's unless given, inside an obstacle among them)."""
     path = resolve_world_path(name_or_path)
     try:
         text = path.read_text()
     except OSError as exc:
         raise WorldError(f"{path}: cannot read world file: {exc.strerror}") from None
-    return parse_world(text, str(path))
+    return parse_world(text, str(path), vehicle)
 
 
-def parse_world(text: str, source: str = "<world>") -> World:
-    return _Parser(source).world(parse_yaml(text, source, WorldError))
+def parse_world(text: str, source: str = "<world>", vehicle: VehicleProfile | None = None) -> World:
+    return _Parser(source, vehicle).world(parse_yaml(text, source, WorldError))
 
 
 class _Parser(FieldReader):
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, vehicle: VehicleProfile | None = None) -> None:
         super().__init__(source, WorldError)
+        self.vehicle = vehicle
 
     def polygon(self, parent: dict, where: str) -> tuple[tuple[float, float], ...]:
         if "polygon" not in parent:
@@ -275,7 +277,7 @@ class _Parser(FieldReader):
         for i, obstacle in enumerate(obstacles):
             if obstacle_distance(obstacle, goal[0], goal[1]) < 0:
                 self.fail("goal", f"is inside obstacles[{i}] ({obstacle.kind})")
-        clearance = footprint_clearance(world, *start)
+        clearance = footprint_clearance(world, *start, self.vehicle)
         if clearance < 0:
             hit = min(range(len(obstacles)), key=lambda i: obstacle_distance(obstacles[i], start[0], start[1]))
             self.fail("start", f"the robot at ({start[0]}, {start[1]}) would be inside obstacles[{hit}] "

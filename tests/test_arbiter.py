@@ -9,13 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagr import robot
+from lagr.vehicle_profile import load_vehicle
 from planner_host.arbiter import Arbiter, Feedback
 from planner_host.controllers import ACTIONS, Context, Veto
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import Mapper
 from planner_host.modes import MODES, mode
 from planner_host.planner import GridPlanner
+
+LAGR = load_vehicle("lagr")
 
 
 def ctx(stereo=(), colour=(), plan=None, goal=None):
@@ -40,7 +42,7 @@ def test_72_actions_at_5_degrees_over_minus_pi_pi():
 def test_turning_in_place_swings_the_tail_into_an_obstacle_the_circle_misses():
     # a rock 0.6 m to the robot's right-rear: outside the 0.30 m optimistic circle, inside the tail's sweep
     rock = [(-0.45, -0.45)]
-    assert math.hypot(*rock[0]) > robot.OPTIMISTIC_RADIUS_M
+    assert math.hypot(*rock[0]) > LAGR.optimistic_radius_m
     veto = Veto("stereo")
     mask = veto.rotation_blocked(np.array(rock)) | veto.translation_blocked(np.array(rock))
     assert mask[index_of(90)], "turning left swings the tail right, into the rock"
@@ -94,7 +96,7 @@ def test_modes_use_the_paper_s_controllers():
     assert "follow-plan" not in [c.name for c in mode("reactive-only").build_controllers()]
     assert "veto-stereo" in [c.name for c in mode("feedback").build_controllers()]
     assert [m.feedback for m in MODES.values()].count(True) == 1 and mode("feedback").feedback
-    assert not mode("reactive-only").plans and mode("pessimistic").inflation_m > mode("feedback").inflation_m
+    assert not mode("reactive-only").plans and mode("pessimistic").inflation_m(LAGR) > mode("feedback").inflation_m(LAGR)
     with pytest.raises(ValueError, match="unknown mode 'yolo'; modes: planner-only"):
         mode("yolo")
 
@@ -152,7 +154,7 @@ def test_pessimistic_planner_finds_no_path_through_a_body_sized_gap():
     mapper = Mapper(grid)
     ys = np.concatenate([np.arange(0.55, 9.9, 0.05), -np.arange(0.55, 9.9, 0.05)])  # 1.1 m gap, wall spans the map
     mapper.add_terrain(np.full(len(ys), 3.0), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
-    for inflation, expect in ((robot.OPTIMISTIC_RADIUS_M, True), (robot.CIRCUMSCRIBED_RADIUS_M, False)):
+    for inflation, expect in ((LAGR.optimistic_radius_m, True), (LAGR.circumscribed_radius_m, False)):
         planner = GridPlanner(grid, mapper.cost, inflation)
         planner.set_goal(8.0, 0.0, (0.0, 0.0))
         assert (planner.plan((0.0, 0.0)) is not None) == expect
@@ -166,7 +168,7 @@ def test_optimistic_circle_passes_where_it_only_touches_the_mapped_cells(edge, p
     mapper = Mapper(grid)
     ys = np.concatenate([np.arange(edge, 9.9, 0.1), -np.arange(edge, 9.9, 0.1)])
     mapper.add_terrain(np.full(len(ys), 3.05), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
-    planner = GridPlanner(grid, mapper.cost, robot.OPTIMISTIC_RADIUS_M)
+    planner = GridPlanner(grid, mapper.cost, LAGR.optimistic_radius_m)
     planner.set_goal(8.0, 0.0, (0.0, 0.0))
     assert (planner.plan((0.0, 0.0)) is not None) == passable
 
@@ -198,12 +200,12 @@ def test_a_robot_already_inside_its_margin_may_back_out_but_not_go_deeper():
 
 def _corridor(behind_closed: bool) -> np.ndarray:
     """A dead-end corridor just wider than the body with margin; its end 0.3 m ahead of the bumper."""
-    xs = np.arange(-2.0, robot.FRONT_M + 0.3, 0.05)
+    xs = np.arange(-2.0, LAGR.front_m + 0.3, 0.05)
     walls = [np.column_stack([xs, np.full_like(xs, side * 0.47)]) for side in (-1, 1)]
     ys = np.arange(-0.47, 0.48, 0.05)
-    walls.append(np.column_stack([np.full_like(ys, robot.FRONT_M + 0.3), ys]))
+    walls.append(np.column_stack([np.full_like(ys, LAGR.front_m + 0.3), ys]))
     if behind_closed:
-        walls.append(np.column_stack([np.full_like(ys, -robot.REAR_M - 0.3), ys]))
+        walls.append(np.column_stack([np.full_like(ys, -LAGR.rear_m - 0.3), ys]))
     return np.vstack(walls)
 
 
@@ -311,7 +313,7 @@ def test_no_plan_leaves_the_operating_area():
     ys = np.concatenate([np.arange(0.55, 8.0, 0.05), -np.arange(0.55, 8.0, 0.05)])
     mapper.add_terrain(np.full(len(ys), 3.0), ys, np.ones(len(ys)), np.full(len(ys), 0.4), np.ones(len(ys)))
     for area, expect in ((None, True), ((-5.0, -7.5, 12.0, 7.5), False)):
-        planner = GridPlanner(grid, mapper.cost, robot.CIRCUMSCRIBED_RADIUS_M, area=area)
+        planner = GridPlanner(grid, mapper.cost, LAGR.circumscribed_radius_m, area=area)
         planner.set_goal(8.0, 0.0, (0.0, 0.0))
         path = planner.plan((0.0, 0.0))
         assert (path is not None) == expect, area
@@ -322,8 +324,8 @@ def test_no_plan_leaves_the_operating_area():
 def test_an_obstacle_seen_long_ago_gets_a_wider_margin_yet_the_robot_may_drive_on():
     # a wall along the right side, 0.25 m from the body: outside the 0.15 m margin, but seen
     # 20 s ago the pose may have drifted 0.3 m since (the margin grows by 0.015 m/s to 0.15 m)
-    half = robot.WIDTH_M / 2
-    wall = np.array([[x, -(half + 0.25)] for x in np.arange(-robot.REAR_M, 0.05, 0.05)])
+    half = LAGR.width_m / 2
+    wall = np.array([[x, -(half + 0.25)] for x in np.arange(-LAGR.rear_m, 0.05, 0.05)])
     veto = Veto("stereo")
 
     def vetoed(age):
@@ -357,10 +359,10 @@ def test_hazards_round_a_pessimistic_robot_wall_it_in_and_forgetting_those_near_
     for x in np.arange(-0.4, 0.45, 0.2):
         mapper.add_hazard(x, 0.0)
     mapper.add_hazard(5.0, 3.0)
-    planner = GridPlanner(grid, mapper.cost, robot.CIRCUMSCRIBED_RADIUS_M)
+    planner = GridPlanner(grid, mapper.cost, LAGR.circumscribed_radius_m)
     planner.set_goal(8.0, 0.0, (0.0, 0.0))
     assert planner.plan((0.0, 0.0)) is None, "walled in by its own hazards"
-    reach = robot.CIRCUMSCRIBED_RADIUS_M + robot.OPTIMISTIC_RADIUS_M + grid.resolution
+    reach = LAGR.circumscribed_radius_m + LAGR.optimistic_radius_m + grid.resolution
     ix, iy = mapper.clear_hazards_near(0.0, 0.0, reach)
     assert len(ix) > 0
     planner.update(ix, iy)

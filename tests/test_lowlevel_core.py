@@ -10,11 +10,14 @@ import can
 import numpy as np
 import pytest
 
-from lagr import can_db, robot
+from lagr import can_db
+from lagr.vehicle_profile import load_vehicle
 from lowlevel.commands import CommandLimits, CommandRejected, CommandShaper
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import BUMPER, WHEEL_SLIP, HazardDetector
 from lowlevel.pose import PoseFilter
+
+LAGR = load_vehicle("lagr")
 
 
 class FakeTime:
@@ -388,7 +391,7 @@ def test_a_resumed_host_learns_from_the_encoders_how_the_robot_moved_and_turned_
     after.resume(snapshot, ticks)
     after.on_frame(_encoders(10.25, 10.35))
     x, y, yaw = after.pose.pose
-    turn = 0.1 / robot.WHEEL_SEPARATION_M
+    turn = 0.1 / LAGR.track_m
     assert yaw == pytest.approx(turn, abs=1e-6)
     assert (x, y) == pytest.approx((1.0 + 0.3 * math.cos(turn / 2), 2.0 + 0.3 * math.sin(turn / 2)), abs=1e-3)
     assert math.sqrt(after.pose.P[2, 2]) > 0.4 * turn, "the wheels' turn over an unseen stretch is uncertain"

@@ -12,8 +12,8 @@ import zenoh
 from deploy.configs import HOST_CONFIGS, config_dir
 from lagr.session import (
     LOSSLESS_PUBLICATION,
-    SessionConfigError,
     RouterUnreachable,
+    SessionConfigError,
     SessionOptions,
     build_config,
     build_config_dict,

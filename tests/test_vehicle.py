@@ -7,10 +7,12 @@ import math
 
 import pytest
 
-from lagr import robot
+from lagr.vehicle_profile import load_vehicle
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.world import parse_world
 from tests.helpers.worlds import world_yaml
+
+LAGR = load_vehicle("lagr")
 
 WORLD = world_yaml("t", ["{kind: log, from: [4.0, -3.0], to: [4.0, 3.0], radius: 0.2}"], half_size=30.0,
                    goal=(20.0, 0.0), zones=["{kind: mud, polygon: [[-25, -10], [-5, -10], [-5, 10], [-25, 10]]}"])
@@ -39,14 +41,14 @@ def test_straight_drive_matches_command(vehicle):
 
 def test_turn_in_place_matches_command(vehicle):
     drive(vehicle, -0.5, 0.5, 2.0)
-    assert vehicle.yaw_rate == pytest.approx(1.0 / robot.WHEEL_SEPARATION_M, rel=0.03)
+    assert vehicle.yaw_rate == pytest.approx(1.0 / LAGR.track_m, rel=0.03)
     x, y, _ = vehicle.pose
     assert math.hypot(x, y) < 0.08, "turning in place pivots about base_link"
 
 
 def test_top_speed_is_enforced(vehicle):
     drive(vehicle, 5.0, 5.0, 2.0)
-    assert vehicle.velocity_body()[0] == pytest.approx(robot.TOP_SPEED_MPS, abs=0.03)
+    assert vehicle.velocity_body()[0] == pytest.approx(LAGR.top_speed_mps, abs=0.03)
 
 
 def test_driving_into_a_log_stalls_slips_and_bumps(vehicle):
@@ -54,7 +56,7 @@ def test_driving_into_a_log_stalls_slips_and_bumps(vehicle):
     cruise_current = vehicle.left.current(vehicle.params)
     drive(vehicle, 0.8, 0.8, 4.0)
     x, _, _ = vehicle.pose
-    assert x == pytest.approx(4.0 - 0.2 - robot.FRONT_M, abs=0.05), "stopped with the front at the log"
+    assert x == pytest.approx(4.0 - 0.2 - LAGR.front_m, abs=0.05), "stopped with the front at the log"
     assert abs(vehicle.velocity_body()[0]) < 0.02
     assert vehicle.left.speed > 0.5, "the wheels keep turning: slip"
     assert vehicle.left.current(vehicle.params) > 4 * cruise_current
@@ -68,7 +70,7 @@ def test_tail_contact_is_a_collision_but_not_a_bump(vehicle):
     vehicle.body.position = (3.0, 0.0)
     drive(vehicle, 0.0, 0.0, 0.1)
     vehicle.body.angle = 0.0
-    vehicle.body.position = (4.0 + 0.2 + robot.REAR_M + 0.3, 0.0)
+    vehicle.body.position = (4.0 + 0.2 + LAGR.rear_m + 0.3, 0.0)
     drive(vehicle, -0.6, -0.6, 3.0)
     assert vehicle.in_contact and vehicle.collisions >= 1
     assert not vehicle.bumper

@@ -7,8 +7,10 @@ import math
 
 import pytest
 
-from lagr import robot
+from lagr.vehicle_profile import load_vehicle
 from sim_bridge.world import WorldError, load_world, obstacle_distance, parse_world, shipped_worlds
+
+LAGR = load_vehicle("lagr")
 
 GOOD = """
 name: t
@@ -65,8 +67,8 @@ def _hgap(world, y, x0, x1, step=0.005):
 def test_cul_de_sac_opening_fits_the_circle_but_not_the_body():
     world = load_world("cul_de_sac")
     opening = _gap(world, 6.0, -1.0, 1.0)
-    optimistic = 2 * robot.OPTIMISTIC_RADIUS_M
-    pessimistic = robot.WIDTH_M + 2 * robot.DEFAULT_SAFETY_MARGIN_M
+    optimistic = 2 * LAGR.optimistic_radius_m
+    pessimistic = LAGR.width_m + 2 * LAGR.safety_margin_m
     assert opening >= optimistic + 0.15, "the planner's circle must pass with clear slack at 0.1 m cells"
     assert opening < pessimistic, "the veto controllers' footprint must not fit"
     # Right behind the opening the way on is blocked straight ahead ...
@@ -75,7 +77,7 @@ def test_cul_de_sac_opening_fits_the_circle_but_not_the_body():
     # planner's circle, six cells) but in which the body cannot turn round (1.62 m needed).
     corridor = _hgap(world, 0.5, 6.0, 7.6)  # between the east wall and the blocking log
     assert corridor == pytest.approx(1.2, abs=0.02)
-    assert corridor < 2 * robot.CIRCUMSCRIBED_RADIUS_M
+    assert corridor < 2 * LAGR.circumscribed_radius_m
     assert _gap(world, 7.6, 1.0, 2.6) == pytest.approx(1.2, abs=0.05)  # past the log's end, under the cap
     # The open side (west) is wide open.
     assert _gap(world, -3.5, -5, 5) > 9.5
@@ -84,7 +86,7 @@ def test_cul_de_sac_opening_fits_the_circle_but_not_the_body():
 def test_narrow_passage_admits_the_body_but_not_the_circumscribed_circle():
     world = load_world("narrow_passage")
     gap = _gap(world, 8.0, -2.0, 2.0)
-    assert robot.WIDTH_M + 2 * robot.DEFAULT_SAFETY_MARGIN_M < gap < 2 * robot.CIRCUMSCRIBED_RADIUS_M
+    assert LAGR.width_m + 2 * LAGR.safety_margin_m < gap < 2 * LAGR.circumscribed_radius_m
 
 
 def test_mud_field_has_two_distant_mud_patches():

@@ -1,7 +1,10 @@
-"""The vehicle's CAN protocol: one DBC file (``lagr/vehicles/lagr.dbc``) read with
-cantools by both sides of the bus, the simulator's vehicle and the low-level
-host, plus the checks cantools leaves to the application: checksum, signal
-ranges and rolling counters.
+"""CAN protocols as DBC files read with cantools by both sides of the bus, the
+simulator's vehicle and the low-level host, plus the checks cantools leaves to
+the application: checksum, signal ranges and rolling counters.
+
+:class:`CanDatabase` is one DBC; the module's functions (``encode``,
+``decode``, ...) are those of the lagr protocol (``lagr/vehicles/lagr.dbc``),
+whose constants are here too. The AgileX protocol's are in :mod:`lagr.agilex`.
 
 Decoding a frame either returns ``(name, signals)`` or raises
 :class:`CanFrameError` whose ``kind`` says what was wrong (``unknown_id``,
@@ -33,12 +36,8 @@ class CanFrameError(ValueError):
 
 
 def dbc_path() -> str:
+    """The lagr protocol's DBC (other protocols' are named by their vehicle profiles)."""
     return str(resources.files("lagr") / "vehicles" / "lagr.dbc")
-
-
-@cache
-def database() -> cantools.database.can.Database:
-    return cantools.database.load_file(dbc_path())
 
 
 @dataclass(frozen=True)
@@ -52,76 +51,103 @@ class _Layout:
     counted: bool  # carries a rolling ``Counter`` signal
 
 
-def _layout(message: cantools.database.can.Message) -> _Layout:
-    ranges = tuple((sig.name, sig.minimum, sig.maximum) for sig in message.signals
-                   if sig.minimum is not None and sig.maximum is not None)
-    counted = any(sig.name == "Counter" for sig in message.signals)
-    return _Layout(message, message.name in _CHECKSUMMED, ranges, counted)
+class CanDatabase:
+    """One DBC's frames: encode and decode with the checks cantools leaves to the application."""
 
+    def __init__(self, path: str, checksummed: frozenset[str] = frozenset()) -> None:
+        self.path = path
+        db = cantools.database.load_file(path)
+        self._by_name = {m.name: _Layout(m, m.name in checksummed,
+                                         tuple((sig.name, sig.minimum, sig.maximum) for sig in m.signals
+                                               if sig.minimum is not None and sig.maximum is not None),
+                                         any(sig.name == "Counter" for sig in m.signals))
+                         for m in db.messages}
+        self._by_id = {layout.message.frame_id: layout for layout in self._by_name.values()}
 
-@cache
-def _by_name() -> dict[str, _Layout]:
-    return {m.name: _layout(m) for m in database().messages}
+    def message_names(self) -> list[str]:
+        return list(self._by_name)
 
+    def frame_id(self, name: str) -> int:
+        return self._by_name[name].message.frame_id
 
-@cache
-def _by_id() -> dict[int, _Layout]:
-    return {layout.message.frame_id: layout for layout in _by_name().values()}
+    def has_counter(self, name: str) -> bool:
+        """Does DBC message ``name`` carry a rolling ``Counter``?"""
+        return self._by_name[name].counted
 
+    def cycle_time_s(self, name: str) -> float:
+        return self._by_name[name].message.cycle_time / 1000.0
 
-def message_names() -> list[str]:
-    return list(_by_name())
+    def encode(self, name: str, signals: dict[str, float], timestamp: float = 0.0) -> can.Message:
+        """A python-can message for DBC message ``name``; values are clipped to range."""
+        layout = self._by_name[name]
+        values = {sig.name: signals.get(sig.name, 0) for sig in layout.message.signals}
+        for signal, low, high in layout.ranges:
+            values[signal] = min(max(values[signal], low), high)
+        data = bytearray(layout.message.encode(values, strict=False))
+        if layout.checksummed:
+            data[7] = _checksum(data)
+        return can.Message(arbitration_id=layout.message.frame_id, data=bytes(data), is_extended_id=False,
+                           timestamp=timestamp)
 
-
-def frame_id(name: str) -> int:
-    return _by_name()[name].message.frame_id
-
-
-def has_counter(name: str) -> bool:
-    """Does DBC message ``name`` carry a rolling ``Counter``?"""
-    return _by_name()[name].counted
-
-
-def cycle_time_s(name: str) -> float:
-    return _by_name()[name].message.cycle_time / 1000.0
+    def decode(self, msg: can.Message) -> tuple[str, dict[str, float]]:
+        """``(name, signals)`` of a frame; CanFrameError if it does not fit the DBC."""
+        layout = self._by_id.get(msg.arbitration_id)
+        if layout is None:
+            raise CanFrameError("unknown_id", f"unknown CAN id 0x{msg.arbitration_id:X}")
+        message = layout.message
+        if msg.is_error_frame or msg.is_remote_frame or msg.dlc != message.length or len(msg.data) != message.length:
+            raise CanFrameError("wrong_dlc", f"{message.name}: DLC {msg.dlc}, expected {message.length}")
+        if layout.checksummed and msg.data[7] != _checksum(msg.data):
+            raise CanFrameError("checksum", f"{message.name}: bad checksum")
+        try:
+            signals = message.decode(bytes(msg.data), decode_choices=False, scaling=True)
+        except Exception as exc:  # cantools raises a variety on bad data
+            raise CanFrameError("undecodable", f"{message.name}: {exc}") from None
+        for signal, low, high in layout.ranges:
+            value = signals[signal]
+            if not low - 1e-9 <= value <= high + 1e-9:
+                raise CanFrameError("out_of_range", f"{message.name}.{signal} = {value} outside [{low}, {high}]")
+        return message.name, signals
 
 
 def _checksum(data: bytes) -> int:
     return sum(data[:7]) & 0xFF
 
 
+@cache
+def load(path: str, checksummed: frozenset[str] = frozenset()) -> CanDatabase:
+    """The database of a DBC file, read once per process."""
+    return CanDatabase(path, checksummed)
+
+
+@cache
+def database() -> CanDatabase:
+    """The lagr protocol's database; its functions below are this database's."""
+    return load(dbc_path(), frozenset(_CHECKSUMMED))
+
+
+def message_names() -> list[str]:
+    return database().message_names()
+
+
+def frame_id(name: str) -> int:
+    return database().frame_id(name)
+
+
+def has_counter(name: str) -> bool:
+    return database().has_counter(name)
+
+
+def cycle_time_s(name: str) -> float:
+    return database().cycle_time_s(name)
+
+
 def encode(name: str, signals: dict[str, float], timestamp: float = 0.0) -> can.Message:
-    """A python-can message for DBC message ``name``; values are clipped to range."""
-    layout = _by_name()[name]
-    values = {sig.name: signals.get(sig.name, 0) for sig in layout.message.signals}
-    for signal, low, high in layout.ranges:
-        values[signal] = min(max(values[signal], low), high)
-    data = bytearray(layout.message.encode(values, strict=False))
-    if layout.checksummed:
-        data[7] = _checksum(data)
-    return can.Message(arbitration_id=layout.message.frame_id, data=bytes(data), is_extended_id=False,
-                       timestamp=timestamp)
+    return database().encode(name, signals, timestamp)
 
 
 def decode(msg: can.Message) -> tuple[str, dict[str, float]]:
-    """``(name, signals)`` of a frame; CanFrameError if it does not fit the DBC."""
-    layout = _by_id().get(msg.arbitration_id)
-    if layout is None:
-        raise CanFrameError("unknown_id", f"unknown CAN id 0x{msg.arbitration_id:X}")
-    message = layout.message
-    if msg.is_error_frame or msg.is_remote_frame or msg.dlc != message.length or len(msg.data) != message.length:
-        raise CanFrameError("wrong_dlc", f"{message.name}: DLC {msg.dlc}, expected {message.length}")
-    if layout.checksummed and msg.data[7] != _checksum(msg.data):
-        raise CanFrameError("checksum", f"{message.name}: bad checksum")
-    try:
-        signals = message.decode(bytes(msg.data), decode_choices=False, scaling=True)
-    except Exception as exc:  # cantools raises a variety on bad data
-        raise CanFrameError("undecodable", f"{message.name}: {exc}") from None
-    for signal, low, high in layout.ranges:
-        value = signals[signal]
-        if not low - 1e-9 <= value <= high + 1e-9:
-            raise CanFrameError("out_of_range", f"{message.name}.{signal} = {value} outside [{low}, {high}]")
-    return message.name, signals
+    return database().decode(msg)
 
 
 class RollingCounter:

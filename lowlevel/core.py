@@ -64,9 +64,9 @@ RESUME_WAIT_S = 0.5  # at most this long without odometry after a resume, for th
 ENCODER_JUMP_M = 1.0  # wheel travel between two encoder frames no robot makes: the counts jumped
 
 
-def _travel(before: tuple[int, int], after: tuple[int, int]) -> tuple[float, float]:
-    """Left and right wheel travel (m) from encoder counts ``before`` to ``after``."""
-    return (after[0] - before[0]) / can_db.ENCODER_TICKS_PER_M, (after[1] - before[1]) / can_db.ENCODER_TICKS_PER_M
+def _travel(before: tuple[int, int], after: tuple[int, int], per_m: float) -> tuple[float, float]:
+    """Left and right wheel travel (m) from encoder counts ``before`` to ``after``, ``per_m`` counts a metre."""
+    return (after[0] - before[0]) / per_m, (after[1] - before[1]) / per_m
 
 
 def _jump(travel: tuple[float, float]) -> bool:
@@ -74,6 +74,12 @@ def _jump(travel: tuple[float, float]) -> bool:
 
 
 class LowLevelCore:
+    """The low-level logic on a bus of the lagr protocol; :class:`lowlevel.agilex_core.AgileXCore`
+    is the same logic on an AgileX base's."""
+
+    COUNTS_PER_M = can_db.ENCODER_TICKS_PER_M  # of the wheel travel the vehicle reports
+    ODOMETRY_FRAME = "ENCODERS"  # whose cycle is the nominal odometry period
+    database = staticmethod(can_db.database)
     def __init__(self, bus: can.BusABC, now: Callable[[], float], outputs: Outputs | None = None,
                  datum: tuple[float, float] | None = None, initial_pose: tuple[float, float, float] | None = None,
                  shaper: CommandShaper | None = None, send_at_once: bool = True,
@@ -146,11 +152,14 @@ class LowLevelCore:
         self.state.accel = (s["AccelX"], s["AccelY"], s["AccelZ"])
 
     def _on_encoders(self, s, stamp: float) -> None:
-        ticks = (int(s["LeftTicks"]), int(s["RightTicks"]))
+        self.wheel_counts((int(s["LeftTicks"]), int(s["RightTicks"])), stamp)
+
+    def wheel_counts(self, ticks: tuple[int, int], stamp: float) -> None:
+        """The wheels' cumulative travel counts (``COUNTS_PER_M`` a metre) at ``stamp``: the pose's prediction."""
         if self._ticks is None:
             self._ticks, self._last_encoder_time = ticks, stamp
             return
-        dl, dr = _travel(self._ticks, ticks)
+        dl, dr = _travel(self._ticks, ticks, self.COUNTS_PER_M)
         if _jump((dl, dr)):
             if self._unseen:  # they restarted while we were down (a power cycle): no telling how it moved
                 self.errors["encoder_jump"] += 1
@@ -161,7 +170,7 @@ class LowLevelCore:
             # that restarted. Only the next frame can tell: until it follows these counts rather
             # than the last good ones, the last good ones stay, and no travel is lost to a stray.
             held, self._jumped_ticks = self._jumped_ticks, ticks
-            if held is None or _jump(travel := _travel(held, ticks)):
+            if held is None or _jump(travel := _travel(held, ticks, self.COUNTS_PER_M)):
                 self.errors["encoder_jump"] += 1
                 return
             self._ticks, self._last_encoder_time = held, None  # they restarted: go on from there
@@ -208,7 +217,7 @@ class LowLevelCore:
         sender's stamps, both good; a bus that stamps with another clock (or
         not at all) falls back on the nominal 20 ms, as does a jittery one.
         """
-        nominal = can_db.cycle_time_s("ENCODERS")
+        nominal = self.database().cycle_time_s(self.ODOMETRY_FRAME)
         previous, self._last_encoder_time = self._last_encoder_time, stamp
         if previous is None or not stamp or not math.isfinite(stamp):
             return nominal
@@ -258,6 +267,9 @@ class LowLevelCore:
 
     # --- commands to the vehicle -----------------------------------------------------
 
+    def start(self) -> None:
+        """What the vehicle needs before the first command (nothing, on the lagr protocol)."""
+
     def command(self, v: float, omega: float, stamp: float) -> bool:
         """A planner command; sent at once if ``send_at_once`` (accepted) or counted (rejected)."""
         with self.lock:
@@ -276,10 +288,14 @@ class LowLevelCore:
             dt = 0.02 if self._last_send is None else min(0.1, max(0.0, now - self._last_send))
             self._last_send = now
             left, right, enable = self.shaper.step(now, dt)
-            frame = can_db.encode("DRIVE_CMD", {"LeftSpeed": left, "RightSpeed": right, "Enable": int(enable),
-                                                "Counter": self.counters.next("DRIVE_CMD")}, timestamp=now)
+            frame = self.drive_frame(left, right, enable, now)
         self.bus.send(frame)
         self.sent += 1
+
+    def drive_frame(self, left: float, right: float, enable: bool, now: float) -> can.Message:
+        """The frame that asks the vehicle for these wheel speeds."""
+        return can_db.encode("DRIVE_CMD", {"LeftSpeed": left, "RightSpeed": right, "Enable": int(enable),
+                                           "Counter": self.counters.next("DRIVE_CMD")}, timestamp=now)
 
     def tick(self) -> None:
         """The 50 Hz cycle: a drive frame and the pose."""

@@ -33,6 +33,7 @@ from lagr.argtypes import float_tuple, positive
 from lagr.clock import RateLoop
 from lagr.host import Host, HostError
 from lagr.vehicle_profile import add_vehicle_argument
+from lowlevel.agilex_core import AgileXCore
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import Hazard
@@ -42,6 +43,10 @@ from lowlevel.state import load_state, save_state
 TWIST_COVARIANCE = tuple(np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(-1).tolist())
 IMU_ORIENTATION_COVARIANCE = tuple(np.diag([1e-4, 1e-4, 1e-2]).reshape(-1).tolist())
 IMU_RATE_COVARIANCES = (0.0,) * 9  # angular velocity's and linear acceleration's: not given
+
+
+# The low-level logic for each CAN protocol a vehicle profile may name.
+CORES: dict[str, type[LowLevelCore]] = {"lagr": LowLevelCore, "agilex_v2": AgileXCore}
 
 
 class LowLevel(Host):
@@ -83,7 +88,7 @@ class LowLevel(Host):
         if saved is not None:
             initial_pose, datum = saved.pose, datum or saved.datum
             self.log.info("restored the pose (%.2f, %.2f, %.2f) from %s", *saved.pose, self.args.state_file)
-        self.core = LowLevelCore(
+        self.core = CORES[self.args.vehicle.protocol](
             self.bus, self.clock.now,
             Outputs(odom=self._publish_odom, imu=self._publish_imu, gps=self._publish_gps,
                     hazard=self._publish_hazard),
@@ -98,7 +103,9 @@ class LowLevel(Host):
             except (ValueError, KeyError, TypeError) as exc:
                 self.log.warning("state file's filter is unusable (%s); starting from its pose only", exc)
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
-        self.log.info("CAN bus %s:%s", self.bus_description["interface"], self.bus_description["channel"])
+        self.core.start()
+        self.log.info("CAN bus %s:%s, vehicle %s (%s protocol)", self.bus_description["interface"],
+                      self.bus_description["channel"], self.args.vehicle.name, self.args.vehicle.protocol)
 
     # --- inputs ------------------------------------------------------------------
 

@@ -28,6 +28,7 @@ from lagr.clock import CLOCK_PERIOD_S, SimClock
 from lagr.host import Host, HostError
 from lagr.keys import PAIRS
 from lagr.vehicle_profile import add_vehicle_argument
+from sim_bridge.agilex_can import AgileXCanSide
 from sim_bridge.camera_pipeline import CameraPipeline
 from sim_bridge.cameras import CameraRig, RigParams
 from sim_bridge.lockstep import LockstepCoordinator
@@ -42,6 +43,10 @@ TICK_S = CLOCK_PERIOD_S  # the clock every host follows is published every tick
 
 
 camera_size = image_size((64, 48), (640, 480), "camera size")
+
+
+# The vehicle's side of the bus for each CAN protocol a vehicle profile may name.
+CAN_SIDES = {"lagr": VehicleCanSide, "agilex_v2": AgileXCanSide}
 
 
 class SimBridge(Host):
@@ -94,7 +99,7 @@ class SimBridge(Host):
         self.vehicle = Vehicle(self.world, vehicle=args.vehicle)
         self.sensors = Sensors(self.world, self.vehicle, self.rng)
         self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
-        self.can_side = VehicleCanSide(self.bus, self.vehicle, self.sensors)
+        self.can_side = CAN_SIDES[args.vehicle.protocol](self.bus, self.vehicle, self.sensors)
         width, height = args.camera_size
         self.rig = CameraRig(RigParams(width=width, height=height))
         self.scene = None if args.no_cameras else Scene(self.world, args.seed)

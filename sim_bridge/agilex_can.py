@@ -1,0 +1,140 @@
+"""An AgileX protocol-V2 base's side of the CAN bus, as the vendor documents the base (Scout 2.0, Scout Mini).
+
+- It powers up in standby: motion commands (0x111) are ignored until a
+  control-mode frame (0x421, byte 0 = 0x01) puts it in CAN command mode.
+- In CAN mode it drives at the commanded linear (mm/s) and angular
+  (0.001 rad/s) velocity; with no 0x111 for 500 ms (its communication
+  protection) it stops, and reports the high-level communication error bit.
+- The radio, when active, has authority: 0x211 reports remote-control mode
+  and the base drives as the sticks say; when it is switched off the base is
+  back in standby. An e-stop stops it whatever comes.
+- It reports 0x211 every 100 ms, and 0x221 motion state, 0x251..0x254 motor
+  speed and current, 0x261..0x264 driver state and 0x311 odometry (each
+  side's cumulative travel, mm) every 20 ms, big-endian as the DBC declares.
+
+The same interface as :class:`sim_bridge.vehicle_can.VehicleCanSide`, so the
+simulator runs either protocol.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections import Counter
+
+import can
+
+from lagr import agilex
+from lagr.can_db import CanFrameError
+from sim_bridge.sensors import Sensors
+from sim_bridge.vehicle import Vehicle
+
+log = logging.getLogger("sim")
+
+FEEDBACK = ("SYSTEM_STATE", "MOTION_STATE", *(f"ACTUATOR_HS_{m}" for m in range(1, agilex.MOTORS + 1)),
+            *(f"ACTUATOR_LS_{m}" for m in range(1, agilex.MOTORS + 1)), "ODOMETRY")
+BATTERY_V = 26.4
+HL_COMM_ERROR = 0x0200  # agilex.ERROR_BITS: the host stopped commanding
+
+
+class AgileXCanSide:
+    def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors) -> None:
+        self.bus = bus
+        self.batch = hasattr(bus, "send_batch")
+        self.vehicle = vehicle
+        self.sensors = sensors
+        self.db = agilex.database()
+        self.rejected: Counter[str] = Counter()
+        self.commands = 0
+        self.mode_frames = 0
+        self.control_mode = agilex.STANDBY
+        self.last_command_time: float | None = None
+        self.watchdog_fault = False
+        self.estop = False
+        self.rc_active = False
+        self.rc_speeds = (0.0, 0.0)  # wheel speeds the radio asks for
+        self._commanded = (0.0, 0.0)  # (v, omega)
+        self._next_due = {name: 0.0 for name in FEEDBACK}
+        self._counts: Counter[str] = Counter()
+        self._ids = {self.db.frame_id("MOTION_COMMAND"): "MOTION_COMMAND",
+                     self.db.frame_id("CONTROL_MODE_CONFIG"): "CONTROL_MODE_CONFIG"}
+        self.sent = 0
+
+    def poll(self, now: float) -> None:
+        """Take every frame waiting on the bus."""
+        while (frame := self.bus.recv(timeout=0)) is not None:
+            if frame.arbitration_id not in self._ids:
+                continue  # our own feedback, or other nodes' traffic
+            try:
+                name, signals = self.db.decode(frame)
+            except CanFrameError as exc:
+                self.rejected[exc.kind] += 1
+                continue
+            if name == "CONTROL_MODE_CONFIG":
+                self.mode_frames += 1
+                if not self.rc_active:
+                    self.control_mode = int(signals["Mode"])
+            elif self.control_mode == agilex.CAN_COMMAND:
+                self.commands += 1
+                self.last_command_time = now
+                self._commanded = (signals["LinearVelocity"], signals["AngularVelocity"])
+
+    def apply(self, now: float) -> None:
+        """Decide the wheel set-points from mode, commands, protection, e-stop and radio."""
+        if self.rc_active:
+            self.control_mode = agilex.REMOTE_CONTROL
+        elif self.control_mode == agilex.REMOTE_CONTROL:
+            self.control_mode = agilex.STANDBY  # the radio switched off: back to standby, as at power-up
+        stale = self.last_command_time is None or now - self.last_command_time > agilex.PROTECTION_S
+        if stale and not self.watchdog_fault and self.last_command_time is not None:
+            log.warning("base communication protection: no motion command for %.0f ms, stopped",
+                        agilex.PROTECTION_S * 1000)
+        self.watchdog_fault = stale and self.last_command_time is not None
+        if self.estop:
+            targets = (0.0, 0.0)
+        elif self.rc_active:
+            targets = self.rc_speeds
+        elif self.control_mode != agilex.CAN_COMMAND or stale:
+            targets = (0.0, 0.0)
+        else:
+            targets = self.vehicle.vehicle.wheel_speeds(*self._commanded)
+        self.vehicle.set_wheel_targets(*targets)
+
+    def _signals(self, name: str) -> dict[str, float]:
+        v = self.vehicle
+        if name == "SYSTEM_STATE":
+            error = HL_COMM_ERROR if self.watchdog_fault else 0
+            self._counts[name] = (self._counts[name] + 1) % 256
+            return {"VehicleState": agilex.ESTOP if self.estop else agilex.NORMAL,
+                    "ControlMode": self.control_mode, "BatteryVoltage": BATTERY_V, "ErrorCode": error,
+                    "Count": self._counts[name]}
+        if name == "MOTION_STATE":
+            # the base's own estimate of its twist, from its wheels: slip included, as a real one's is
+            forward, omega = v.vehicle.twist(v.left.speed, v.right.speed)
+            return {"LinearVelocity": forward, "AngularVelocity": omega}
+        if name == "ODOMETRY":
+            return {"LeftWheel": v.left.distance, "RightWheel": v.right.distance}
+        motor = int(name.rsplit("_", 1)[1])
+        # Which motor drives which wheel is not in the protocol's documents; here 1 and 4 are the right side's.
+        wheel = v.right if motor in (1, 4) else v.left
+        if name.startswith("ACTUATOR_HS"):
+            rpm = wheel.speed / (2 * math.pi * v.vehicle.wheel_radius_m) * 60.0
+            return {"Rpm": rpm, "Current": wheel.current(v.params), "PulseCount": 0}
+        return {"DriverVoltage": BATTERY_V, "DriverTemp": 30, "MotorTemp": 30, "DriverState": 0x40}
+
+    def send_due(self, now: float) -> None:
+        """Send every feedback frame whose cycle has come round."""
+        due = [name for name in FEEDBACK if now + 1e-9 >= self._next_due[name]]
+        if not due:
+            return
+        frames = []
+        for name in due:
+            frames.append(self.db.encode(name, self._signals(name), timestamp=now))
+            period = self.db.cycle_time_s(name)
+            self._next_due[name] = max(self._next_due[name] + period, now + period * 0.5)
+        if self.batch:
+            self.bus.send_batch(frames)
+        else:
+            for frame in frames:
+                self.bus.send(frame)
+        self.sent += len(frames)

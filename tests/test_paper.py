@@ -25,3 +25,14 @@ def test_cul_de_sac_planner_reactive_without_feedback_does_not(tmp_path):
     assert s["outcome"] in ("stuck", "timeout"), brief(s)
     assert s["collisions"] == 0
     assert s["feedback_points"] == 0
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(960)
+def test_an_agilex_scout2_on_its_own_protocol_leaves_the_cul_de_sac_with_feedback(tmp_path):
+    """The whole mission on the AgileX protocol: the simulated base starts in standby and drives only
+    on 0x111 once the low-level host has put it in CAN mode, so reaching the goal takes every step."""
+    s = cul_de_sac_mission(tmp_path, "feedback", "--vehicle", "agilex_scout2")
+    assert s["vehicle"] == "agilex_scout2"
+    assert s["outcome"] == "goal", brief(s)
+    assert s["collisions"] == 0 and s["feedback_points"] >= 1, brief(s)

@@ -96,7 +96,8 @@ def test_modes_use_the_paper_s_controllers():
     assert "follow-plan" not in [c.name for c in mode("reactive-only").build_controllers()]
     assert "veto-stereo" in [c.name for c in mode("feedback").build_controllers()]
     assert [m.feedback for m in MODES.values()].count(True) == 1 and mode("feedback").feedback
-    assert not mode("reactive-only").plans and mode("pessimistic").inflation_m(LAGR) > mode("feedback").inflation_m(LAGR)
+    assert not mode("reactive-only").plans
+    assert mode("pessimistic").inflation_m(LAGR) > mode("feedback").inflation_m(LAGR)
     with pytest.raises(ValueError, match="unknown mode 'yolo'; modes: planner-only"):
         mode("yolo")
 

@@ -24,6 +24,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "view": ("bag.view", "forward live traffic to the Foxglove app (WebSocket on 127.0.0.1:8765)"),
     "experiment": ("experiments.cli", "the paper's cul-de-sac experiments (paper) and a wider suite (suite)"),
     "bench": ("bench.runner", "run the benchmark suite and print a table of figures"),
+    "calibrate": ("eye.calibrate", "a real stereo pair's calibration file from chessboard pictures"),
 }
 
 

@@ -243,9 +243,12 @@ class LowLevelCore:
         self.state.gps_status = s
 
     def _on_gps_position(self, s, _t) -> None:
-        lat, lon = s["Latitude"], s["Longitude"]
         if self.state.gps_status.get("FixType", 1) == 0:
             return
+        self.gps_fix(s["Latitude"], s["Longitude"], self.state.gps_status)
+
+    def gps_fix(self, lat: float, lon: float, status: dict) -> None:
+        """A GPS fix (from the vehicle's bus or a receiver of the host's own, ``lowlevel.gps_serial``)."""
         if self.datum is None:
             self.datum = (lat, lon)
             log.info("map datum from the first GPS fix: %.7f, %.7f", lat, lon)
@@ -263,7 +266,7 @@ class LowLevelCore:
                 self.pose.forget_bias_since(self.hazards.slip_since, now)
             self.pose.widen(self.hazards.unexplained_m, 0.0)
         self.pose.observe_gps(gx, gy, now)
-        self.out.gps(now, lat, lon, self.state.gps_status.get("Altitude", 0.0), self.state.gps_status)
+        self.out.gps(now, lat, lon, status.get("Altitude", 0.0), status)
 
     # --- commands to the vehicle -----------------------------------------------------
 

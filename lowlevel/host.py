@@ -29,13 +29,15 @@ import can
 import numpy as np
 
 from lagr import messages, pose_cdr
-from lagr.argtypes import float_tuple, positive
+from lagr.argtypes import float_tuple, positive, positive_int
 from lagr.clock import RateLoop
 from lagr.host import Host, HostError
+from lagr.nmea import Fix
 from lagr.vehicle_profile import add_vehicle_argument
 from lowlevel.agilex_core import AgileXCore
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
+from lowlevel.gps_serial import GpsOpenError, SerialGps
 from lowlevel.hazards import Hazard
 from lowlevel.state import load_state, save_state
 
@@ -44,6 +46,8 @@ TWIST_COVARIANCE = tuple(np.diag([0.01, 0.01, 1e-6, 1e-6, 1e-6, 0.001]).reshape(
 IMU_ORIENTATION_COVARIANCE = tuple(np.diag([1e-4, 1e-4, 1e-2]).reshape(-1).tolist())
 IMU_RATE_COVARIANCES = (0.0,) * 9  # angular velocity's and linear acceleration's: not given
 
+
+GPS_POLL_HZ = 10.0  # a receiver sends 1-10 fixes a second
 
 # The low-level logic for each CAN protocol a vehicle profile may name.
 CORES: dict[str, type[LowLevelCore]] = {"lagr": LowLevelCore, "agilex_v2": AgileXCore}
@@ -69,6 +73,11 @@ class LowLevel(Host):
         group.add_argument("--fresh-state", action="store_true",
                            help="do not start from an existing --state-file (a new mission); it is overwritten")
         parser.add_argument("--rate", type=positive, default=50.0, help="drive command and pose rate, Hz (default 50)")
+        gps = parser.add_argument_group("GPS receiver of the host's own (NMEA 0183)")
+        gps.add_argument("--gps", metavar="URL", help="its serial port or pyserial URL, e.g. /dev/ttyACM0 or "
+                         "socket://127.0.0.1:10110 (default: the vehicle's CAN GPS, if it has one)")
+        gps.add_argument("--gps-baud", type=positive_int, default=9600, metavar="BPS",
+                         help="its baud rate (default 9600)")
 
     def setup(self) -> None:
         try:
@@ -103,6 +112,12 @@ class LowLevel(Host):
             except (ValueError, KeyError, TypeError) as exc:
                 self.log.warning("state file's filter is unusable (%s); starting from its pose only", exc)
         self.subscribe(self.keys.cmd(), "geometry_msgs/msg/TwistStamped", self._on_cmd)
+        self.gps = None
+        if self.args.gps:
+            try:
+                self.gps = SerialGps(self.args.gps, self.args.gps_baud, self._on_gps_fix)
+            except GpsOpenError as exc:
+                raise HostError(str(exc)) from None
         self.core.start()
         self.log.info("CAN bus %s:%s, vehicle %s (%s protocol)", self.bus_description["interface"],
                       self.bus_description["channel"], self.args.vehicle.name, self.args.vehicle.protocol)
@@ -149,7 +164,18 @@ class LowLevel(Host):
 
     def loops(self) -> list[RateLoop]:
         # Short: on the sim clock the tick runs on the thread the clock's samples arrive on.
-        return [RateLoop(self.args.rate, self._tick, short=True)]
+        loops = [RateLoop(self.args.rate, self._tick, short=True)]
+        if self.gps is not None:
+            loops.append(RateLoop(GPS_POLL_HZ, self._poll_gps))
+        return loops
+
+    def _poll_gps(self, now: float) -> None:
+        with self.core.lock:
+            self.gps.poll(now)
+
+    def _on_gps_fix(self, fix: Fix) -> None:
+        self.core.gps_fix(fix.latitude, fix.longitude, {"FixType": fix.quality, "NumSats": fix.satellites,
+                                                        "Hdop": fix.hdop, "Altitude": fix.altitude_m})
 
     def _tick(self, _now: float) -> None:
         self._read_frames()
@@ -222,6 +248,8 @@ class LowLevel(Host):
         if core is None:
             return {}
         values = core.status()
+        if getattr(self, "gps", None) is not None:
+            values.update(self.gps.status())
         values["bus"] = f"{self.bus_description['interface']}:{self.bus_description['channel']}"
         values["bus_state"] = str(getattr(self.bus, "state", "unknown")).rsplit(".", 1)[-1]
         if isinstance(getattr(self.bus, "malformed", None), int):  # the zenoh bus: samples that did not decode
@@ -229,6 +257,8 @@ class LowLevel(Host):
         return values
 
     def teardown(self) -> None:
+        if getattr(self, "gps", None) is not None:
+            self.gps.close()
         if getattr(self, "bus", None) is not None:
             self.bus.shutdown()
 

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from lagr import images, messages
-from lagr.argtypes import image_size, non_negative, non_negative_int, positive
+from lagr.argtypes import image_size, non_negative, non_negative_int, port, positive
 from lagr.can_zenoh import ZenohBus
 from lagr.clock import CLOCK_PERIOD_S, SimClock
 from lagr.host import Host, HostError
@@ -33,6 +33,7 @@ from sim_bridge.camera_pipeline import CameraPipeline
 from sim_bridge.cameras import CameraRig, RigParams
 from sim_bridge.lockstep import LockstepCoordinator
 from sim_bridge.markers import world_markers
+from sim_bridge.nmea_server import NmeaServer
 from sim_bridge.render import Scene
 from sim_bridge.sensors import Sensors
 from sim_bridge.vehicle import Vehicle
@@ -70,6 +71,9 @@ class SimBridge(Host):
                            help="publish a pair S sim seconds after its capture, rendering meanwhile on a worker "
                                 "thread (default 0.05; 0: in the tick that captured it)")
         group.add_argument("--no-cameras", action="store_true", help="do not render (physics and CAN only)")
+        group.add_argument("--nmea-port", type=port, default=None, metavar="PORT",
+                           help="also serve the GPS as NMEA 0183 on tcp 127.0.0.1:PORT (0 picks one), for a "
+                                "low-level host's --gps socket://127.0.0.1:PORT")
         group.add_argument("--physics-hz", type=positive, default=200.0, help="physics step rate (default 200)")
         group.add_argument("--can-channel", default="vehicle", help="CAN channel on the zenoh bus (default vehicle)")
         group.add_argument("--duration", type=positive, default=None, metavar="S", help="stop after S sim seconds")
@@ -100,6 +104,13 @@ class SimBridge(Host):
         self.sensors = Sensors(self.world, self.vehicle, self.rng)
         self.bus = ZenohBus(args.can_channel, session=self.session, ns=self.keys.ns)
         self.can_side = CAN_SIDES[args.vehicle.protocol](self.bus, self.vehicle, self.sensors)
+        self.nmea = None
+        if args.nmea_port is not None:
+            try:
+                self.nmea = NmeaServer(args.nmea_port)
+            except OSError as exc:
+                raise HostError(f"cannot serve NMEA on 127.0.0.1:{args.nmea_port}: {exc.strerror}") from None
+            self.log.info("GPS as NMEA 0183 on tcp 127.0.0.1:%d", self.nmea.port)
         width, height = args.camera_size
         self.rig = CameraRig(RigParams(width=width, height=height))
         self.scene = None if args.no_cameras else Scene(self.world, args.seed)
@@ -176,11 +187,19 @@ class SimBridge(Host):
             ground=v.ground_kind(), watchdog_fault=self.can_side.watchdog_fault, real_time_factor=self.rtf_measured,
         ))
 
+    def _nmea_fix(self, t: float) -> None:
+        fix = self.sensors.gps(t)
+        position, status = fix["GPS_POSITION"], fix["GPS_STATUS"]
+        self.nmea.send_fix(t, position["Latitude"], position["Longitude"], status["Altitude"], int(status["NumSats"]),
+                           status["Hdop"], self.vehicle.velocity_body()[0], self.vehicle.pose[2])
+
     def tick(self) -> None:
         self.ticks += 1
         t = self.ticks * TICK_S
         self._physics(t)
         self.can_side.send_due(t)
+        if self.nmea is not None and self.nmea.due(t):
+            self._nmea_fix(t)
         self._cameras(t)
         if self.ticks % 2 == 0:
             self._truth(t)
@@ -237,6 +256,8 @@ class SimBridge(Host):
         return values
 
     def teardown(self) -> None:
+        if getattr(self, "nmea", None) is not None:
+            self.nmea.close()
         if getattr(self, "camera_pipeline", None) is not None:
             self.camera_pipeline.close()
         if getattr(self, "coordinator", None) is not None:

@@ -29,7 +29,9 @@ from lagr import messages
 
 FRAME_TYPE = "lagr_msgs/msg/CanFrame"
 BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"
+FD_FRAME_TYPE = "lagr_msgs/msg/CanFdFrame"
 _CAN_FRAME = messages.msg_class(FRAME_TYPE)
+FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 
 _COUNT = struct.Struct("<I")
 _STAMP_AND_NAME = struct.Struct("<iII")  # header.stamp.sec, .nanosec, length of header.frame_id (with its NUL)
@@ -136,3 +138,29 @@ def decode_frames(payload: bytes, batch: bool, channel: str, is_rx: bool = True)
     if offset + 3 < len(body):  # CDR may pad the end to 4 bytes, no more
         raise messages.DecodeError(f"not a valid {typename}: {len(body) - offset} bytes beyond the message")
     return frames
+
+
+# CAN FD frames are few (no base of ours sends them at 50 Hz): they go through rosbags' codec.
+
+def encode_fd_frame(frame: can.Message) -> bytes:
+    """A CAN FD ``frame`` as a ``lagr_msgs/CanFdFrame`` payload; ValueError if its length is not an FD one."""
+    data = bytes(frame.data or b"")
+    if len(data) not in FD_LENGTHS:
+        raise ValueError(f"a CAN FD frame carries one of {FD_LENGTHS} bytes, not {len(data)}")
+    return messages.encode(messages.default(
+        FD_FRAME_TYPE, header=messages.header(*_header_of(frame)), id=frame.arbitration_id,
+        is_extended=bool(frame.is_extended_id), is_error=bool(frame.is_error_frame),
+        bitrate_switch=bool(frame.bitrate_switch), error_state_indicator=bool(frame.error_state_indicator),
+        dlc=len(data), data=np.frombuffer(data, dtype=np.uint8)))
+
+
+def decode_fd_frame(payload: bytes, channel: str, is_rx: bool = True) -> can.Message:
+    """The python-can frame of a ``CanFdFrame`` payload; DecodeError if it is not one."""
+    msg = messages.decode(payload, FD_FRAME_TYPE)
+    data = bytes(np.asarray(msg.data, dtype=np.uint8))
+    if len(data) not in FD_LENGTHS or int(msg.dlc) != len(data):
+        raise messages.DecodeError(f"not a valid {FD_FRAME_TYPE}: {len(data)} data bytes, dlc {int(msg.dlc)}")
+    return can.Message(timestamp=messages.seconds(msg.header.stamp), arbitration_id=int(msg.id),
+                       is_extended_id=bool(msg.is_extended), is_error_frame=bool(msg.is_error), is_fd=True,
+                       bitrate_switch=bool(msg.bitrate_switch), error_state_indicator=bool(msg.error_state_indicator),
+                       dlc=len(data), data=data, channel=channel, is_rx=is_rx)

@@ -8,7 +8,8 @@ host on the Zenoh network, and so do python-can's own tools::
     python -m can.player -i zenoh -c vehicle trace.asc
 
 Frames travel as ``lagr_msgs/CanFrame`` (``can_msgs/Frame`` layout, its CDR
-packed by :mod:`lagr.can_cdr`) on ``<ns>/can/<channel>``;
+packed by :mod:`lagr.can_cdr`) on ``<ns>/can/<channel>``, CAN FD frames (up
+to 64 bytes, bit-rate switch, error state indicator) as ``lagr_msgs/CanFdFrame``;
 :meth:`ZenohBus.send_batch` puts the frames of one bus cycle into one
 ``lagr_msgs/CanFrameBatch`` sample on the same key (the simulator sends its
 eight 50 Hz feedback frames so: a receiver in Python pays for each Zenoh
@@ -49,12 +50,14 @@ import can
 import zenoh
 
 from lagr import can_cdr, messages
-from lagr.can_cdr import BATCH_TYPE, FRAME_TYPE
+from lagr.can_cdr import BATCH_TYPE, FD_FRAME_TYPE, FRAME_TYPE
+from lagr.can_members import ChannelMembership
 from lagr.keys import Keys
 from lagr.session import DEFAULT_ROUTER, in_arrival_order, open_client
 
 _BATCH_ENCODING = messages.encoding_for(BATCH_TYPE)
 _FRAME_ENCODING = messages.encoding_for(FRAME_TYPE)
+_FD_ENCODING = messages.encoding_for(FD_FRAME_TYPE)
 _QUEUE_LIMIT = 10_000
 POLLED_RING_SAMPLES = 1000  # 20 s of the simulator's bus cycles
 POLL_INTERVAL_S = 0.005  # how often a polled bus's blocking recv looks
@@ -114,6 +117,7 @@ class ZenohBus(can.BusABC):
         # built once: a sender at 50 Hz should not make them for every frame
         self._frame_encoding = zenoh.Encoding(_FRAME_ENCODING)
         self._batch_encoding = zenoh.Encoding(_BATCH_ENCODING)
+        self._fd_encoding = zenoh.Encoding(_FD_ENCODING)
         self._publisher = session.declare_publisher(self.key, encoding=self._frame_encoding)
         # A bus that does not want its own frames back need not be sent them: Zenoh would deliver
         # each to this session's subscriber only to be dropped here, at a receiver's full cost
@@ -122,6 +126,10 @@ class ZenohBus(can.BusABC):
         origin = zenoh.Locality.ANY if self.receive_own_messages else zenoh.Locality.REMOTE
         handler = zenoh.handlers.RingChannel(POLLED_RING_SAMPLES) if self.polled else in_arrival_order(self._on_sample)
         self._subscriber = session.declare_subscriber(self.key, handler, allowed_origin=origin)
+        # Only once every bus already on the channel knows this subscriber: a frame sent after
+        # can.Bus() returned is never lost to it, as on a wire (lagr.can_members).
+        self._membership = ChannelMembership(session, self._keys, self.channel, self._id.hex())
+        self._membership.join()
         self.channel_info = f"Zenoh CAN on {self.key}"
         super().__init__(channel=self.channel, can_filters=can_filters, **kwargs)
 
@@ -137,6 +145,8 @@ class ZenohBus(can.BusABC):
             return []
         encoding = str(sample.encoding)
         try:
+            if encoding == _FD_ENCODING:
+                return [can_cdr.decode_fd_frame(sample.payload.to_bytes(), self.channel, is_rx=not own)]
             if encoding != _BATCH_ENCODING and encoding != _FRAME_ENCODING:
                 raise messages.DecodeError(f"expected a CAN frame or batch, sample is encoded as {encoding!r}")
             return can_cdr.decode_frames(sample.payload.to_bytes(), encoding == _BATCH_ENCODING, self.channel,
@@ -214,6 +224,13 @@ class ZenohBus(can.BusABC):
             time.sleep(min(POLL_INTERVAL_S, max(0.0, left)))
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if msg.is_fd:
+            try:
+                payload = can_cdr.encode_fd_frame(msg)
+            except ValueError as exc:
+                raise can.CanOperationError(str(exc)) from None
+            self._put(payload, self._fd_encoding)
+            return
         self._check(msg)
         self._put(can_cdr.encode_frame(msg), self._frame_encoding)
 
@@ -225,14 +242,18 @@ class ZenohBus(can.BusABC):
         """
         if not frames:
             return
+        if any(msg.is_fd for msg in frames):  # a batch carries classic frames: FD ones go one by one
+            for msg in frames:
+                self.send(msg)
+            return
         for msg in frames:
             self._check(msg)
         self._put(can_cdr.encode_batch(frames), self._batch_encoding)
 
     @staticmethod
     def _check(msg: can.Message) -> None:
-        if len(msg.data or b"") > 8 or msg.is_fd:
-            raise can.CanOperationError("the zenoh interface carries classic CAN frames (at most 8 data bytes)")
+        if len(msg.data or b"") > 8:
+            raise can.CanOperationError("a classic CAN frame carries at most 8 data bytes (send more as is_fd=True)")
 
     def _put(self, payload: bytes, encoding: zenoh.Encoding) -> None:
         with self._send_lock:
@@ -245,6 +266,7 @@ class ZenohBus(can.BusABC):
             if self._is_shutdown:
                 return
             super().shutdown()
+        self._membership.close()
         self._subscriber.undeclare()
         self._publisher.undeclare()
         if self._owns_session:

@@ -102,6 +102,19 @@ class Keys:
     def can_all(self) -> str:
         return f"{self.ns}/can/**"
 
+    # CAN buses' membership of a channel (liveliness tokens and their acknowledgements: lagr.can_members)
+    def can_member(self, channel: str, member: str) -> str:
+        return f"{self.ns}/canbus/{_segment(channel, 'CAN channel')}/{_segment(member, 'CAN bus id')}"
+
+    def can_members(self, channel: str) -> str:
+        return f"{self.ns}/canbus/{_segment(channel, 'CAN channel')}/*"
+
+    def can_ack(self, channel: str, member: str, newcomer: str) -> str:
+        return f"{self.can_member(channel, member)}/seen/{_segment(newcomer, 'CAN bus id')}"
+
+    def can_acks(self, channel: str, member: str) -> str:
+        return f"{self.can_member(channel, member)}/seen/*"
+
     # low-level host
     def odom(self) -> str:
         return f"{self.ns}/lowlevel/odom"

@@ -213,3 +213,33 @@ def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):
         thread.join(5)
         listener.shutdown()
     assert "WHEEL_SPEEDS" in decoded and "IMU_RATES" in decoded
+
+
+def test_a_frame_sent_right_after_two_buses_open_is_never_lost(router):
+    """As on a wire: a bus that can.Bus() returned hears every frame sent after (lagr.can_members)."""
+    lost = 0
+    for i in range(20):
+        channel = f"join-{i}"
+        with can.Bus(interface="zenoh", channel=channel, connect=router) as one, \
+                can.Bus(interface="zenoh", channel=channel, connect=router) as two:
+            one.send(can.Message(arbitration_id=0x100 + i, data=[i], is_extended_id=False))
+            two.send(can.Message(arbitration_id=0x200 + i, data=[i], is_extended_id=False))
+            lost += two.recv(1.0) is None
+            lost += one.recv(1.0) is None
+    assert lost == 0
+
+
+def test_can_fd_frames_travel_whole_and_a_length_fd_has_not_is_refused(router):
+    with can.Bus(interface="zenoh", channel="fd", connect=router) as one, \
+            can.Bus(interface="zenoh", channel="fd", connect=router) as two:
+        sent = can.Message(arbitration_id=0x18DA00F1, is_extended_id=True, is_fd=True, bitrate_switch=True,
+                           error_state_indicator=True, data=bytes(range(64)))
+        one.send_batch([can.Message(arbitration_id=0x10, data=[1], is_extended_id=False), sent])
+        first, second = two.recv(1.0), two.recv(1.0)
+        assert first.arbitration_id == 0x10 and not first.is_fd
+        assert second.is_fd and second.bitrate_switch and second.error_state_indicator and second.is_extended_id
+        assert bytes(second.data) == bytes(range(64)) and second.dlc == 64
+        with pytest.raises(can.CanOperationError, match="carries one of"):
+            one.send(can.Message(arbitration_id=0x11, is_fd=True, data=bytes(10), check=False))
+        with pytest.raises(can.CanOperationError, match="at most 8 data bytes"):
+            one.send(can.Message(arbitration_id=0x12, data=bytes(12), check=False))

@@ -2,7 +2,8 @@
 
 Latency: the benchmark publishes ``TwistStamped`` commands on Zenoh whose
 turn direction flips every time; the first DRIVE_CMD whose wheel speeds
-move toward the new command is the one that carries it, and its stamp
+move toward the new command (on the AgileX protocol, the first 0x111 whose
+angular velocity does) is the one that carries it, and its stamp
 (the host's send time, same machine clock) minus the publish time is the
 latency, from the fourth command on. It is measured with the host and the
 router as the shipped systemd units run them — at a real-time priority
@@ -39,10 +40,11 @@ import zenoh
 from bench.figures import Figure, percentile
 from bench.machine import StealTally
 from deploy.processes import Child, cpu_seconds, python_module, router_process
-from lagr import can_db, cpu_latency, messages, realtime
+from lagr import agilex, can_db, cpu_latency, messages, realtime
 from lagr.can_zenoh import ZenohBus
 from lagr.keys import Keys
 from lagr.session import open_client, wait_for_subscribers
+from lagr.vehicle_profile import load_vehicle
 
 KEYS = Keys()
 TWIST = "geometry_msgs/msg/TwistStamped"
@@ -53,6 +55,12 @@ CPU_LATENCY_US = "0"  # theirs too
 # takes several (7.5 ms in one of four runs), which would be one of every run's worst few.
 WARM_UP = 3
 COMMAND_SOURCE_PRIORITY = 60
+# Per CAN protocol: the frame that carries a command, the signal that shows its turn, and which way that
+# signal moves for a positive yaw rate (the left wheel's speed falls; the base's angular velocity rises).
+COMMAND_FRAMES = {
+    "lagr": (can_db.database, "DRIVE_CMD", "LeftSpeed", -1.0),
+    "agilex_v2": (agilex.database, "MOTION_COMMAND", "AngularVelocity", 1.0),
+}
 
 
 def _twist(v: float, omega: float, t: float) -> bytes:
@@ -87,14 +95,18 @@ def units_scheduling() -> list[str]:
     return ["--rt-priority", RT_PRIORITY, *(["--cpu-latency-us", CPU_LATENCY_US] if cpu_latency.permitted() else [])]
 
 
-def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
+def _latency(count: int, rt: bool = False, busy: bool = False, vehicle: str = "lagr") -> list[float]:
     """Command-to-frame latencies (ms); ``rt``: host and router as the systemd units run them
     (:func:`units_scheduling`); ``busy``: every core busy meanwhile, and this process, the command
     source (the planner, on a computer of its own on a robot), at a real-time priority above
     theirs, so what is measured is the host's own wait."""
     scheduling = units_scheduling() if rt else []
+    database, frame_name, signal, sign = COMMAND_FRAMES[load_vehicle(vehicle).protocol]
+    db = database()
+    command_id = db.frame_id(frame_name)
     with router_process(args=scheduling) as endpoint, _cores_busy(busy):
-        host = Child(python_module("lowlevel", "--connect", endpoint, *scheduling), name="lowlevel")
+        host = Child(python_module("lowlevel", "--connect", endpoint, "--vehicle", vehicle, *scheduling),
+                     name="lowlevel")
         session = open_client(endpoint)
         bus = ZenohBus("vehicle", session=session)
         frames: list[tuple[float, float]] = []
@@ -104,9 +116,9 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
         def reader():
             while not stop.is_set():
                 frame = bus.recv(0.05)
-                if frame is not None and frame.arbitration_id == can_db.frame_id("DRIVE_CMD"):
+                if frame is not None and frame.arbitration_id == command_id:
                     with lock:
-                        frames.append((frame.timestamp, can_db.decode(frame)[1]["LeftSpeed"]))
+                        frames.append((frame.timestamp, db.decode(frame)[1][signal]))
                         lock.notify_all()
 
         thread = threading.Thread(target=reader, daemon=True)
@@ -122,7 +134,7 @@ def _latency(count: int, rt: bool = False, busy: bool = False) -> list[float]:
             time.sleep(0.3)
             for i in range(-WARM_UP, count):
                 omega = 1.0 if i % 2 else -1.0
-                direction = -1.0 if omega > 0 else 1.0  # sign of the left wheel's target
+                direction = sign * omega  # which way the carrying frame's signal moves
                 with lock:
                     start = len(frames)
                 sent = time.time()
@@ -199,6 +211,8 @@ def run(quick: bool = False) -> list[Figure]:
             default_latencies += _latency(count)
     if not rt:
         latencies = default_latencies
+    with steal.measure("agilex"):
+        agilex_latencies = _latency(count, rt=rt, vehicle="agilex_scout2")
     wall = 3.0 if quick else 10.0
     sim_clock, system_clock = [], []
     for _ in range(1 if quick else 3):  # alternate, so a noisy spell hits both
@@ -223,6 +237,10 @@ def run(quick: bool = False) -> list[Figure]:
                              f"above them (n={len(busy_latencies)}); peer: host and router at the default scheduling",
                              steal.describe("busy, as the units", "busy, default")))]
           if rt else []),
+        Figure("lowlevel.cmd_to_can_p99_agilex_ms", percentile(agilex_latencies, 0.99), "ms", "<= 2",
+               note=_note(f"the same on the AgileX protocol (--vehicle agilex_scout2: Zenoh command -> 0x111 sent), "
+                          f"{_over_2_ms(agilex_latencies)} of {len(agilex_latencies)} over 2 ms; {scheduling}",
+                          steal.describe("agilex"))),
         Figure("lowlevel.cpu_share", statistics.median(sim_clock), "cores", "<= 0.08",
                note=_note("against the simulator at real time, on its clock; a regression guard",
                           steal.describe("sim clock"))),

@@ -22,6 +22,7 @@ def files(tmp_path) -> dict[str, str]:
         "no_goal.yaml": BAD_WORLD, "broken.yaml": BROKEN_YAML, "negative.yaml": NEGATIVE,
         "bad.json5": "{ mode: 'client', connect: { endpoints: [ }", "list.json5": "[1, 2]",
         "controllers.yaml": "veto-stereo: {margin_m: banana}\n", "junk.mcap": "not mcap",
+        "vehicle.yaml": "name: v\nbody: {length_m: 0.5}\n",
     }
     for name, text in written.items():
         (tmp_path / name).write_text(text)
@@ -57,6 +58,12 @@ CASES = [
     ("up-rtf", ["lagr", "up", "--rtf", "0"], "positive", False),
     ("up-mode", ["lagr", "up", "--mode", "fast"], "invalid choice", False),
     ("bench-only", ["lagr", "bench", "--only", "nothing"], "nothing", False),
+    ("vehicle-unknown", PY + ["lowlevel", "--vehicle", "tank"], "no vehicle named 'tank'", False),
+    ("vehicle-bad-file", ["lagr", "up", "--vehicle", "{vehicle.yaml}"], "vehicle.yaml: wheels: missing", False),
+    ("vehicle-bad-file-planner", PY + ["planner_host", "--vehicle", "{vehicle.yaml}"], "wheels: missing", False),
+    ("lowlevel-gps-port", PY + ["lowlevel", "--gps", "/dev/ttyNONE0"], "cannot open the GPS receiver", True),
+    ("calibrate-no-images", ["lagr", "calibrate", "stereo", "{tmp}/l*.png", "{tmp}/r*.png", "--board", "9x6",
+                             "--square", "0.03", "--out", "{tmp}/c.yaml"], "0 left and 0 right images", False),
 ]
 
 

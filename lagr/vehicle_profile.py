@@ -21,12 +21,11 @@ import argparse
 import math
 from dataclasses import dataclass
 from functools import cache
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from lagr.yaml_fields import FieldReader, parse_yaml
+from lagr.yaml_fields import FieldReader, parse_yaml, resolve_shipped, shipped_names
 
 DEFAULT_VEHICLE = "lagr"
 PROTOCOLS = ("lagr", "agilex_v2")  # the CAN protocols the low-level host and the simulator speak
@@ -101,19 +100,11 @@ class VehicleProfile:
 
 
 def shipped_vehicles() -> list[str]:
-    folder = resources.files("lagr") / "vehicles"
-    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
+    return shipped_names("lagr", "vehicles")
 
 
 def resolve_vehicle_path(name_or_path: str) -> Path:
-    candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
-        return candidate
-    shipped = Path(str(resources.files("lagr") / "vehicles" / f"{name_or_path}.yaml"))
-    if shipped.exists():
-        return shipped
-    raise VehicleError(f"no vehicle named {name_or_path!r}; shipped vehicles: {', '.join(shipped_vehicles())} "
-                       "(or give a profile's path)")
+    return resolve_shipped(name_or_path, "lagr", "vehicles", "vehicle", VehicleError)
 
 
 @cache

@@ -8,6 +8,8 @@ caller's class whose message reads ``FILE: FIELD: what is wrong``.
 from __future__ import annotations
 
 import math
+from importlib import resources
+from pathlib import Path
 from typing import Any, NoReturn
 
 import yaml
@@ -48,14 +50,20 @@ class FieldReader:
             self.fail(_label(where, key), "missing")
         return self.mapping(parent[key], _label(where, key))
 
+    def _given(self, parent: dict, key: str, where: str, default):
+        """The field's value, else ``default``; a field without either is missing."""
+        if key in parent:
+            return parent[key]
+        if default is None:
+            self.fail(_label(where, key), "missing")
+        return default
+
     def number(self, parent: dict, key: str, where: str = "", default: float | None = None, positive: bool = False,
                low: float | None = None, high: float | None = None) -> float:
         label = _label(where, key)
-        if key not in parent:
-            if default is not None:
-                return default
-            self.fail(label, "missing")
-        value = parent[key]
+        if key not in parent and default is not None:
+            return default
+        value = self._given(parent, key, where, default)
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
             self.fail(label, f"must be a number, got {value!r}")
         if positive and value <= 0:
@@ -68,11 +76,9 @@ class FieldReader:
 
     def string(self, parent: dict, key: str, where: str = "", default: str | None = None) -> str:
         label = _label(where, key)
-        if key not in parent:
-            if default is not None:
-                return default
-            self.fail(label, "missing")
-        value = parent[key]
+        if key not in parent and default is not None:
+            return default
+        value = self._given(parent, key, where, default)
         if not isinstance(value, str) or not value:
             self.fail(label, f"must be a non-empty string, got {value!r}")
         return value
@@ -108,3 +114,21 @@ class FieldReader:
         unknown = sorted(set(item) - allowed, key=str)
         if unknown:
             self.fail(where, f"unknown field(s) {', '.join(map(str, unknown))} (allowed: {', '.join(sorted(allowed))})")
+
+
+def shipped_names(package: str, folder: str) -> list[str]:
+    """The YAML files a package ships in ``folder``, by name."""
+    return sorted(p.name.removesuffix(".yaml") for p in (resources.files(package) / folder).iterdir()
+                  if p.name.endswith(".yaml"))
+
+
+def resolve_shipped(name_or_path: str, package: str, folder: str, what: str, error: type[Exception]) -> Path:
+    """A YAML file by path, or by the name of one the package ships; ``error`` names the shipped ones."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.is_file():
+        return candidate
+    shipped = Path(str(resources.files(package) / folder / f"{name_or_path}.yaml"))
+    if shipped.exists():
+        return shipped
+    raise error(f"no {what} named {name_or_path!r}; shipped {what}s: {', '.join(shipped_names(package, folder))} "
+                "(or give a path)")

@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from lagr.vehicle_profile import VehicleProfile, load_vehicle
-from lagr.yaml_fields import FieldReader, parse_yaml
+from lagr.yaml_fields import FieldReader, parse_yaml, resolve_shipped, shipped_names
 
 OBSTACLE_KINDS = ("tree", "log", "rock", "bush")
 ZONE_KINDS = ("grass", "dirt", "mud")
@@ -158,18 +157,11 @@ def footprint_clearance(world: World, x: float, y: float, yaw: float, vehicle: V
 
 
 def shipped_worlds() -> list[str]:
-    folder = resources.files("sim_bridge") / "worlds"
-    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir() if p.name.endswith(".yaml"))
+    return shipped_names("sim_bridge", "worlds")
 
 
 def resolve_world_path(name_or_path: str) -> Path:
-    candidate = Path(name_or_path)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-        return candidate
-    shipped = Path(str(resources.files("sim_bridge") / "worlds" / f"{name_or_path}.yaml"))
-    if shipped.exists():
-        return shipped
-    raise WorldError(f"no world named {name_or_path!r}; shipped worlds: {', '.join(shipped_worlds())} (or give a path)")
+    return resolve_shipped(name_or_path, "sim_bridge", "worlds", "world", WorldError)
 
 
 def load_world(name_or_path: str, vehicle: VehicleProfile | None = None) -> World:

@@ -4,8 +4,6 @@ python-can's ``virtual`` bus with frames laid out by hand from the manual."""
 
 from __future__ import annotations
 
-import uuid
-
 import can
 import numpy as np
 import pytest
@@ -16,6 +14,7 @@ from sim_bridge.agilex_can import AgileXCanSide
 from sim_bridge.sensors import Sensors
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.world import parse_world
+from tests.helpers.virtual_can import virtual_bus_pair
 from tests.helpers.worlds import world_yaml
 
 SCOUT = load_vehicle("agilex_scout2")
@@ -24,15 +23,10 @@ DT = 0.005
 
 @pytest.fixture
 def base():
-    channel = f"agx-base-{uuid.uuid4()}"
-    host = can.Bus(interface="virtual", channel=channel)
-    bus = can.Bus(interface="virtual", channel=channel)
-    world = parse_world(world_yaml("t", [], half_size=30.0, goal=(20.0, 0.0)), vehicle=SCOUT)
-    vehicle = Vehicle(world, vehicle=SCOUT)
-    side = AgileXCanSide(bus, vehicle, Sensors(world, vehicle, np.random.default_rng(0)))
-    yield side, vehicle, host
-    host.shutdown()
-    bus.shutdown()
+    with virtual_bus_pair("agx-base") as (host, bus):
+        world = parse_world(world_yaml("t", [], half_size=30.0, goal=(20.0, 0.0)), vehicle=SCOUT)
+        vehicle = Vehicle(world, vehicle=SCOUT)
+        yield AgileXCanSide(bus, vehicle, Sensors(world, vehicle, np.random.default_rng(0))), vehicle, host
 
 
 def motion(linear_mm_s: int, angular_mrad_s: int = 0) -> can.Message:

@@ -4,7 +4,6 @@ plays the base, with frames built from the vendor's manual and SDK, not from our
 from __future__ import annotations
 
 import math
-import uuid
 
 import can
 import pytest
@@ -12,28 +11,16 @@ import pytest
 from lagr import agilex
 from lagr.vehicle_profile import load_vehicle
 from lowlevel.agilex_core import AgileXCore
+from tests.helpers.virtual_can import FakeTime, virtual_bus_pair
 
 SCOUT = load_vehicle("agilex_scout2")
 
 
-class FakeTime:
-    def __init__(self) -> None:
-        self.t = 100.0
-
-    def __call__(self) -> float:
-        return self.t
-
-
 @pytest.fixture
 def base():
-    channel = f"agx-{uuid.uuid4()}"
-    host_bus = can.Bus(interface="virtual", channel=channel)
-    base_bus = can.Bus(interface="virtual", channel=channel)
-    clock = FakeTime()
-    core = AgileXCore(host_bus, clock, vehicle=SCOUT, initial_pose=(0.0, 0.0, 0.0))
-    yield core, base_bus, clock
-    host_bus.shutdown()
-    base_bus.shutdown()
+    with virtual_bus_pair("agx") as (host_bus, base_bus):
+        clock = FakeTime()
+        yield AgileXCore(host_bus, clock, vehicle=SCOUT, initial_pose=(0.0, 0.0, 0.0)), base_bus, clock
 
 
 def frame(can_id: int, data: bytes | list[int], dlc: int | None = None) -> can.Message:

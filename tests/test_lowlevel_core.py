@@ -4,7 +4,6 @@ plays the vehicle. The same code path runs on socketcan and on the zenoh bus."""
 from __future__ import annotations
 
 import math
-import uuid
 
 import can
 import numpy as np
@@ -16,26 +15,15 @@ from lowlevel.commands import CommandLimits, CommandRejected, CommandShaper
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import BUMPER, WHEEL_SLIP, HazardDetector
 from lowlevel.pose import PoseFilter
+from tests.helpers.virtual_can import FakeTime, virtual_bus_pair
 
 LAGR = load_vehicle("lagr")
 
 
-class FakeTime:
-    def __init__(self) -> None:
-        self.t = 100.0
-
-    def __call__(self) -> float:
-        return self.t
-
-
 @pytest.fixture
 def buses():
-    channel = f"t-{uuid.uuid4()}"
-    host_bus = can.Bus(interface="virtual", channel=channel)
-    vehicle_bus = can.Bus(interface="virtual", channel=channel)
-    yield host_bus, vehicle_bus
-    host_bus.shutdown()
-    vehicle_bus.shutdown()
+    with virtual_bus_pair() as pair:
+        yield pair
 
 
 def drive_frames(bus: can.BusABC) -> list[dict]:

@@ -31,7 +31,7 @@ def test_the_page_fills_every_placeholder(tmp_path):
                        ("check", [run(m, 0) for m in results_page.PAPER_ORDER])):
         (tmp_path / name).mkdir()
         (tmp_path / name / "results.json").write_text(json.dumps(runs))
-    text = results_page.page(tmp_path / "paper", tmp_path / "suite", tmp_path / "check", "abc1234")
-    assert "{{" not in text and "abc1234" in text
+    text = results_page.page(tmp_path / "paper", tmp_path / "suite", tmp_path / "check", "abc1234", "def5678")
+    assert "{{" not in text and "abc1234" in text and "def5678" in text
     assert "| cul_de_sac | pessimistic | 2 |" in text and "| forest | feedback | 1 |" in text
     assert "4 of 4 runs the same in every column." in text

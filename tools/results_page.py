@@ -1,7 +1,7 @@
 """docs/results.md from experiment outputs: the tables, the expectations, the check and the figures.
 
     python3 -m tools.results_page --paper experiments-out/paper --suite experiments-out/suite \
-        --check experiments-out/check --commit $(git rev-parse --short HEAD)
+        --check experiments-out/check --commit TABLES_COMMIT --check-commit CHECK_COMMIT
 
 ``--paper``: ``lagr experiment paper --runs 10`` with the pessimistic mode as
 well; ``--suite``: ``lagr experiment suite``; ``--check``: ``lagr experiment
@@ -69,7 +69,7 @@ def copy_figures(paper: Path, suite: Path) -> list[Path]:
     return copied
 
 
-def page(paper: Path, suite: Path, check: Path, commit: str) -> str:
+def page(paper: Path, suite: Path, check: Path, commit: str, check_commit: str) -> str:
     paper_runs, suite_runs, check_runs = _summaries(paper), _summaries(suite), _summaries(check)
     four = _table(paper_runs, PAPER_ORDER)
     check_md, same, compared = check_table(paper_runs, check_runs)
@@ -77,6 +77,7 @@ def page(paper: Path, suite: Path, check: Path, commit: str) -> str:
     text = TEMPLATE.read_text()
     for key, value in {
         "COMMIT": commit,
+        "CHECK_COMMIT": check_commit,
         "PAPER_TABLE": markdown(four).rstrip(),
         "EXPECTATIONS": "\n".join(f"- {line}" for line in expectations(four)),
         "PESSIMISTIC_TABLE": markdown(_table(paper_runs, ("pessimistic",))).rstrip(),
@@ -93,8 +94,9 @@ def main() -> int:
     parser.add_argument("--suite", type=Path, required=True, help="lagr experiment suite output")
     parser.add_argument("--check", type=Path, required=True, help="lagr experiment paper --runs 3 output")
     parser.add_argument("--commit", required=True, help="the commit the tables were made on")
+    parser.add_argument("--check-commit", required=True, help="the commit the check was made on")
     args = parser.parse_args()
-    PAGE.write_text(page(args.paper, args.suite, args.check, args.commit))
+    PAGE.write_text(page(args.paper, args.suite, args.check, args.commit, args.check_commit))
     for path in copy_figures(args.paper, args.suite):
         print(f"figure: {path.relative_to(ROOT)}")
     print(f"wrote {PAGE.relative_to(ROOT)}")

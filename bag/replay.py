@@ -55,7 +55,7 @@ class Replay(Host):
         self.publishers: dict[str, zenoh.Publisher] = {}
         self.sent = 0
         self.skipped = 0
-        self.loops = 0
+        self.passes = 0  # times through the recording (--loop)
 
     def _publisher(self, key: str, typename: str) -> zenoh.Publisher:
         pub = self.publishers.get(key)
@@ -78,7 +78,7 @@ class Replay(Host):
         start_ns = first + int(self.args.start * 1e9)
         while not self.stop_event.is_set():
             self._play_once(start_ns)
-            self.loops += 1
+            self.passes += 1
             if not self.args.loop:
                 break
         self.log.info("replayed %d messages (%d left out)", self.sent, self.skipped)
@@ -106,7 +106,7 @@ class Replay(Host):
                               self.sent)
 
     def status_values(self) -> dict[str, str]:
-        return {"sent": str(self.sent), "left_out": str(self.skipped), "loops": str(self.loops)}
+        return {"sent": str(self.sent), "left_out": str(self.skipped), "loops": str(self.passes)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

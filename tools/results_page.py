@@ -59,7 +59,8 @@ def check_table(table_runs: list[dict], check_runs: list[dict]) -> tuple[str, in
 def copy_figures(paper: Path, suite: Path) -> list[Path]:
     FIGURES.mkdir(parents=True, exist_ok=True)
     wanted = [(paper / "figures" / f"cul_de_sac-{m}{kind}.png", f"cul_de_sac-{m}{kind}.png")
-              for m in (*PAPER_ORDER, "pessimistic") for kind in ("", "-votes")]
+              for m in PAPER_ORDER for kind in ("", "-votes")]
+    wanted.append((paper / "figures" / "cul_de_sac-pessimistic.png", "cul_de_sac-pessimistic.png"))
     wanted += [(suite / "figures" / f"{w}-{m}.png", f"{w}-{m}.png") for w, m in SUITE_FIGURES]
     copied = []
     for source, name in wanted:

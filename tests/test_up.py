@@ -162,7 +162,7 @@ def test_lagr_up_on_a_port_in_use_says_so_and_exits(tmp_path, own_router):
                                 capture_output=True, text=True, timeout=100)
     assert result.returncode == 4, result.stdout[-2000:] + result.stderr[-2000:]
     out = result.stdout + result.stderr
-    assert "a host failed to start" in out and "Address already in use" in out
+    assert "a host failed to start" in out and "the port is in use" in out and ".rs:" not in out
     assert not host_pids(result.stdout) or all(not alive(p) for p in host_pids(result.stdout).values())
 
 

@@ -63,17 +63,18 @@ class ChannelMembership:
 
     def _on_token(self, sample: zenoh.Sample) -> None:
         member = str(sample.key_expr).rsplit("/", 1)[1]
-        with self._lock:
-            if sample.kind == zenoh.SampleKind.DELETE:
+        gone = sample.kind == zenoh.SampleKind.DELETE
+        with self._lock:  # no Zenoh call while it is held
+            if gone:
                 self._seen.discard(member)
-                waiting = self._waiting.pop(member, [])
-                for query in waiting:
-                    query.drop()
-                return
-            self._seen.add(member)
+            else:
+                self._seen.add(member)
             waiting = self._waiting.pop(member, [])
         for query in waiting:
-            self._answer(query)
+            if gone:
+                query.drop()
+            else:
+                self._answer(query)
 
     def _on_query(self, query: zenoh.Query) -> None:
         newcomer = str(query.key_expr).rsplit("/", 1)[1]
@@ -91,9 +92,10 @@ class ChannelMembership:
             query.drop()
 
     def close(self) -> None:
-        self._token.undeclare()
-        self._queryable.undeclare()
+        # Callbacks first, so none runs while the rest goes; then what others see of this bus.
         self._tokens.undeclare()
+        self._queryable.undeclare()
+        self._token.undeclare()
         with self._lock:
             waiting = [q for queries in self._waiting.values() for q in queries]
             self._waiting.clear()

@@ -11,7 +11,7 @@ import pytest
 
 from deploy.processes import Child, python_module
 from lagr import can_db
-from tests.helpers.stopping import stopped
+from tests.helpers.stopping import interruptible, stopped
 
 
 @pytest.mark.scenario
@@ -179,8 +179,8 @@ def test_a_polled_bus_takes_no_listener_and_its_options_parse_as_flags(router):
 @pytest.mark.scenario
 def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):
     trace = tmp_path / "trace.asc"
-    logger = Child([sys.executable, "-X", "faulthandler", "-m", "can.logger", "-i", "zenoh", "-c", "vehicle",
-                    "--bus-kwargs", f"connect={router}", "-f", str(trace)], name="can.logger")
+    logger = Child([*interruptible("can.logger"), "-i", "zenoh", "-c", "vehicle", "--bus-kwargs", f"connect={router}",
+                    "-f", str(trace)], name="can.logger")
     try:
         logger.wait_for_line("Connected to ZenohBus", 30)
         sim = subprocess.run(python_module("sim_bridge", "--connect", router, "--no-cameras", "--duration", "2",

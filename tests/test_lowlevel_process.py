@@ -21,7 +21,7 @@ from lowlevel.commands import CommandLimits
 from sim_bridge.world import load_world
 from tests.helpers.driver import Commander, OdomRecorder, TruthRecorder
 from tests.helpers.status import status_values
-from tests.helpers.stopping import stopped
+from tests.helpers.stopping import interruptible, stopped
 from tests.helpers.worlds import world_yaml
 
 KEYS = Keys()
@@ -201,8 +201,8 @@ def test_pose_tracks_truth_over_two_minutes(router, client, world_file):
 @pytest.mark.scenario
 def test_a_recorded_can_trace_replays_into_the_host(router, client, tmp_path, host_process, inbox):
     trace = tmp_path / "drive.blf"
-    logger = Child([sys.executable, "-X", "faulthandler", "-m", "can.logger", "-i", "zenoh", "-c", "vehicle",
-                    "--bus-kwargs", f"connect={router}", "-f", str(trace)], name="can.logger")
+    logger = Child([*interruptible("can.logger"), "-i", "zenoh", "-c", "vehicle", "--bus-kwargs", f"connect={router}",
+                    "-f", str(trace)], name="can.logger")
     logger.wait_for_line("Connected to ZenohBus", 30)
     sim = Child(python_module("sim_bridge", "--connect", router, "--no-cameras", "--duration", "3", "--rtf", "3"),
                 name="sim")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import subprocess
+import sys
 
 from deploy.processes import Child
 
@@ -17,3 +18,12 @@ def stopped(child: Child, timeout_s: float = 10.0) -> None:
         child.proc.wait(timeout=10)
         raise AssertionError(f"{child.name} did not stop within {timeout_s:g} s of SIGINT:\n"
                              + "".join(child.output[-120:])) from None
+
+
+def interruptible(module: str) -> list[str]:
+    """``python -X faulthandler -m module`` with Python's SIGINT handler installed whatever it inherits:
+    a command started in the background by a non-interactive shell starts with SIGINT ignored, and a
+    Python program (python-can's logger among them) then never sees it."""
+    return [sys.executable, "-X", "faulthandler", "-c",
+            "import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            f"sys.argv[0] = {module!r}; runpy.run_module({module!r}, run_name='__main__', alter_sys=True)"]

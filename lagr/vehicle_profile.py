@@ -132,6 +132,9 @@ def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = No
     r.only(bus, {"protocol", "dbc", "bitrate"}, "can")
     length = r.number(body, "length_m", "body", positive=True, high=10.0)
     width = r.number(body, "width_m", "body", positive=True, high=10.0)
+    bitrate = r.number(bus, "bitrate", "can", low=10_000, high=1_000_000)
+    if bitrate != int(bitrate):
+        r.fail("can.bitrate", f"must be a whole number of bit/s, got {bus['bitrate']!r}")
     dbc_name = r.string(bus, "dbc", "can")
     dbc = (folder or Path(".")) / dbc_name
     if not dbc.is_file():
@@ -152,12 +155,10 @@ def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = No
         safety_margin_m=r.number(data, "safety_margin_m", low=0.0, high=2.0),
         protocol=r.choice(bus, "protocol", PROTOCOLS, "can"),
         dbc=dbc,
-        bitrate=int(r.number(bus, "bitrate", "can", low=10_000, high=1_000_000)),
+        bitrate=int(bitrate),
         sensors=r.names(data, "sensors", SENSORS),
         source=source,
     )
-    if vehicle.bitrate != r.number(bus, "bitrate", "can"):
-        r.fail("can.bitrate", f"must be a whole number of bit/s, got {bus['bitrate']!r}")
     return vehicle
 
 

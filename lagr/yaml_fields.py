@@ -50,20 +50,17 @@ class FieldReader:
             self.fail(_label(where, key), "missing")
         return self.mapping(parent[key], _label(where, key))
 
-    def _given(self, parent: dict, key: str, where: str, default):
-        """The field's value, else ``default``; a field without either is missing."""
-        if key in parent:
-            return parent[key]
-        if default is None:
+    def _required(self, parent: dict, key: str, where: str):
+        if key not in parent:
             self.fail(_label(where, key), "missing")
-        return default
+        return parent[key]
 
     def number(self, parent: dict, key: str, where: str = "", default: float | None = None, positive: bool = False,
                low: float | None = None, high: float | None = None) -> float:
         label = _label(where, key)
         if key not in parent and default is not None:
             return default
-        value = self._given(parent, key, where, default)
+        value = self._required(parent, key, where)
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
             self.fail(label, f"must be a number, got {value!r}")
         if positive and value <= 0:
@@ -78,7 +75,7 @@ class FieldReader:
         label = _label(where, key)
         if key not in parent and default is not None:
             return default
-        value = self._given(parent, key, where, default)
+        value = self._required(parent, key, where)
         if not isinstance(value, str) or not value:
             self.fail(label, f"must be a non-empty string, got {value!r}")
         return value

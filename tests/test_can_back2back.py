@@ -23,6 +23,8 @@ import can
 import pytest
 
 SUITE_FILES = ("test/back2back_test.py", "test/config.py")
+PYTHON_CAN_S_OWN_SKIPS = ("TODO: how shall this be treated",
+                          "the timing sensitive behaviour cannot be reproduced reliably on a CI server")
 
 
 def _suite_package() -> str:
@@ -70,7 +72,8 @@ def test_python_can_s_back_to_back_suite_passes_on_the_zenoh_interface(router, m
     result = unittest.TextTestRunner(stream=open(os.devnull, "w"), verbosity=0).run(suite)  # noqa: SIM115
     problems = [f"{test.id()}: {trace.strip().splitlines()[-1]}" for test, trace in result.failures + result.errors]
     assert not problems, "\n".join(problems)
-    # what python-can skips itself (its own TODOs for every interface), nothing of ours
+    # only what python-can skips itself: its own TODOs for every interface, and its timing test when the
+    # environment says CI (its config reads ``CI``, ``GITHUB_ACTIONS``, ...), nothing of ours
     reasons = {why for _, why in result.skipped}
-    assert all(why.startswith("TODO: how shall this be treated") for why in reasons), reasons
+    assert all(why.startswith(PYTHON_CAN_S_OWN_SKIPS) for why in reasons), reasons
     assert result.testsRun >= 30

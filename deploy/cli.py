@@ -22,6 +22,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "replay": ("bag.replay", "publish a recording back onto Zenoh with its timing"),
     "bag": ("bag.cli", "inspect and repair recordings: info, recover, export-can, add-view"),
     "view": ("bag.view", "forward live traffic to the Foxglove app (WebSocket on 127.0.0.1:8765)"),
+    "ros2": ("ros2_bridge.host", "the robot as a ROS 2 node on rmw_zenoh's wire (rviz2, ros2 topic, ros2 bag)"),
     "experiment": ("experiments.cli", "the paper's cul-de-sac experiments (paper) and a wider suite (suite)"),
     "bench": ("bench.runner", "run the benchmark suite and print a table of figures"),
     "calibrate": ("eye.calibrate", "a real stereo pair's calibration file from chessboard pictures"),

@@ -101,3 +101,16 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
         spec.wrap = list(o.wrap.get(spec.name, []))
         spec.env.setdefault("PYTHONUNBUFFERED", "1")
     return specs
+
+
+def ros2_bridge_spec(o: MissionOptions, router: str, domain_id: int | None = None) -> HostSpec:
+    """``lagr ros2`` beside the mission: on the sim clock, never in lock-step (no host waits for it)."""
+    args = ["--log-level", o.log_level, "--connect", router, "--clock", "sim", "--vehicle",
+            command_line_name(o.vehicle), "--map-size", f"{map_size_for(o.world):g}"]
+    if o.ns:
+        args += ["--ns", o.ns]
+    if domain_id is not None:
+        args += ["--ros-domain-id", str(domain_id)]
+    spec = HostSpec("ros2", python_module("ros2_bridge", *args))
+    spec.env.setdefault("PYTHONUNBUFFERED", "1")
+    return spec

@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
 
+from deploy import port_in_use
 from deploy.console import Console
 from deploy.mission import MissionMonitor, MissionRules
 from deploy.mission_figure import mission_figure
@@ -31,8 +32,8 @@ from deploy.netns import NetnsError, NetnsLab, unavailable_reason
 from deploy.processes import READY_MARK, Child, ProcessStartError, python_module
 from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
-from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs
-from lagr.argtypes import non_negative_int, positive
+from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs, ros2_bridge_spec
+from lagr.argtypes import bounded, non_negative_int, positive
 from lagr.keys import Keys
 from lagr.netutil import free_port, tcp_endpoint
 from lagr.session import RouterUnreachable, SessionOptions, open_session
@@ -87,6 +88,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="leave these keys out of the recording (repeatable), e.g. the camera streams NS/sim/camera/**")
     p.add_argument("--router", default=None, metavar="ENDPOINT",
                    help="where the launcher's router listens (default tcp/127.0.0.1:7447; 'auto' picks a free port)")
+    p.add_argument("--connect", default=None, metavar="ENDPOINT",
+                   help="join the Zenoh router already listening at ENDPOINT (for example a ROS 2 machine's "
+                        "rmw_zenohd) instead of starting one")
+    p.add_argument("--ros2", action="store_true",
+                   help="also start `lagr ros2`: the robot as a ROS 2 node on the same router (docs/ros2.md)")
+    p.add_argument("--ros-domain-id", type=bounded(0, 232, integer=True), default=None, metavar="N",
+                   help="the ROS 2 node's domain with --ros2 (default: $ROS_DOMAIN_ID or 0)")
     p.add_argument("--own-router", action="store_true",
                    help="run the Zenoh router as a process of its own (`lagr router`), as on the robot; by default "
                         "the simulator is the router, which takes a hop out of every message and lock-step answer "
@@ -105,6 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+class PortInUse(RuntimeError):
+    """The launcher's router endpoint is taken; the message says by what and what to do."""
+
+
 class Launch:
     """One ``lagr up`` run; see the module docstring."""
 
@@ -121,8 +133,9 @@ class Launch:
         self.figure_path = args.figure or self.out / "figure.png"
         self.map_file = self.out / "map.npz"
         self.lab = NetnsLab(LAB_MEMBERS, prefix=args.lab_prefix) if args.lab_prefix else None
-        router = args.router or tcp_endpoint(7447)
+        router = args.connect or args.router or tcp_endpoint(7447)
         self.router = tcp_endpoint(free_port()) if router == "auto" else router
+        self.joined = args.connect is not None  # a router that is already there: start none
         if self.lab is not None:
             self.router = f"tcp/{self.lab.address('router')}:7447"
         if args.secure:
@@ -131,7 +144,7 @@ class Launch:
         # talks to every host, is the router itself (lock-step missions ran about a tenth faster:
         # docs/deployment.md#the-simulator-as-router). The secure configs and the namespaced lab are
         # about the robot's own topology, so they keep a router process.
-        self.own_router = bool(args.own_router or args.secure or self.lab is not None)
+        self.own_router = not self.joined and bool(args.own_router or args.secure or self.lab is not None)
         self.secure_configs: dict[str, Path] = {}
         self.keys = Keys.resolve(args.ns)
         self.supervisor = Supervisor(console.log)
@@ -147,7 +160,7 @@ class Launch:
             world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None, vehicle=a.vehicle,
             rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
             connect={h: self.router for h in ROBOT_HOSTS},
-            sim_listen=None if self.own_router else self.router,
+            sim_listen=None if self.own_router or self.joined else self.router,
             wrap={h: self.lab.wrap(h) for h in ROBOT_HOSTS} if self.lab else {},
             zenoh_configs={h: self.secure_configs[identity_for(h)] for h in ROBOT_HOSTS} if self.secure_configs
             else {},
@@ -169,6 +182,8 @@ class Launch:
         return HostSpec("recorder", argv, env={"PYTHONUNBUFFERED": "1"})
 
     def start(self) -> None:
+        if not self.joined and self.lab is None and (problem := port_in_use.conflict(self.router)):
+            raise PortInUse(problem)
         self.out.mkdir(parents=True, exist_ok=True)
         say = self.console.log
         if self.args.secure:
@@ -180,7 +195,12 @@ class Launch:
             f"{'lock-step' if self.args.rtf is None else f'rtf {self.args.rtf:g}'}, seed {self.args.seed}, "
             f"router {self.router}, run directory {self.out}")
         specs = host_specs(self.mission_options())
-        if self.own_router:
+        tools = self.secure_configs.get("tools")
+        launcher_session = SessionOptions(config_file=tools, connect=[self.router], connect_timeout_s=10.0)
+        if self.joined:  # every host a client of the router that is there, the simulator too
+            self.session = open_session(launcher_session, "client")  # unreachable: say so before starting any
+            say(f"{'launcher':<9}| joined the Zenoh router at {self.router}")
+        elif self.own_router:
             router = self.supervisor.start(self.router_spec())
             say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
             router.wait_for_line(READY_MARK, 20.0)
@@ -188,14 +208,15 @@ class Launch:
             sim = self._start(specs.pop(0))
             say(f"{'launcher':<9}| sim started (pid {sim.proc.pid}), the network's router")
             sim.wait_for_line(STARTED_MARK, SIM_START_TIMEOUT_S)  # its exit (a port in use) says why
-        tools = self.secure_configs.get("tools")
-        self.session = open_session(SessionOptions(config_file=tools, connect=[self.router],
-                                                   connect_timeout_s=10.0), "client")
+        if self.session is None:
+            self.session = open_session(launcher_session, "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS,
                                       vehicle=self.args.vehicle)
         if self.args.record is not None:
             specs.insert(0, self.recorder_spec())
+        if self.args.ros2:
+            specs.append(ros2_bridge_spec(self.mission_options(), self.router, self.args.ros_domain_id))
         for spec in specs:
             child = self._start(spec)
             say(f"{'launcher':<9}| {spec.name} started (pid {child.proc.pid})")
@@ -323,6 +344,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    if args.connect is not None and (args.router or args.own_router or args.secure or args.netns):
+        parser.exit(EXIT_USAGE, "lagr up: error: --connect joins a router that is there; it goes with none of "
+                                "--router, --own-router, --secure, --netns\n")
+    if args.ros2 and args.secure:
+        parser.exit(EXIT_USAGE, "lagr up: error: --ros2 with --secure: the access-control list does not grant "
+                                "ROS 2's keys (see docs/ros2.md)\n")
     if args.netns and not args.lab_prefix:
         return run_in_netns(parser, argv)
     console = Console(quiet=args.quiet)
@@ -335,6 +362,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     with stop_on_signals(launch.interrupted.set):  # set from a thread of its own: lagr.signals
         try:
             launch.start()
+        except PortInUse as exc:
+            console.say(f"lagr up: {exc}")
+            return EXIT_START_FAILED
         except (ProcessStartError, RouterUnreachable) as exc:
             console.say(f"lagr up: a host failed to start: {exc}")
             launch.stop()

@@ -141,6 +141,9 @@ def test_supervisor_stop_kills_a_host_that_ignores_sigterm():
     (["--rtf", "-2"], "expected a positive number"),
     (["--mode", "yolo"], "invalid choice"),
     (["--timeout", "nan"], "expected a finite number"),
+    (["--connect", "tcp/127.0.0.1:7447", "--own-router"], "--connect joins a router that is there"),
+    (["--ros2", "--secure"], "--ros2 with --secure"),
+    (["--ros2", "--ros-domain-id", "300"], "expected a whole number from 0 to 232"),
 ])
 @pytest.mark.scenario
 def test_lagr_up_rejects_bad_arguments_clearly(argv, message):
@@ -162,8 +165,19 @@ def test_lagr_up_on_a_port_in_use_says_so_and_exits(tmp_path, own_router):
                                 capture_output=True, text=True, timeout=100)
     assert result.returncode == 4, result.stdout[-2000:] + result.stderr[-2000:]
     out = result.stdout + result.stderr
-    assert "a host failed to start" in out and "the port is in use" in out and ".rs:" not in out
-    assert not host_pids(result.stdout) or all(not alive(p) for p in host_pids(result.stdout).values())
+    assert f"{endpoint}: the port is in use (not by a Zenoh router that answers)" in out and ".rs:" not in out
+    assert "--router auto" in out and not host_pids(result.stdout), "said before any host started"
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(120)
+def test_lagr_up_where_a_zenoh_router_listens_suggests_joining_it(tmp_path, router):
+    result = subprocess.run(["lagr", "up", "--router", router, "--out", str(tmp_path), "--timeout", "5"],
+                            capture_output=True, text=True, timeout=100)
+    assert result.returncode == 4, result.stdout[-2000:] + result.stderr[-2000:]
+    out = result.stdout + result.stderr
+    assert f"{router} is in use by a Zenoh router already: join it with --connect {router}" in out
+    assert len([line for line in out.splitlines() if "lagr up:" in line]) == 1 and "Traceback" not in out
 
 
 @pytest.mark.scenario

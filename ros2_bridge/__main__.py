@@ -1,0 +1,3 @@
+from ros2_bridge.host import main
+
+raise SystemExit(main())

@@ -47,6 +47,23 @@ def _popen_only_in_scenarios(self, args, *rest, **kwargs):
 subprocess.Popen.__init__ = _popen_only_in_scenarios
 
 
+def pytest_collection_finish(session) -> None:
+    """Build the hiroz client the ROS 2 tests look through before any test's time limit runs: a cold build
+    takes minutes (cached outside the checkout, later runs take a second)."""
+    if any(item.path.name == "test_ros2.py" for item in session.items):
+        from tests.helpers.ros2_probe import probe_binary
+
+        reporter = session.config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            reporter.write_line("building the hiroz ROS 2 test client (tests/ros2_client/build.sh; minutes the "
+                                "first time, cached after)")
+        try:
+            probe_binary()
+        except Exception as exc:  # the ROS 2 tests' fixture reports it, as their failure
+            if reporter is not None:
+                reporter.write_line(f"the hiroz client did not build: {exc}")
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item) -> None:
     _running.update(test=item.nodeid, scenario=item.get_closest_marker("scenario") is not None)

@@ -12,6 +12,8 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 HOSTS = ["eye", "planner_host", "lowlevel", "sim_bridge"]
+# processes that join the robot's network like a host (recording, the ROS 2 node): the same rule
+HOST_LIKE_TOOLS = ["bag", "ros2_bridge"]
 
 
 @pytest.mark.scenario
@@ -34,8 +36,8 @@ def _imported_top_levels(path: pathlib.Path) -> set[str]:
 
 def test_dependency_rule():
     broken = []
-    for package in ["lagr", *HOSTS]:
-        forbidden = {"deploy", "bench", "experiments", "tools", *HOSTS} - {package}
+    for package in ["lagr", *HOSTS, *HOST_LIKE_TOOLS]:
+        forbidden = {"deploy", "bench", "experiments", "tools", *HOSTS, *HOST_LIKE_TOOLS} - {package}
         for path in (ROOT / package).rglob("*.py"):
             bad = _imported_top_levels(path) & forbidden
             if bad:
@@ -47,7 +49,7 @@ def test_dependency_rule():
 _HISTORY = re.compile("|".join([
     r"\b" + "sess" + r"ions? ?[0-9]",  # work numbered by stages of development
     r"\.\./" + "shared",  # a path out of the repository
-    "DES" + r"IGN\.md",  # the design brief the repository must not need
+    r"(?-i:DES" + r"IGN\.md)",  # the design brief (in capitals: rmw_zenoh's design.md is not it)
     "before" + "-stop",  # a hook outside the repository
 ]), re.IGNORECASE)
 

@@ -30,6 +30,7 @@ SUITES: dict[str, str] = {
     "eye": "bench.eye",
     "planner": "bench.planner",
     "record": "bench.record",
+    "ros2": "bench.ros2",
     "system": "bench.system",
 }
 

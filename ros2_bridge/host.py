@@ -64,6 +64,7 @@ class Ros2Bridge(Host):
         self._teleop_lock = threading.Lock()
         self._teleop: tuple[float, inputs.Teleop] | None = None  # (time received, twist)
         self._ids = {"feedback": 0, "hazards": 0}
+        self.vote_arrows = markers.VoteArrows()
 
     # --- set-up ----------------------------------------------------------------------------------------------
 
@@ -134,7 +135,7 @@ class Ros2Bridge(Host):
         self._put(topics.TF, transforms.camera_mount(stereo))
 
     def _on_votes(self, votes: Any) -> None:
-        self._put(topics.MARKERS, markers.vote_arrows(votes))
+        self._put(topics.MARKERS, self.vote_arrows(votes))
 
     def _on_feedback(self, point: Any) -> None:
         self._ids["feedback"] += 1

@@ -36,18 +36,29 @@ def _marker(header: Any, ns: str, ident: int, kind: int, rgb: tuple[float, float
     return marker
 
 
-def vote_arrows(votes: Any) -> Any:
-    """One arrow per action of a ``lagr_msgs/Votes``."""
-    totals = [float(v) for v in votes.total]
-    best = max((abs(v) for v in totals), default=0.0) or 1.0
-    markers = []
-    for i, (angle, total, vetoed) in enumerate(zip(votes.angles, totals, votes.vetoed, strict=True)):
-        length = ARROW_VETOED_M if vetoed else max(0.05, ARROW_MAX_M * max(total, 0.0) / best)
-        colour = VETOED if vetoed else CHOSEN if i == votes.chosen else VOTED
-        marker = _marker(votes.header, "votes", i, ARROW, colour, yaw=float(angle))
-        marker.scale.x, marker.scale.y, marker.scale.z = length, 0.04, 0.04
-        markers.append(marker)
-    return messages.default(MARKER_ARRAY, markers=markers)
+class VoteArrows:
+    """One arrow per action of a ``lagr_msgs/Votes``; the markers are made once and updated each cycle (the
+    arbiter's 10 Hz made fresh were a fifth of the bridge's CPU)."""
+
+    def __init__(self) -> None:
+        self._markers: list[Any] = []
+
+    def __call__(self, votes: Any) -> Any:
+        totals = [float(v) for v in votes.total]
+        best = max((abs(v) for v in totals), default=0.0) or 1.0
+        while len(self._markers) < len(totals):
+            marker = _marker(votes.header, "votes", len(self._markers), ARROW, VOTED)
+            marker.scale.y = marker.scale.z = 0.04
+            self._markers.append(marker)
+        del self._markers[len(totals):]
+        for i, (marker, angle, total, vetoed) in enumerate(zip(self._markers, votes.angles, totals, votes.vetoed,
+                                                                strict=True)):
+            marker.header = votes.header
+            marker.scale.x = ARROW_VETOED_M if vetoed else max(0.05, ARROW_MAX_M * max(total, 0.0) / best)
+            marker.color.r, marker.color.g, marker.color.b = VETOED if vetoed else CHOSEN if i == votes.chosen \
+                else VOTED
+            marker.pose.orientation.z, marker.pose.orientation.w = math.sin(angle / 2), math.cos(angle / 2)
+        return messages.default(MARKER_ARRAY, markers=self._markers)
 
 
 def feedback_point(point: Any, ident: int) -> Any:

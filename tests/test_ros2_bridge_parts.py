@@ -80,7 +80,10 @@ def test_votes_become_one_arrow_per_action_vetoed_short_and_red_chosen_green():
                              angles=np.array([-0.5, 0.0, 0.5], dtype=np.float32),
                              total=np.array([0.2, 1.0, 0.9], dtype=np.float32),
                              vetoed=np.array([True, False, False]), chosen=1)
-    array = messages.decode(messages.encode(markers.vote_arrows(votes)), markers.MARKER_ARRAY)
+    arrows = markers.VoteArrows()
+    arrows(messages.default("lagr_msgs/msg/Votes", angles=np.zeros(5, np.float32), total=np.ones(5, np.float32),
+                            vetoed=np.zeros(5, bool), chosen=0))  # an earlier cycle with more actions
+    array = messages.decode(messages.encode(arrows(votes)), markers.MARKER_ARRAY)
     assert [m.id for m in array.markers] == [0, 1, 2] and {m.header.frame_id for m in array.markers} == {"base_link"}
     vetoed, chosen, other = array.markers
     assert vetoed.scale.x == pytest.approx(markers.ARROW_VETOED_M) and vetoed.color.r > 0.8

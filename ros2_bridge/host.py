@@ -57,6 +57,8 @@ class Ros2Bridge(Host):
         super().__init__(args)
         if args.lockstep_participant:
             raise HostError("--lockstep: the bridge runs beside the robot and never holds the simulator's clock")
+        if self.keys.ns.split("/")[0].isdigit():  # ROS 2's keys begin with the domain number
+            raise HostError(f"namespace {self.keys.ns!r} begins with a number, as ROS 2's keys do; choose another")
         self.vehicle = args.vehicle
         self.node: Ros2Node | None = None
         self.publishers: dict[str, Ros2Publisher] = {}

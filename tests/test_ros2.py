@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from deploy.processes import Child
-from lagr import messages
+from lagr import images, messages
 from lagr.keys import Keys
 from lagr.vehicle_profile import load_vehicle
 from tests.helpers.ros2_probe import probe, probe_binary, start_probe
@@ -37,7 +37,10 @@ def _wait_until(predicate, timeout: float, what: str) -> None:
 
 
 class RobotStandIn:
-    """What the hosts would publish, from a real Zenoh session: odometry at 20 Hz, a map and a plan at 2 Hz."""
+    """What the hosts would publish, from a real Zenoh session: odometry at 20 Hz, a map, a plan and the left
+    stereo pair at 2 Hz."""
+
+    LEFT_IMAGE = (np.arange(24 * 32 * 3) % 251).astype(np.uint8).reshape(24, 32, 3)
 
     def __init__(self, session) -> None:
         self.session, self.stop = session, threading.Event()
@@ -66,6 +69,8 @@ class RobotStandIn:
                 grid.header, path.header = messages.header(now, "map"), messages.header(now, "map")
                 self._put(KEYS.map(), grid)
                 self._put(KEYS.path(), path)
+                self._put(KEYS.stereo("left"), images.stereo_pair_msg(now, "left", self.LEFT_IMAGE,
+                                                                     self.LEFT_IMAGE[::-1].copy(), 30.0, 0.3))
             tick += 1
 
     def __enter__(self) -> RobotStandIn:
@@ -109,11 +114,27 @@ def test_hiroz_sees_the_robot_as_a_ros2_node_receives_its_data_and_its_goals_are
         assert odom.returncode == 0, odom.stdout + odom.stderr
         assert len(odom.stdout.splitlines()) == 3
         assert all("frame=map child=base_link x=1.500 y=-2.000" in line for line in odom.stdout.splitlines())
+        stamps = probe(router, "attachments", "/lagr/odom", "5", "30")
+        assert stamps.returncode == 0, stamps.stdout + stamps.stderr
+        parsed = [re.fullmatch(r"sequence=(\d+) source_time_ns=(\d+) gid=([0-9a-f]{32})", line)
+                  for line in stamps.stdout.splitlines()]
+        assert all(parsed) and len(parsed) == 5, f"hiroz read every attachment: {stamps.stdout}"
+        sequences = [int(m.group(1)) for m in parsed]
+        assert sequences == list(range(sequences[0], sequences[0] + 5)), "one publisher's consecutive numbers"
+        assert all(abs(int(m.group(2)) - time.time_ns()) < 10e9 for m in parsed), "source times in UNIX ns"
+        assert len({m.group(3) for m in parsed}) == 1
         grid = probe(router, "echo", "/lagr/map", "map", "1", "30")
         assert grid.returncode == 0 and "width=5 height=4 resolution=0.100" in grid.stdout, grid.stdout + grid.stderr
         assert "cells=20 occupied=8" in grid.stdout
         plan = probe(router, "echo", "/lagr/plan", "plan", "1", "30")
         assert plan.returncode == 0 and "poses=3 last_x=2.000" in plan.stdout, plan.stdout + plan.stderr
+
+        image = probe(router, "echo", "/lagr/eye/left/image_raw", "image", "1", "30")
+        assert image.returncode == 0, image.stdout + image.stderr
+        assert f"frame=left_left_optical width=32 height=24 encoding=rgb8 step=96 bytes={24 * 32 * 3} " \
+               f"sum={int(RobotStandIn.LEFT_IMAGE.sum())}" in image.stdout, image.stdout
+        info = probe(router, "echo", "/lagr/eye/left/camera_info", "camera_info", "1", "30")
+        assert info.returncode == 0 and "width=32 height=24 fx=30.000 model=plumb_bob" in info.stdout, info.stdout
 
         sent = probe(router, "goal", "/lagr/goal_pose", "12", "-4", "map", "20")
         assert sent.returncode == 0, sent.stdout + sent.stderr
@@ -177,3 +198,49 @@ def test_lagr_up_ros2_on_a_router_it_joins_drives_to_the_goal_hiroz_sends(tmp_pa
         assert "goal (8.00, 5.00) from ROS 2" in text and "[planner] goal (8.00, 5.00)" in text
     finally:
         launcher.stop(grace_s=60)  # SIGTERM: lagr up stops every host it started
+
+
+@pytest.mark.timeout(120)
+def test_a_publisher_written_from_rmw_zenoh_s_documented_wire_facts_alone_reaches_hiroz(router, client):
+    """Nothing of ros2_bridge: a key, two tokens and an attachment as rmw_zenoh's design document describes
+    them, so a mistake shared by the bridge and its tests cannot pass here."""
+    import hashlib
+    import struct
+
+    store = messages.typestore()
+    typename, dds, topic = "nav_msgs/msg/Odometry", "nav_msgs::msg::dds_::Odometry_", "/probe_ns/odom"
+    type_hash = store.hash_rihs01(typename)
+    session = client()
+    zid = str(session.zid())
+    node = f"@ros2_lv/0/{zid}/0/0/NN/%/%probe_ns/talker"
+    publisher_token = f"@ros2_lv/0/{zid}/0/1/MP/%/%probe_ns/talker/%probe_ns%odom/{dds}/{type_hash}/1:2:1,10:,:,:,,"
+    tokens = [session.liveliness().declare_token(node), session.liveliness().declare_token(publisher_token)]
+    publisher = session.declare_publisher(f"0/probe_ns/odom/{dds}/{type_hash}")
+    gid = hashlib.sha256(publisher_token.encode()).digest()[:16]
+    stop = threading.Event()
+
+    def talk() -> None:
+        odom = messages.default(typename, header=messages.header(1.0, "map"), child_frame_id="base_link")
+        odom.pose.pose.position.x, odom.pose.pose.position.y = 7.25, 0.5
+        sequence = 0
+        while not stop.wait(0.05):
+            sequence += 1
+            attachment = struct.pack("<qq", sequence, time.time_ns()) + bytes([16]) + gid
+            publisher.put(bytes(store.serialize_cdr(odom, typename)), attachment=attachment)
+
+    talker = threading.Thread(target=talk, daemon=True)
+    talker.start()
+    try:
+        listed = probe(router, "topics", "20", topic)
+        assert listed.returncode == 0 and _topics(listed.stdout).get(topic) == dds, listed.stdout + listed.stderr
+        heard = probe(router, "echo", topic, "odom", "2", "20")
+        assert heard.returncode == 0, heard.stdout + heard.stderr
+        assert all("x=7.250 y=0.500" in line for line in heard.stdout.splitlines()) and heard.stdout
+        attachments = probe(router, "attachments", topic, "1", "20")
+        assert attachments.returncode == 0 and f"gid={gid.hex()}" in attachments.stdout, attachments.stdout
+    finally:
+        stop.set()
+        talker.join(2)
+        for token in tokens:
+            token.undeclare()
+        publisher.undeclare()

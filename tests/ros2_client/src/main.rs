@@ -2,7 +2,9 @@
 //!
 //! Usage: lagr-ros2-probe --connect ENDPOINT [--domain N] COMMAND ...
 //!   topics SECONDS NAME...            print "name<TAB>type" of every topic once all NAMEs are listed
-//!   echo TOPIC KIND COUNT SECONDS     receive COUNT messages of KIND (odom|map|plan), one line each
+//!   echo TOPIC KIND COUNT SECONDS     receive COUNT messages of KIND (odom|map|plan|image|camera_info), one
+//!                                     line each
+//!   attachments TOPIC COUNT SECONDS   the rmw_zenoh attachments of COUNT odometry samples, read by hiroz
 //!   goal TOPIC X Y FRAME SECONDS      publish a geometry_msgs/PoseStamped once a subscriber is matched
 //!   teleop TOPIC VX WZ SECONDS        publish a geometry_msgs/Twist at 10 Hz for SECONDS once a subscriber is matched
 //!   near TOPIC X Y RADIUS SECONDS     wait until an odometry on TOPIC is within RADIUS of (X, Y)
@@ -11,13 +13,15 @@
 use std::time::{Duration, Instant};
 
 use hiroz::{Builder, context::ZContextBuilder};
+use zenoh_buffers::buffer::{Buffer, SplitBuffer};
 use hiroz_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Twist, Vector3};
 use hiroz_msgs::nav_msgs::{OccupancyGrid, Odometry, Path};
+use hiroz_msgs::sensor_msgs::{CameraInfo, Image};
 use hiroz_msgs::std_msgs::Header;
 
 fn usage(why: &str) -> ! {
     eprintln!("lagr-ros2-probe: {why}");
-    eprintln!("usage: lagr-ros2-probe --connect ENDPOINT [--domain N] (topics SECONDS NAME... | echo TOPIC KIND COUNT SECONDS | goal TOPIC X Y FRAME SECONDS | teleop TOPIC VX WZ SECONDS | near TOPIC X Y RADIUS SECONDS)");
+    eprintln!("usage: lagr-ros2-probe --connect ENDPOINT [--domain N] (topics SECONDS NAME... | echo TOPIC KIND COUNT SECONDS | attachments TOPIC COUNT SECONDS | goal TOPIC X Y FRAME SECONDS | teleop TOPIC VX WZ SECONDS | near TOPIC X Y RADIUS SECONDS)");
     std::process::exit(2)
 }
 
@@ -96,7 +100,38 @@ async fn main() {
                     let last = m.poses.last().map(|p| (p.pose.position.x, p.pose.position.y)).unwrap_or((f64::NAN, f64::NAN));
                     format!("frame={} poses={} last_x={:.3} last_y={:.3}", m.header.frame_id, m.poses.len(), last.0, last.1)
                 }),
-                other => usage(&format!("unknown KIND {other:?} (odom, map or plan)")),
+                "image" => echo!(node.create_sub::<Image>(topic).build().expect("sub"), count, deadline, |m: &Image| {
+                    let sum: u64 = m.data.contiguous().iter().map(|&b| b as u64).sum();
+                    format!("frame={} width={} height={} encoding={} step={} bytes={} sum={}", m.header.frame_id,
+                            m.width, m.height, m.encoding, m.step, m.data.len(), sum)
+                }),
+                "camera_info" => echo!(node.create_sub::<CameraInfo>(topic).build().expect("sub"), count, deadline, |m: &CameraInfo| {
+                    format!("frame={} width={} height={} fx={:.3} model={}", m.header.frame_id, m.width, m.height, m.k[0],
+                            m.distortion_model)
+                }),
+                other => usage(&format!("unknown KIND {other:?} (odom, map, plan, image or camera_info)")),
+            }
+        }
+        [cmd, topic, count, seconds] if cmd == "attachments" => {
+            let count: usize = number(Some(count), "COUNT");
+            let deadline = Instant::now() + Duration::from_secs_f64(number(Some(seconds), "SECONDS"));
+            let sub = node.create_sub::<Odometry>(topic).build().expect("sub");
+            let mut seen = 0;
+            loop {
+                if seen >= count { break 0; }
+                let left = deadline.saturating_duration_since(Instant::now());
+                if left.is_zero() { break 1; }
+                if let Ok(sample) = sub.recv_serialized_timeout(left.min(Duration::from_millis(200))) {
+                    match sample.attachment().map(hiroz::attachment::Attachment::try_from) {
+                        Some(Ok(a)) => {
+                            let gid: String = a.source_gid.iter().map(|b| format!("{b:02x}")).collect();
+                            println!("sequence={} source_time_ns={} gid={gid}", a.sequence_number, a.source_timestamp);
+                        }
+                        Some(Err(e)) => println!("bad attachment: {e}"),
+                        None => println!("no attachment"),
+                    }
+                    seen += 1;
+                }
             }
         }
         [cmd, topic, x, y, frame, seconds] if cmd == "goal" => {

@@ -93,6 +93,8 @@ class MissionMonitor:
         self._last_status: dict[str, float] = {h: time.monotonic() for h in hosts}
         self._silent: set[str] = set()
         self.host_counters: dict[str, dict[str, int]] = {}  # the last status of each host
+        self.clock_offsets_ms: dict[str, float] = {}  # each host's last reported clock offset (system clocks)
+        self.worst_clock_offsets_ms: dict[str, float] = {}  # and the largest over the run
         self._started = time.monotonic()
         self._first_truth: tuple[float, float] | None = None  # (wall, sim) of the first truth message
         self._last_truth_wall = 0.0
@@ -200,6 +202,14 @@ class MissionMonitor:
         values = {kv.key: kv.value for st in msg.status for kv in st.values}
         with self.lock:
             self.host_counters[host] = {k: int(values[k]) for k in COUNTERS if values.get(k, "").isdigit()}
+            if "clock_offset_ms" in values:  # hosts on the system clock: how far off the low-level host's
+                try:
+                    offset = float(values["clock_offset_ms"])
+                except ValueError:
+                    offset = math.nan
+                if math.isfinite(offset):
+                    self.clock_offsets_ms[host] = offset
+                    self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0), abs(offset))
             if host == "planner":
                 self.state.planner_state = planner_state(values)
 
@@ -227,8 +237,12 @@ class MissionMonitor:
         with self.lock:
             s = self.state
             distance = "?" if math.isinf(s.goal_distance_m) else f"{s.goal_distance_m:5.1f} m"
+            clock = ""
+            if self.clock_offsets_ms:
+                host, offset = max(self.clock_offsets_ms.items(), key=lambda item: abs(item[1]))
+                clock = f"  clock {offset:+.0f} ms ({host})"
             return (f"sim {s.sim_time_s:6.1f} s  rtf {s.real_time_factor:4.2f}  to goal {distance}  "
-                    f"collisions {s.collisions}  feedback {len(s.feedback_points)}  {s.planner_state}")
+                    f"collisions {s.collisions}  feedback {len(s.feedback_points)}  {s.planner_state}{clock}")
 
     def summary(self, world: str, mode: str, seed: int, wall_time_s: float) -> dict:
         with self.lock:
@@ -250,6 +264,7 @@ class MissionMonitor:
                 "pose_error_m": None if not s.pose_errors else {
                     "median": round(float(np.median(s.pose_errors)), 3), "max": round(max(s.pose_errors), 3)},
                 "host_counters": {h: dict(c) for h, c in sorted(self.host_counters.items())},
+                "clock_offset_ms": {h: round(v, 2) for h, v in sorted(self.worst_clock_offsets_ms.items())},
             }
 
     def mean_real_time_factor(self) -> float:
@@ -275,6 +290,8 @@ def planner_state(values: dict[str, str]) -> str:
     """A word for what the planning host is doing, from its status values."""
     if values.get("at_goal") == "True":
         return "at goal"
+    if values.get("blind") == "true":
+        return "waiting: no terrain"
     if values.get("no_path") == "True":
         return "no path"
     if values.get("all_vetoed") == "True":

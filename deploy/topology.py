@@ -41,6 +41,10 @@ class MissionOptions:
     wrap: dict[str, list[str]] = field(default_factory=dict)  # e.g. ip netns exec per host
     planner_args: list[str] = field(default_factory=list)
     vehicle: VehicleProfile = field(default_factory=load_vehicle)
+    # "sim": every host follows the simulator's clock; "wall": each reads its own system clock, as on a robot
+    # (free-running at real time, the pairs stamped in wall time)
+    clock: str = "sim"
+    host_args: dict[str, list[str]] = field(default_factory=dict)  # more options for one host (tests, debugging)
 
 
 def map_size_for(world: World, margin_m: float = 10.0) -> float:
@@ -61,8 +65,8 @@ def _common(o: MissionOptions, host: str) -> list[str]:
     if host in o.zenoh_configs:
         args += ["--zenoh-config", str(o.zenoh_configs[host])]
     if host != "sim":
-        args += ["--clock", "sim"] + (["--lockstep"] if o.lockstep else [])
-    return args
+        args += ["--clock", o.clock] + (["--lockstep"] if o.lockstep else [])
+    return args + o.host_args.get(host, [])
 
 
 def host_specs(o: MissionOptions) -> list[HostSpec]:
@@ -71,7 +75,7 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
     if o.lockstep:
         timing = ["--lockstep", *[a for h in LOCKSTEP_MEMBERS for a in ("--expect", h)], "--expect-timeout", "180"]
     else:
-        timing = ["--rtf", f"{o.rtf:g}"]
+        timing = ["--rtf", f"{o.rtf:g}"] + (["--camera-stamps", "wall"] if o.clock == "wall" else [])
     lat, lon = w.gps_origin
     x, y, yaw = w.start
     gx, gy = w.goal
@@ -105,7 +109,7 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
 
 def ros2_bridge_spec(o: MissionOptions, router: str, domain_id: int | None = None) -> HostSpec:
     """``lagr ros2`` beside the mission: on the sim clock, never in lock-step (no host waits for it)."""
-    args = ["--log-level", o.log_level, "--connect", router, "--clock", "sim", "--vehicle",
+    args = ["--log-level", o.log_level, "--connect", router, "--clock", o.clock, "--vehicle",
             command_line_name(o.vehicle), "--map-size", f"{map_size_for(o.world):g}"]
     if o.ns:
         args += ["--ns", o.ns]

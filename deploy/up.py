@@ -71,6 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="sim time waits for every host each tick (default; reproducible on any machine)")
     timing.add_argument("--rtf", type=positive, default=None, metavar="X",
                         help="free-run the simulator at X times real time instead of lock-step")
+    p.add_argument("--clock", choices=("sim", "wall"), default="sim",
+                   help="sim: every host follows the simulator's clock (default); wall: each host reads its own "
+                        "system clock, as on a robot of several computers (free-running at --rtf 1)")
+    p.add_argument("--clock-shift", action="append", default=[], type=clock_shift, metavar="HOST=MS[:S]",
+                   help="for tests and debugging, with --clock wall: HOST's system clock reads MS ahead (for its "
+                        "first S seconds only, if given); repeatable")
     p.add_argument("--seed", type=non_negative_int, default=0, help="seed of the simulator's noise (default 0)")
     p.add_argument("--timeout", type=positive, default=300.0, metavar="SIM_SECONDS",
                    help="end the run after this much sim time (default 300)")
@@ -111,6 +117,20 @@ def build_parser() -> argparse.ArgumentParser:
                         "session over TLS with the router's access-control list (see lagr certs)")
     p.add_argument("--lab-prefix", default=None, help=argparse.SUPPRESS)  # set by --netns for the inner run
     return p
+
+
+def clock_shift(text: str) -> tuple[str, list[str]]:
+    """``HOST=MS[:S]`` as (host, its options): an argparse type."""
+    host, _, value = text.partition("=")
+    shift, _, seconds = value.partition(":")
+    if host not in ROBOT_HOSTS:
+        raise argparse.ArgumentTypeError(f"{text!r}: HOST is one of {', '.join(ROBOT_HOSTS)}")
+    try:
+        args = ["--clock-shift-ms", f"{float(shift):g}"] + (["--clock-shift-for", f"{float(seconds):g}"]
+                                                          if seconds else [])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected HOST=MS or HOST=MS:S with numbers") from None
+    return host, args
 
 
 class PortInUse(RuntimeError):
@@ -157,14 +177,21 @@ class Launch:
     def mission_options(self) -> MissionOptions:
         a = self.args
         return MissionOptions(
-            world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None, vehicle=a.vehicle,
-            rtf=a.rtf or 1.0, seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns, log_level=a.log_level,
+            world_path=self.world_path, world=self.world, mode=a.mode, lockstep=a.rtf is None and a.clock == "sim",
+            vehicle=a.vehicle, rtf=a.rtf or 1.0, clock=a.clock,
+            host_args=dict(a.clock_shift), seed=a.seed, map_file=self.map_file.resolve(), ns=a.ns,
+            log_level=a.log_level,
             connect={h: self.router for h in ROBOT_HOSTS},
             sim_listen=None if self.own_router or self.joined else self.router,
             wrap={h: self.lab.wrap(h) for h in ROBOT_HOSTS} if self.lab else {},
             zenoh_configs={h: self.secure_configs[identity_for(h)] for h in ROBOT_HOSTS} if self.secure_configs
             else {},
         )
+
+    def _timing(self) -> str:
+        if self.args.clock == "wall":
+            return "real time, every host on its own system clock"
+        return "lock-step" if self.args.rtf is None else f"rtf {self.args.rtf:g}"
 
     def router_spec(self) -> HostSpec:
         config = ["--zenoh-config", str(self.secure_configs["router"])] if self.secure_configs else []
@@ -192,7 +219,7 @@ class Launch:
                                            listen=self.router, connect=self.router)
             say(f"{'launcher':<9}| mTLS and access control: certificates and configs in {self.out / 'tls'}")
         say(f"{'launcher':<9}| world {self.world.name} ({self.world_path}), mode {self.args.mode}, "
-            f"{'lock-step' if self.args.rtf is None else f'rtf {self.args.rtf:g}'}, seed {self.args.seed}, "
+            f"{self._timing()}, seed {self.args.seed}, "
             f"router {self.router}, run directory {self.out}")
         specs = host_specs(self.mission_options())
         tools = self.secure_configs.get("tools")
@@ -347,6 +374,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.connect is not None and (args.router or args.own_router or args.secure or args.netns):
         parser.exit(EXIT_USAGE, "lagr up: error: --connect joins a router that is there; it goes with none of "
                                 "--router, --own-router, --secure, --netns\n")
+    if args.clock == "wall" and args.rtf not in (None, 1.0):
+        parser.exit(EXIT_USAGE, "lagr up: error: --clock wall runs at real time: no --rtf but 1\n")
+    if args.clock_shift and args.clock != "wall":
+        parser.exit(EXIT_USAGE, "lagr up: error: --clock-shift shifts a system clock: it needs --clock wall\n")
     if args.ros2 and args.secure:
         parser.exit(EXIT_USAGE, "lagr up: error: --ros2 with --secure: the access-control list does not grant "
                                 "ROS 2's keys (see docs/ros2.md)\n")

@@ -23,7 +23,7 @@ import numpy as np
 from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
 from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
-from lagr import images, messages
+from lagr import images, messages, time_sync
 from lagr.argtypes import image_size, non_negative, positive
 from lagr.clock import RateLoop
 from lagr.host import Host, HostError
@@ -70,6 +70,7 @@ class Eye(Host):
         self.hazards: list[tuple[float, float, float]] = []  # (stamp, x, y)
         self._lock = threading.Lock()
         self._pending = None
+        self._refusing = False  # not mapping while the clocks disagree (_clocks_agree)
         self.processed = 0
         self.cycle_ms: list[float] = []
         pair = self.args.pair
@@ -153,11 +154,32 @@ class Eye(Host):
             # by now, as the threads fell, and a lock-step run would not repeat.
             known = [h[1:] for h in self.hazards if h[0] <= pending[0]] if pending is not None else []
         hazards = np.array(known) if known else None
+        if pending is not None and not self._clocks_agree():
+            self.count("clock_refused")
+            return
         if pending is not None:
             with self.clock.budget(self.args.latency, self.stop_event):
                 done = self._process(*pending, hazards)
             if done is not None:
                 self._publish(*done)
+
+    def _clocks_agree(self) -> bool:
+        """False while this computer's clock is over the hard bound off the low-level host's: the pose looked up
+        at an image's stamp would be another moment's, and every obstacle would land in the wrong place. Not yet
+        measured (the first exchange is made as the host starts) and on the simulator's clock, it maps."""
+        refusing = self.clock_agreement.state() == time_sync.OVER
+        if refusing != self._refusing:
+            self._refusing = refusing
+            estimate = self.clock_agreement.offset()
+            if refusing:
+                self.log.error("not mapping: this computer's clock is %+.0f ms off the low-level host's (over "
+                               "--clock-offset-max-ms %g): at 1 rad/s an obstacle 8 m away would land %.2f m off; "
+                               "synchronise the clocks (docs/deployment.md, Time on a robot with several computers)",
+                               estimate.offset_s * 1e3, self.args.clock_offset_max_ms, 8 * abs(estimate.offset_s))
+            else:
+                self.log.info("the clocks agree again (%+.1f ms): mapping again",
+                              estimate.offset_s * 1e3 if estimate else float("nan"))
+        return not refusing
 
     def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> tuple | None:
         pose = self.poses.at(stamp)
@@ -196,7 +218,8 @@ class Eye(Host):
             self._pending = None
 
     def status_values(self) -> dict[str, str]:
-        values = {"pairs_processed": str(getattr(self, "processed", 0)), "source": self.args.source}
+        values = {"pairs_processed": str(getattr(self, "processed", 0)), "source": self.args.source,
+                  "mapping": "no: clocks disagree" if getattr(self, "_refusing", False) else "yes"}
         if getattr(self, "video", None) is not None:
             values["video_pairs_read"] = str(self.video.read)
             values["video_pairs_dropped"] = str(self.video.dropped)

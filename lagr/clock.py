@@ -285,15 +285,31 @@ class Clock:
         pass
 
 
+@dataclass(frozen=True)
+class ClockShift:
+    """A system clock made wrong on purpose, for tests and debugging (``--clock-shift-ms``): ``shift_s``
+    ahead (behind if negative) until ``ends_at`` (``time.monotonic``), for ever when None."""
+
+    shift_s: float
+    ends_at: float | None = None
+
+    def now_s(self) -> float:
+        return self.shift_s if self.ends_at is None or time.monotonic() < self.ends_at else 0.0
+
+
 class WallClock(Clock):
-    """System time (``time.time``), as stamps on a real robot use."""
+    """System time (``time.time``), as stamps on a real robot use; ``shift`` makes it wrong on purpose."""
+
+    def __init__(self, shift: ClockShift | None = None) -> None:
+        super().__init__()
+        self.shift = shift
 
     def now(self) -> float:
-        return time.time()
+        return time.time() + (self.shift.now_s() if self.shift is not None else 0.0)
 
     def wait_until(self, t: float, stop: threading.Event) -> bool:
         while True:
-            remaining = t - time.time()
+            remaining = t - self.now()
             if remaining <= 0:
                 return True
             if remaining <= _SLEEP_AT_MOST_S:

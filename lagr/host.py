@@ -37,8 +37,9 @@ from typing import Any
 
 import zenoh
 
-from lagr import cpu_latency, messages, realtime, validate
-from lagr.clock import Clock, RateLoop, SimClock, WallClock
+from lagr import cpu_latency, messages, realtime, time_sync, validate
+from lagr.argtypes import bounded, positive
+from lagr.clock import Clock, ClockShift, RateLoop, SimClock, WallClock
 from lagr.keys import KeyExprError, Keys
 from lagr.session import (
     RouterUnreachable,
@@ -96,6 +97,7 @@ class Host:
     description = ""
     default_mode = "client"
     clock_source = False  # the simulator publishes the clock rather than following it
+    time_reference = False  # the low-level host: its clock stamps the pose, the others measure theirs against it
     prog: str | None = None  # the command's name in messages (default: python -m PACKAGE)
 
     def __init__(self, args: argparse.Namespace) -> None:
@@ -107,7 +109,8 @@ class Host:
         self.counters: Counter[str] = Counter()
         self._counter_lock = threading.Lock()
         self.session: zenoh.Session | None = None
-        self.clock: Clock = WallClock()
+        self.clock: Clock = WallClock(_clock_shift(args))
+        self.clock_agreement = time_sync.ClockAgreement(None, role="sim clock")
         self._declared: list[Any] = []
         self._loops: list[RateLoop] = []
         self._status_thread: threading.Thread | None = None
@@ -231,6 +234,7 @@ class Host:
             clock.attach(self.session, self.keys.clock())
             self.clock = clock
         self.clock.on_jump(self.on_clock_jump)
+        self._start_time_sync()
         self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
         self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
         self.setup()
@@ -243,6 +247,21 @@ class Host:
         self._status_thread = threading.Thread(target=self._status_loop, name=f"{self.name}-status", daemon=True)
         self._status_thread.start()
         self.log.info("started (ns=%s, clock=%s)", self.keys.ns, self.args.clock)
+
+    def _start_time_sync(self) -> None:
+        """The reference answers time exchanges; a host on the system clock measures its offset against it."""
+        if self.time_reference:
+            self._declared.append(time_sync.serve_reference(self.session, self.keys.time_reference(), self.clock.now))
+            self.clock_agreement = time_sync.ClockAgreement(None, role="reference")
+        elif (clock := self.time_sync_clock()) is not None:
+            monitor = time_sync.OffsetMonitor(self.session, self.keys.time_reference(), clock.now)
+            self.clock_agreement = time_sync.ClockAgreement(monitor, self.args.clock_offset_warn_ms,
+                                                            self.args.clock_offset_max_ms, self.log)
+            monitor.start()
+
+    def time_sync_clock(self) -> Clock | None:
+        """The clock to measure against the reference's: the host's own when it is the system's."""
+        return self.clock if self.args.clock == "wall" else None
 
     def _join_lockstep(self) -> None:
         if not isinstance(self.clock, SimClock):
@@ -270,6 +289,7 @@ class Host:
         values["time_s"] = f"{self.clock.now():.3f}"
         values["scheduling"] = self.scheduling
         values["cpu_latency_us"] = str(self.cpu_latency.latency_us) if self.cpu_latency is not None else "none"
+        values.update(self.clock_agreement.status_values())
         values.update(self.status_values())
         kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
         status = messages.default(
@@ -289,6 +309,7 @@ class Host:
     def _status_loop(self) -> None:
         # Status runs on wall time so a paused simulation still shows liveness.
         while not self.stop_event.wait(STATUS_PERIOD_S):
+            self.clock_agreement.check()
             try:
                 self._status_publisher.put(self.status_message())
             except Exception:
@@ -305,6 +326,7 @@ class Host:
             self.teardown()
         except Exception:
             self.log.exception("teardown failed")
+        self.clock_agreement.close()
         self.clock.close()  # first: no lock-step answer is then on its way out as its publisher goes
         for entity in reversed(self._declared):
             try:
@@ -378,7 +400,24 @@ def add_common_arguments(parser: argparse.ArgumentParser, default_mode: str = "c
         "(Linux CPU latency QoS, /dev/cpu_dma_latency; 0: idle cores poll instead of sleeping, at a cost "
         "in power); needs root or a udev rule (default: no request)",
     )
+    clocks = parser.add_argument_group("time across computers (the system clock against the low-level host's)")
+    clocks.add_argument("--clock-offset-warn-ms", type=positive, default=time_sync.WARN_MS, metavar="MS",
+                      help=f"warn when this computer's clock is further off (default {time_sync.WARN_MS:g})")
+    clocks.add_argument("--clock-offset-max-ms", type=positive, default=time_sync.MAX_MS, metavar="MS",
+                      help=f"an eye stops mapping while its clock is further off (default {time_sync.MAX_MS:g})")
+    clocks.add_argument("--clock-shift-ms", type=bounded(-1e6, 1e6), default=0.0, metavar="MS",
+                      help="for tests and debugging: read the system clock MS ahead (behind if negative)")
+    clocks.add_argument("--clock-shift-for", type=positive, default=None, metavar="S",
+                      help="... for the first S seconds after start only (default: as long as the host runs)")
     add_session_arguments(parser, default_mode)
+
+
+def _clock_shift(args: argparse.Namespace) -> ClockShift | None:
+    shift_ms = getattr(args, "clock_shift_ms", 0.0)
+    if not shift_ms:
+        return None
+    ends = getattr(args, "clock_shift_for", None)
+    return ClockShift(shift_ms / 1e3, None if ends is None else time.monotonic() + ends)
 
 
 def _option_type(parse: Callable[[str], int]) -> Callable[[str], int]:

@@ -71,6 +71,10 @@ class Keys:
     def sim_control(self) -> str:
         return f"{self.ns}/sim/control"
 
+    def time_reference(self) -> str:
+        """The low-level host's clock, answering time exchanges (``lagr.time_sync``)."""
+        return f"{self.ns}/time/reference"
+
     def lockstep_member(self, host: str) -> str:
         return f"{self.ns}/lockstep/member/{host}"
 

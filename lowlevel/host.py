@@ -57,6 +57,7 @@ class LowLevel(Host):
     """The LAGR low-level computer: the only host on the vehicle's CAN bus."""
 
     name = "lowlevel"
+    time_reference = True  # its clock stamps the pose: the other hosts measure theirs against it
 
     @classmethod
     def add_arguments(cls, parser: argparse.ArgumentParser) -> None:

@@ -49,6 +49,8 @@ from planner_host.planner import GridPlanner
 LOCAL_RADIUS_M = 4.0
 LOOKAHEAD_M = 1.2
 GOAL_TOLERANCE_M = 0.5
+# no terrain from any eye for this long (4 pairs a second from each, so 8 missed): stop rather than drive blind
+BLIND_AFTER_S = 1.0
 # The cycle runs one simulator tick (10 ms) after the whole tenth, when the pose, the eyes' patches
 # and the hazards the other hosts sent at that tenth have all arrived. On the tenth itself, a cycle
 # used them or not as the threads fell, and lock-step runs were not repeatable.
@@ -144,6 +146,8 @@ class PlannerHost(Host):
         self.path: np.ndarray | None = None
         self.no_path = False
         self.at_goal = False
+        self.last_terrain_at: float | None = None  # on this host's clock: the last terrain patch, or the first cycle
+        self.blind = False
         self._announced_goal: tuple[float, float] | None = None
         self.last_decision: Decision | None = None
         self.counts = {"feedback_points": 0, "replans": 0}
@@ -201,6 +205,7 @@ class PlannerHost(Host):
             self.count("malformed")
             return
         stamp = messages.seconds(msg.header.stamp)
+        self.last_terrain_at = self.clock.now()
         self._changed(*self.mapper.add_terrain(msg.x, msg.y, msg.kind, msg.height, msg.confidence, stamp), stamp)
 
     def _on_colour(self, msg) -> None:
@@ -256,6 +261,22 @@ class PlannerHost(Host):
             self.count("cycle_errors")
         self._housekeeping(now)
 
+    def _blind(self, now: float) -> bool:
+        """True while no eye has mapped for ``BLIND_AFTER_S`` since the last patch or the first cycle (both lost,
+        or both refusing as their clocks disagree with the pose's): driving on, the controllers would see no
+        obstacle. The eyes map within a pair's time of the start, so a mission that sees starts as ever."""
+        if self.last_terrain_at is None:
+            self.last_terrain_at = now
+        blind = now - self.last_terrain_at > BLIND_AFTER_S
+        if blind != self.blind:
+            self.blind = blind
+            if blind:
+                self.log.warning("no terrain from either eye for %.1f s: stopping until they map again", BLIND_AFTER_S)
+                self.count("blind_stops")
+            else:
+                self.log.info("terrain again: driving on")
+        return blind
+
     def cycle(self, now: float) -> None:
         pose, goal = self.pose, self.goal
         if pose is None or goal is None:
@@ -268,6 +289,9 @@ class PlannerHost(Host):
             self._command(now, 0.0, 0.0)
             return
         self.at_goal = False
+        if self._blind(now):
+            self._command(now, 0.0, 0.0)
+            return
         plan_direction = None
         if self.mode.plans:
             with self.lock:
@@ -449,6 +473,7 @@ class PlannerHost(Host):
         d = self.last_decision
         return {
             "mode": self.mode.name,
+            "blind": str(self.blind).lower(),
             "goal": "none" if self.goal is None else f"{self.goal[0]:.2f},{self.goal[1]:.2f}",
             "no_path": str(self.no_path),
             "at_goal": str(self.at_goal),

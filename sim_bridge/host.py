@@ -71,6 +71,10 @@ class SimBridge(Host):
                            help="publish a pair S sim seconds after its capture, rendering meanwhile on a worker "
                                 "thread (default 0.05; 0: in the tick that captured it)")
         group.add_argument("--no-cameras", action="store_true", help="do not render (physics and CAN only)")
+        group.add_argument("--camera-stamps", choices=("sim", "wall"), default="sim",
+                           help="stamp the stereo pairs in sim time, or (wall, free-running at --rtf 1 only) in "
+                                "this computer's system time, as cameras on a robot do, for hosts on --clock wall "
+                                "(default sim)")
         group.add_argument("--nmea-port", type=port, default=None, metavar="PORT",
                            help="also serve the GPS as NMEA 0183 on tcp 127.0.0.1:PORT (0 picks one), for a "
                                 "low-level host's --gps socket://127.0.0.1:PORT")
@@ -91,6 +95,10 @@ class SimBridge(Host):
         except WorldError as exc:
             raise HostError(str(exc)) from None
         self.lockstep = bool(args.lockstep_participant)
+        if args.camera_stamps == "wall" and (self.lockstep or args.rtf != 1.0):
+            raise HostError("--camera-stamps wall needs free-running at --rtf 1: sim time must keep to the wall clock")
+        self.clock_for_stamps = self.clock  # this computer's system clock (shifted by --clock-shift-ms, if asked)
+        self.camera_epoch = 0.0  # added to sim time in the pairs' stamps: the wall time of sim time 0 (wall stamps)
         self.sim_clock = SimClock()
         self.clock = self.sim_clock
         self.sim_time = 0.0
@@ -131,6 +139,10 @@ class SimBridge(Host):
         self.log.info("world %s (%d obstacles), %s, seed %d", self.world.name, len(self.world.obstacles),
                       "lock-step" if self.lockstep else f"free-running at {args.rtf:g}x", args.seed)
 
+    def time_sync_clock(self):
+        """The clock whose offset matters: the one the pairs are stamped with, when it is the system's."""
+        return self.clock_for_stamps if self.args.camera_stamps == "wall" else None
+
     def _on_control(self, msg) -> None:
         if not all(math.isfinite(v) for v in (msg.rc_left_speed, msg.rc_right_speed)):
             self.count("dropped")
@@ -166,7 +178,7 @@ class SimBridge(Host):
         left, right = self.rig.render_pair(self.scene, pose, pair, self.camera_rng)
         frame = f"{pair}_left_optical"
         return [messages.encode(msg) for msg in (
-            images.stereo_pair_msg(t, pair, left.rgb, right.rgb, self.rig.intrinsics.fx,
+            images.stereo_pair_msg(t + self.camera_epoch, pair, left.rgb, right.rgb, self.rig.intrinsics.fx,
                                    self.rig.params.baseline_m, self.rig.left_in_base(pair)),
             images.image_msg(left.depth, t, frame, "32FC1"),
             images.image_msg(left.label, t, frame, "mono8"),
@@ -221,6 +233,8 @@ class SimBridge(Host):
                 self.log.warning("lock-step: starting without %s (not there after %.0f s)", ", ".join(sorted(missing)),
                                  self.args.expect_timeout)
         wall_start = time.monotonic()
+        if self.args.camera_stamps == "wall":  # sim time 0 is now, on this computer's clock
+            self.camera_epoch = self.clock_for_stamps.now()
         window = (wall_start, 0.0)
         while not self.stop_event.is_set():
             self.tick()

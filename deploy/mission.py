@@ -75,8 +75,11 @@ class MissionMonitor:
 
     def __init__(self, session: zenoh.Session, keys: Keys, world: World, rules: MissionRules,
                  emit: Callable[[str], None] = print, hosts: tuple[str, ...] = (),
-                 vehicle: VehicleProfile | None = None) -> None:
+                 vehicle: VehicleProfile | None = None, odom_in_sim_time: bool = True) -> None:
         self.session = session
+        # False when the hosts read their system clocks (lagr up --clock wall): the odometry is then paired
+        # with the truth by arrival, not by stamp
+        self.odom_in_sim_time = odom_in_sim_time
         self.vehicle = vehicle or load_vehicle()
         self.keys = keys
         self.world = world
@@ -170,10 +173,11 @@ class MissionMonitor:
     def _on_odom(self, m) -> None:
         """How far the robot's own pose estimate is from the truth (what its map is drawn with)."""
         s = self.state
-        t = messages.seconds(m.header.stamp)
+        t = messages.seconds(m.header.stamp) if self.odom_in_sim_time else time.monotonic()
         if t < self._last_pose_error_t:  # the clock went back (a replay restarted)
             self._last_pose_error_t = -math.inf
-        if math.isnan(s.x) or t - self._last_pose_error_t < POSE_ERROR_PERIOD_S or abs(t - s.sim_time_s) > 0.05:
+        too_far = self.odom_in_sim_time and abs(t - s.sim_time_s) > 0.05
+        if math.isnan(s.x) or t - self._last_pose_error_t < POSE_ERROR_PERIOD_S or too_far:
             return
         self._last_pose_error_t = t
         p = m.pose.pose.position

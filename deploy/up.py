@@ -201,7 +201,7 @@ class Launch:
 
     def recorder_spec(self) -> HostSpec:
         argv = python_module("bag.record", "-o", str(self.args.record.resolve()), "--connect", self.router,
-                             "--clock", "sim", *(["--ns", self.args.ns] if self.args.ns else []),
+                             "--clock", self.args.clock, *(["--ns", self.args.ns] if self.args.ns else []),
                              *[a for expr in self.args.record_exclude for a in ("--exclude", expr)])
         if self.secure_configs:
             argv += ["--zenoh-config", str(self.secure_configs["tools"])]
@@ -239,7 +239,7 @@ class Launch:
             self.session = open_session(launcher_session, "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS,
-                                      vehicle=self.args.vehicle)
+                                      vehicle=self.args.vehicle, odom_in_sim_time=self.args.clock == "sim")
         if self.args.record is not None:
             specs.insert(0, self.recorder_spec())
         if self.args.ros2:

@@ -52,8 +52,9 @@ def test_a_low_level_clock_200_ms_off_stops_the_mapping_and_the_robot_until_it_i
     assert 190 < offsets["eye/left"] < 210 and 190 < offsets["eye/right"] < 210, offsets
     for eye in ("eye/left", "eye/right"):
         stopped = [line for line in out.splitlines() if line.startswith(eye) and "not mapping:" in line]
-        assert len(stopped) == 1 and "-200 ms off the low-level host's" in stopped[0], stopped
-        assert "land 1.6" in stopped[0] or "land 1.5" in stopped[0], "the consequence at 8 m, in metres"
+        assert len(stopped) == 1 and re.search(r"clock is -(19\d|20\d) ms off the low-level host's", stopped[0]), \
+            stopped
+        assert re.search(r"land 1\.[56]\d m off", stopped[0]), "the consequence at 8 m, in metres"
         assert any(line.startswith(eye) and "mapping again" in line for line in out.splitlines())
     stopped_at, driving_at = (_logged_at(out, "[planner] " + text) for text in (
         "no terrain from either eye for 1.0 s: stopping", "terrain again: driving on"))

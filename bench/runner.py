@@ -21,6 +21,7 @@ from pathlib import Path
 
 from bench.figures import Figure
 from bench.machine import CpuTimes, cpu_times, probe_ms, steal_share
+from lagr.argtypes import bounded
 
 SUITES: dict[str, str] = {
     "codec": "bench.codec",
@@ -89,16 +90,39 @@ def steal_figure(suites: list[tuple[str, CpuTimes | None, CpuTimes | None]]) -> 
                        ", ".join(f"{name} {share * 100:.1f} %" for name, share in shares))
 
 
+def _against_base(args: argparse.Namespace, wanted: list[str]) -> int:
+    from bench import against_base
+
+    try:
+        compared = against_base.run(args.base, wanted, args.rounds, args.quick)
+    except against_base.BaseRunError as exc:
+        print(f"lagr bench: --base {args.base}: {exc}", file=sys.stderr)
+        return 1
+    print(against_base.format_table(compared, args.base))
+    if args.json:
+        args.json.write_text(json.dumps([c.as_dict() for c in compared], indent=2) + "\n")
+        print(f"wrote {args.json}", file=sys.stderr)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="lagr bench", description=__doc__.splitlines()[0])
     parser.add_argument("--only", metavar="NAMES", help=f"comma-separated figure prefixes ({', '.join(SUITES)})")
     parser.add_argument("--json", metavar="FILE", type=Path, help="also write the figures as JSON")
     parser.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke run, noisier figures)")
+    parser.add_argument("--base", metavar="REV",
+                        help="also run the suites on git revision REV, alternately with the working tree, and print "
+                             "each figure's ratio new/base (the way to weigh a change on a machine whose speed varies)")
+    parser.add_argument("--rounds", type=bounded(3, integer=True), default=3, metavar="N",
+                        help="with --base: rounds, each running both sides, the order swapped every round "
+                             "(default 3, at least 3)")
     args = parser.parse_args(argv)
     wanted = [n.strip() for n in args.only.split(",")] if args.only else list(SUITES)
     unknown = [n for n in wanted if n.split(".")[0] not in SUITES]
     if unknown:
         parser.error(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(SUITES)}")
+    if args.base:
+        return _against_base(args, wanted if args.only else [])
     figures: list[Figure] = []
     failed = []
     probes = [("start", probe_ms())]

@@ -74,7 +74,7 @@ class MissionMonitor:
     """See the module docstring. Call :meth:`close` when done."""
 
     def __init__(self, session: zenoh.Session, keys: Keys, world: World, rules: MissionRules,
-                 emit: Callable[[str], None] = print, hosts: tuple[str, ...] = (),
+                 emit: Callable[[str], None] = print,
                  vehicle: VehicleProfile | None = None, odom_in_sim_time: bool = True) -> None:
         self.session = session
         # False when the hosts read their system clocks (lagr up --clock wall): the odometry is then paired
@@ -93,7 +93,9 @@ class MissionMonitor:
         self._best_at = 0.0
         self._last_bumper = False
         self._last_clearance_t = -math.inf
-        self._last_status: dict[str, float] = {h: time.monotonic() for h in hosts}
+        # a host is watched from its first status on: one still starting (the planner compiling its kernels)
+        # has not stopped answering, and one that never starts is the launcher's start timeout's to report
+        self._last_status: dict[str, float] = {}
         self._silent: set[str] = set()
         self.host_counters: dict[str, dict[str, int]] = {}  # the last status of each host
         self.clock_offsets_ms: dict[str, float] = {}  # each host's last reported clock offset (system clocks)

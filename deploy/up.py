@@ -238,7 +238,7 @@ class Launch:
         if self.session is None:
             self.session = open_session(launcher_session, "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
-        self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say, hosts=ROBOT_HOSTS,
+        self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say,
                                       vehicle=self.args.vehicle, odom_in_sim_time=self.args.clock == "sim")
         if self.args.record is not None:
             specs.insert(0, self.recorder_spec())

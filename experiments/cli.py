@@ -20,8 +20,10 @@ import json
 import shutil
 import statistics
 import sys
+import threading
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from experiments.random_worlds import write_random_worlds
@@ -58,19 +60,43 @@ def describe(summary: dict) -> str:
             + (" (already done)" if summary.get("resumed") else f" ({summary.get('run_wall_s', 0):.0f} s wall)"))
 
 
-def run_all(specs: list[RunSpec]) -> list[tuple[RunSpec, dict]]:
-    results = []
+def run_all(specs: list[RunSpec], jobs: int = 1) -> list[tuple[RunSpec, dict]]:
+    """Every run, ``jobs`` at a time (each its own ``lagr up``, router port and namespace); the results in the
+    specs' order. In lock-step a run is the same beside others as alone, only slower."""
+    results: dict[int, tuple[RunSpec, dict]] = {}
+    running: dict[int, str] = {}
+    lock = threading.Lock()
     started = time.monotonic()
     progress(0, len(specs), started, "starting")
-    for i, spec in enumerate(specs, 1):
+
+    def one(i: int, spec: RunSpec) -> None:
+        label = f"{spec.world_name} {spec.mode} seed {spec.seed}"
+        with lock:
+            running[i] = label
+            if jobs > 1:
+                print(f"  running: {'; '.join(running.values())}", flush=True)
         try:
-            summary = run_one(spec)
+            summary = run_one(spec, ns=f"run{i}" if jobs > 1 else None)
         except (RuntimeError, OSError) as exc:
-            print(f"  {spec.world_name} {spec.mode} seed {spec.seed}: FAILED: {exc}", flush=True)
-            continue
-        results.append((spec, summary))
-        progress(i, len(specs), started, f"{spec.world_name} {spec.mode} seed {spec.seed}: {describe(summary)}")
-    return results
+            with lock:
+                running.pop(i)
+                print(f"  {label}: FAILED: {exc}", flush=True)
+            return
+        with lock:
+            running.pop(i)
+            results[i] = (spec, summary)
+            progress(len(results), len(specs), started, f"{label}: {describe(summary)}")
+
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(one, i, spec) for i, spec in enumerate(specs)]
+        try:
+            for future in futures:
+                future.result()
+        except KeyboardInterrupt:
+            for future in futures:
+                future.cancel()
+            raise
+    return [results[i] for i in sorted(results)]
 
 
 def representative(runs: list[tuple[RunSpec, dict]]) -> tuple[RunSpec, dict]:
@@ -147,6 +173,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         q.add_argument("--out", type=Path, default=None, help="output directory (default experiments-out/NAME)")
         q.add_argument("--modes", default=None, help="comma-separated subset of the modes")
         q.add_argument("--timeout", type=positive, default=240.0, help="sim seconds per run (default 240)")
+        q.add_argument("--jobs", type=positive_int, default=1, metavar="N",
+                       help="missions at once, each its own lagr up, router port and namespace (default 1; in "
+                            "lock-step a run beside others is the same run as alone)")
         add_vehicle_argument(q)
     suite.add_argument("--random-worlds", type=non_negative_int, default=3, metavar="K",
                        help="random cul-de-sacs in the suite (default 3)")
@@ -178,7 +207,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"lagr experiment {args.which}: {len(specs)} runs ({len(worlds)} world(s) x {len(modes)} mode(s) x "
           f"{args.runs} seed(s)) into {out}", flush=True)
     try:
-        results = run_all(specs)
+        results = run_all(specs, args.jobs)
     except KeyboardInterrupt:
         print("\ninterrupted; finished runs are kept — rerun the same command to resume", file=sys.stderr)
         return 130

@@ -49,7 +49,8 @@ def finished(spec: RunSpec) -> dict | None:
 
 
 def run_one(spec: RunSpec, ns: str | None = None) -> dict:
-    """Run the mission (unless finished already) and return its summary."""
+    """Run the mission (unless finished already) and return its summary; ``ns``: its key namespace (runs side
+    by side each have one, beside a router port of their own)."""
     done = finished(spec)
     if done is not None:
         done["resumed"] = True
@@ -60,7 +61,7 @@ def run_one(spec: RunSpec, ns: str | None = None) -> dict:
     argv = ["lagr", "up", "--world", spec.world, "--mode", spec.mode, "--seed", str(spec.seed),
             "--out", str(spec.out), "--router", "auto", "--quiet", "--timeout", f"{spec.timeout_s:g}",
             "--stuck-after", f"{spec.stuck_after_s:g}", "--record", str(spec.recording), "--vehicle", spec.vehicle,
-            *[a for e in excludes for a in ("--record-exclude", e)]]
+            *[a for e in excludes for a in ("--record-exclude", e)], *(["--ns", ns] if ns else [])]
     t0 = time.monotonic()
     with open(spec.out / "launcher.log", "w") as log:
         result = subprocess.run(argv, stdout=log, stderr=subprocess.STDOUT, text=True,

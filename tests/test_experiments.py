@@ -152,3 +152,21 @@ def test_turn_coast_measures_how_far_a_stopped_turn_carries_on(tmp_path, capsys)
     assert "1 stopped or reversed turns" in out and "| 1-1.5 rad/s | 1 |" in out
 
     _rejects_an_empty_recording(turn_coast.main, tmp_path, capsys, "needs <ns>/sim/truth/state")
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(700)
+def test_two_missions_at_once_are_each_the_same_run_as_alone(tmp_path, feedback_mission):
+    import subprocess
+
+    from tests.helpers.cul_de_sac import COURSE
+
+    result = subprocess.run(["lagr", "experiment", "paper", "--runs", "2", "--modes", "feedback", "--jobs", "2",
+                             "--out", str(tmp_path)], capture_output=True, text=True, timeout=680)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-2000:]
+    assert "running: cul_de_sac feedback seed 0; cul_de_sac feedback seed 1" in result.stdout or \
+        "running: cul_de_sac feedback seed 1; cul_de_sac feedback seed 0" in result.stdout, "both at once"
+    beside = json.loads((tmp_path / "cul_de_sac" / "feedback" / "seed-0" / "summary.json").read_text())
+    assert {k: beside[k] for k in COURSE} == {k: feedback_mission[k] for k in COURSE}, "seed 0 as when alone"
+    other = json.loads((tmp_path / "cul_de_sac" / "feedback" / "seed-1" / "summary.json").read_text())
+    assert other["seed"] == 1 and other["outcome"] in ("goal", "collision", "stuck", "timeout")

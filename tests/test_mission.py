@@ -7,6 +7,8 @@ that sample's, not the moment the hosts happened to stop.
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from deploy.mission import MissionMonitor, MissionRules
@@ -40,3 +42,42 @@ def test_the_summary_is_the_moment_the_goal_was_reached_not_when_the_hosts_stopp
     assert summary["sim_time_s"] == pytest.approx(goal_x - 1.0)
     assert summary["path_length_m"] == pytest.approx(goal_x - 1.0)
     assert summary["feedback_points"] == 0
+
+
+def _status(host: str, **values: str):
+    kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
+    status = messages.default("diagnostic_msgs/msg/DiagnosticStatus", name=host,
+                              values=[kv(key=k, value=v) for k, v in values.items()])
+    return messages.default("diagnostic_msgs/msg/DiagnosticArray", header=messages.header(0.0), status=[status])
+
+
+class _Sample:
+    """What the monitor reads of a Zenoh sample."""
+
+    def __init__(self, key: str, msg) -> None:
+        self.key_expr, self.encoding = key, messages.encoding_for(msg.__msgtype__)
+        self.payload = type("Payload", (), {"to_bytes": staticmethod(lambda: messages.encode(msg))})()
+
+
+@pytest.mark.timeout(60)
+def test_a_host_still_starting_is_not_reported_silent_one_that_stopped_is_and_the_worst_clock_shows(client,
+                                                                                                     monkeypatch):
+    import deploy.mission as mission
+
+    monkeypatch.setattr(mission, "SILENT_AFTER_S", 0.05)
+    said: list[str] = []
+    world = load_world("open_field")
+    monitor = MissionMonitor(client(), KEYS, world, MissionRules(goal=world.goal), emit=said.append)
+    try:
+        monitor._on_status(_Sample(KEYS.status("eye/left"), _status("eye/left", clock_offset_ms="-31.5")))
+        monitor._on_status(_Sample(KEYS.status("planner"), _status("planner", clock_offset_ms="2.0")))
+        time.sleep(0.1)  # longer than the (patched) silence bound: nothing else is waited for here
+        silent = monitor.check_liveness()
+        line = monitor.progress_line()
+        summary = monitor.summary(world.name, "feedback", 0, 1.0)
+    finally:
+        monitor.close()
+    assert sorted(silent) == ["eye/left", "planner"], "heard from, then silent"
+    assert not any("lowlevel" in s or "eye/right" in s for s in said), "never heard from: still starting"
+    assert line.endswith("clock -32 ms (eye/left)")
+    assert summary["clock_offset_ms"] == {"eye/left": 31.5, "planner": 2.0}

@@ -1,0 +1,40 @@
+"""``lagr bench --base REV``: a revision and the working tree measured alternately in one run, as ratios."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import pytest
+
+from bench import against_base
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(600)
+def test_the_codec_suite_against_head_gives_a_ratio_per_figure_and_leaves_no_worktree(tmp_path):
+    out = tmp_path / "ratios.json"
+    result = subprocess.run(["lagr", "bench", "--only", "codec", "--quick", "--base", "HEAD", "--rounds", "3",
+                             "--json", str(out)], capture_output=True, text=True, timeout=580)
+    assert result.returncode == 0, result.stderr[-3000:]
+    compared = json.loads(out.read_text())
+    names = {c["name"] for c in compared}
+    assert any(name.startswith("codec.") for name in names) and "machine.probe_ms" in names
+    for c in compared:
+        assert len(c["base"]) == len(c["new"]) == 3 and len(c["ratios"]) == 3
+    codec = [c for c in compared if c["name"].startswith("codec.")]
+    assert all(0.2 < c["ratio_median"] < 5 for c in codec), "the same code on both sides: ratios near 1"
+    assert "ratio new/base" in result.stdout and result.stderr.count("lagr bench --base: round") == 6
+    order = [line.split(", ")[1].split(" ")[0] for line in result.stderr.splitlines()
+             if line.startswith("lagr bench --base: round")]
+    assert order == ["base", "new", "new", "base", "base", "new"], "the order swaps every round"
+    worktrees = subprocess.run(["git", "-C", str(against_base.ROOT), "worktree", "list"], capture_output=True,
+                               text=True, timeout=30).stdout
+    assert "lagr-bench-base-" not in worktrees
+
+
+@pytest.mark.scenario
+def test_a_revision_that_is_not_there_is_one_line():
+    with pytest.raises(against_base.BaseRunError) as refused:
+        against_base.run("no-such-revision-anywhere", ["codec"], 3, True)
+    assert str(refused.value).startswith("'no-such-revision-anywhere' is not a revision of the checkout at")

@@ -52,15 +52,19 @@ def _process(path: str, repeat: int) -> dict:
     cal = Calibration(int(w), int(h), fx, cx, cy, baseline, mount)
     processor = EyeProcessor()
     hazards = np.array([[3.0, 0.5], [4.0, -0.5]])
-    samples = []
+    lefts, rights = data["left"], data["right"]  # out of the file once: reading it is not the eye's work
+    samples, sgbm = [], []
     for i in range(repeat):
-        j = i % len(data["left"])
+        j = i % len(lefts)
         start = time.perf_counter()
-        processor.process(data["left"][j], data["right"][j], cal, (0.2 * j, 0.05 * j, 0.1 * j), hazards)
+        processor.process(lefts[j], rights[j], cal, (0.2 * j, 0.05 * j, 0.1 * j), hazards)
         samples.append((time.perf_counter() - start) * 1e3)
+        start = time.perf_counter()  # the floor of the eye's work: the matcher alone on the same pair
+        processor.matcher.disparity(lefts[j], rights[j])
+        sgbm.append((time.perf_counter() - start) * 1e3)
     with open("/proc/self/status") as fh:
         peak_kb = next(int(line.split()[1]) for line in fh if line.startswith("VmHWM"))
-    return {"ms": statistics.median(samples[2:]), "rss_mb": peak_kb / 1024}
+    return {"ms": statistics.median(samples[2:]), "sgbm_ms": statistics.median(sgbm[2:]), "rss_mb": peak_kb / 1024}
 
 
 def _measure(width: int, height: int, repeat: int) -> dict:
@@ -83,9 +87,10 @@ def run(quick: bool = False) -> list[Figure]:
     small = _measure(320, 240, 15 if quick else 60)
     large = _measure(640, 480, 6 if quick else 20)
     return [
-        Figure("eye.pair_ms", small["ms"], "ms", "<= 30", note="320x240, stereo + traversability + projection, "
-               "one thread"),
-        Figure("eye.pair_ms_640", large["ms"], "ms", "<= 100"),
+        Figure("eye.pair_ms", small["ms"], "ms", "<= 30", peer="SGBM alone", peer_value=small["sgbm_ms"],
+               note="320x240, stereo + traversability + projection, one thread; the peer is the matcher "
+                    "(disparity) alone on the same pairs, the floor of the eye's work"),
+        Figure("eye.pair_ms_640", large["ms"], "ms", "<= 100", peer="SGBM alone", peer_value=large["sgbm_ms"]),
         Figure("eye.rss_mb", max(small["rss_mb"], large["rss_mb"]), "MB", "<= 300",
                note="peak resident memory of a process running only the eye's processing"),
     ]

@@ -21,7 +21,8 @@ def test_the_codec_suite_against_head_gives_a_ratio_per_figure_and_leaves_no_wor
     names = {c["name"] for c in compared}
     assert any(name.startswith("codec.") for name in names) and "machine.probe_ms" in names
     for c in compared:
-        assert len(c["base"]) == len(c["new"]) == 3 and len(c["ratios"]) == 3
+        assert len(c["base"]) == len(c["new"]) == 3
+        assert len(c["ratios"]) == sum(1 for b in c["base"] if b), "a ratio for every round with a base figure"
     codec = [c for c in compared if c["name"].startswith("codec.")]
     assert all(0.2 < c["ratio_median"] < 5 for c in codec), "the same code on both sides: ratios near 1"
     assert "ratio new/base" in result.stdout and result.stderr.count("lagr bench --base: round") == 6

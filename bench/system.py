@@ -62,6 +62,7 @@ def run(quick: bool = False) -> list[Figure]:
     summaries = [s for s, _ in runs]
     rtfs = [s["real_time_factor"] for s in summaries]
     walls = [w for _, w in runs]
+    starts = [s["startup_s"] for s in summaries if isinstance(s.get("startup_s"), (int, float))]
     peaks = max((s.get("peak_rss_mb", {}) for s in summaries), key=lambda p: p.get("total", 0.0))
     hosts = ", ".join(f"{k} {v:.0f}" for k, v in peaks.items() if k != "total")
     outcomes = ", ".join(f"{s['outcome']} after {s['sim_time_s']:.0f} s" for s in summaries)
@@ -86,4 +87,7 @@ def run(quick: bool = False) -> list[Figure]:
         Figure("system.wall_s_per_run", statistics.median(walls), "s",
                note="start-up, run, stop, summary and figure; " + ", ".join(f"{w:.0f}" for w in walls)),
         Figure("system.peak_rss_mb", peaks.get("total", 0.0), "MB", note=f"largest run, per host: {hosts}"),
+        *([Figure("system.startup_s", statistics.median(starts), "s", "<= 3",
+                  note="lagr up: launch to all hosts up, on a machine that has run it before; " +
+                       ", ".join(f"{v:.1f}" for v in starts))] if starts else []),
     ]

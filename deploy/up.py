@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -224,6 +226,7 @@ class Launch:
         specs = host_specs(self.mission_options())
         tools = self.secure_configs.get("tools")
         launcher_session = SessionOptions(config_file=tools, connect=[self.router], connect_timeout_s=10.0)
+        waited: list[str] = []  # started before the others, still to be seen started
         if self.joined:  # every host a client of the router that is there, the simulator too
             self.session = open_session(launcher_session, "client")  # unreachable: say so before starting any
             say(f"{'launcher':<9}| joined the Zenoh router at {self.router}")
@@ -234,7 +237,10 @@ class Launch:
         else:  # the simulator first: it is the router the others connect to
             sim = self._start(specs.pop(0))
             say(f"{'launcher':<9}| sim started (pid {sim.proc.pid}), the network's router")
-            sim.wait_for_line(STARTED_MARK, SIM_START_TIMEOUT_S)  # its exit (a port in use) says why
+            # The others start as soon as it listens, not once it has loaded its world: their imports and
+            # set-up then overlap its own (a second of the start-up).
+            self._wait_listening(sim, self.router, SIM_START_TIMEOUT_S)
+            waited.append("sim")
         if self.session is None:
             self.session = open_session(launcher_session, "client")
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
@@ -247,8 +253,27 @@ class Launch:
         for spec in specs:
             child = self._start(spec)
             say(f"{'launcher':<9}| {spec.name} started (pid {child.proc.pid})")
-        self._wait_started([spec.name for spec in specs])
-        say(f"{'launcher':<9}| all hosts up after {time.monotonic() - self.started_at:.1f} s")
+        self._wait_started(waited + [spec.name for spec in specs])
+        self.startup_s = time.monotonic() - self.started_at
+        say(f"{'launcher':<9}| all hosts up after {self.startup_s:.1f} s")
+
+    @staticmethod
+    def _wait_listening(child: Child, endpoint: str, timeout_s: float) -> None:
+        """Until ``child`` accepts TCP connections at ``endpoint``; its exit (a port in use) says why."""
+        host, _, port = endpoint.split("/", 1)[1].rpartition(":")
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if child.proc.poll() is not None:
+                raise ProcessStartError(f"{child.name}: exited with {child.proc.returncode} before it listened:\n"
+                                        f"{child.text()[-2000:]}")
+            try:
+                socket.create_connection((host.strip("[]"), int(port)), timeout=0.2).close()
+                return
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise ProcessStartError(f"{child.name} not listening on {endpoint} within {timeout_s:.0f} s") \
+                        from None
+                time.sleep(0.02)  # polling a port: nothing signals that it opened
 
     def _start(self, spec: HostSpec) -> Child:
         spec.restart = not self.args.no_restart
@@ -310,6 +335,7 @@ class Launch:
                                        time.monotonic() - self.started_at)
         summary["outcome"] = outcome
         summary["vehicle"] = self.args.vehicle.name
+        summary["startup_s"] = round(getattr(self, "startup_s", math.nan), 2)  # launch to all hosts up
         if self.args.record is not None:
             summary["recording"] = str(self.args.record)
         peaks = getattr(self, "peak_rss_mb", {})

@@ -17,7 +17,9 @@ classifier can learn from.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -58,6 +60,35 @@ def _rotate(a: np.ndarray, r: np.ndarray) -> np.ndarray:
     for i in range(3):
         out[:, i] = a[:, 0] * r[i, 0] + a[:, 1] * r[i, 1] + a[:, 2] * r[i, 2]
     return out
+
+
+def _texture_cache() -> Path:
+    return Path(os.environ.get("LAGR_CACHE", Path.home() / ".cache" / "lagr")) / "textures"
+
+
+def baked_texture(seed: int) -> np.ndarray:
+    """The scene's texture tile for ``seed``, from a cache outside the checkout when it has been made before.
+
+    Making it takes half a second, all of it on a simulator's start-up path; reading it back, milliseconds.
+    The tile is a pure function of the seed, so the cached one is the same bytes.
+    """
+    path = _texture_cache() / f"baked-{_BAKED_SIZE}-{seed}.npy"
+    try:
+        tile = np.load(path)
+        if tile.shape == (_BAKED_SIZE, _BAKED_SIZE) and tile.dtype == np.uint8:
+            return tile
+    except (OSError, ValueError):
+        pass
+    tile = _baked_texture(np.random.default_rng(seed))
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_suffix(f".{os.getpid()}.tmp")
+        with open(partial, "wb") as fh:
+            np.save(fh, tile)
+        partial.replace(path)  # whole or not at all: another simulator may be reading it
+    except OSError:
+        pass  # no cache: made again next time
+    return tile
 
 
 def _baked_texture(rng: np.random.Generator) -> np.ndarray:
@@ -113,8 +144,7 @@ class Scene:
 
     def __init__(self, world: World, seed: int = 0) -> None:
         self.world = world
-        rng = np.random.default_rng(seed + 7919)
-        self.baked = _baked_texture(rng)
+        self.baked = baked_texture(seed + 7919)
         self.solids = split_solids(world.obstacles)
         boxes = [_solid_box(solid) for solid in self.solids]
         self.corners = np.array(

@@ -6,8 +6,11 @@ feedback points and every host's status, and decides when the run is over:
 
 * ``goal``      the robot's centre is within ``goal_tolerance_m`` of the goal;
 * ``collision`` the body touched an obstacle (the simulator counts contacts);
-* ``stuck``     the best distance to the goal has not improved by
-  ``progress_m`` for ``stuck_after_s`` sim seconds;
+* ``stuck``     for ``stuck_after_s`` sim seconds neither the best distance to the goal nor the planner's
+  route has improved by ``progress_m``: a detour along the plan, away from the goal, shortens the route
+  still to drive and is progress; loitering shortens neither. The route is the planner's latest path
+  (the robot to the goal); a route that grows by more than ``new_route_m`` (the planner found the way it
+  had blocked, and another) is a new one, whose shortening counts from its own length;
 * ``timeout``   sim time reached ``timeout_s``.
 
 It also keeps the trajectory, path length, bumper hits, the smallest
@@ -45,6 +48,7 @@ class MissionRules:
     goal_tolerance_m: float = 1.0
     stuck_after_s: float = 90.0
     progress_m: float = 0.5
+    new_route_m: float = 1.0
     stop_on_collision: bool = True
 
 
@@ -91,6 +95,9 @@ class MissionMonitor:
         self.malformed = 0
         self._best = math.inf
         self._best_at = 0.0
+        self._best_route = math.inf  # the shortest route still to drive, on the current route
+        self._best_route_at = 0.0
+        self._last_route: tuple[float, float, float] | None = None  # (length, robot x, y) at the last path
         self._last_bumper = False
         self._last_clearance_t = -math.inf
         # a host is watched from its first status on: one still starting (the planner compiling its kernels)
@@ -141,7 +148,7 @@ class MissionMonitor:
         if t + 1e-6 < s.sim_time_s:
             self.emit(f"{'launcher':<9}| sim time went back from {s.sim_time_s:.1f} to {t:.1f} s "
                       "(the simulator restarted); the mission goes on from there")
-            self._best_at = t
+            self._best_at = self._best_route_at = t
         if not math.isnan(s.x):
             s.path_length_m += math.hypot(m.x - s.x, m.y - s.y)
         wall = time.monotonic()
@@ -167,7 +174,7 @@ class MissionMonitor:
                 self._finish("goal")
             elif s.collisions > 0 and r.stop_on_collision:
                 self._finish("collision")
-            elif t - self._best_at >= r.stuck_after_s:
+            elif t - max(self._best_at, self._best_route_at) >= r.stuck_after_s:
                 self._finish("stuck")
             elif t >= r.timeout_s:
                 self._finish("timeout")
@@ -186,7 +193,23 @@ class MissionMonitor:
         s.pose_errors.append(math.hypot(p.x - s.x, p.y - s.y))
 
     def _on_path(self, m) -> None:
-        self.state.last_plan = [(p.pose.position.x, p.pose.position.y) for p in m.poses]
+        plan = [(p.pose.position.x, p.pose.position.y) for p in m.poses]
+        self.state.last_plan = plan
+        if len(plan) < 2:
+            return
+        route = sum(math.hypot(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in zip(plan, plan[1:], strict=False))
+        s, r = self.state, self.rules
+        last = self._last_route
+        self._last_route = (route, s.x, s.y)
+        if last is not None and not math.isnan(s.x):
+            moved = math.hypot(s.x - last[1], s.y - last[2]) if not math.isnan(last[1]) else 0.0
+            # Longer by more than the robot's own motion explains (backing away along the same route
+            # lengthens it by as much as it moved): the planner has chosen another way.
+            if route > last[0] + moved + r.new_route_m:
+                self._best_route = route  # its own length is where its progress counts from
+                return
+        if route < self._best_route - r.progress_m:
+            self._best_route, self._best_route_at = route, s.sim_time_s
 
     def _on_feedback(self, m) -> None:
         self.state.feedback_points.append((m.position.x, m.position.y))

@@ -7,6 +7,7 @@ that sample's, not the moment the hosts happened to stop.
 
 from __future__ import annotations
 
+import math
 import time
 
 import pytest
@@ -81,3 +82,43 @@ def test_a_host_still_starting_is_not_reported_silent_one_that_stopped_is_and_th
     assert not any("lowlevel" in s or "eye/right" in s for s in said), "never heard from: still starting"
     assert line.endswith("clock -32 ms (eye/left)")
     assert summary["clock_offset_ms"] == {"eye/left": 31.5, "planner": 2.0}
+
+
+def _path(points):
+    poses = []
+    for x, y in points:
+        pose = messages.default("geometry_msgs/msg/PoseStamped", header=messages.header(0.0, "map"))
+        pose.pose.position.x, pose.pose.position.y = x, y
+        poses.append(pose)
+    return messages.default("nav_msgs/msg/Path", header=messages.header(0.0, "map"), poses=poses)
+
+
+def _truth_at(t: float, x: float, y: float):
+    return messages.default("lagr_msgs/msg/SimTruth", header=messages.header(t, "map"), x=x, y=y)
+
+
+@pytest.mark.timeout(60)
+def test_loitering_on_the_same_route_is_stuck_but_a_detour_along_a_new_route_is_progress(client):
+    world = load_world("open_field")
+    rules = MissionRules(goal=(20.0, 0.0), stuck_after_s=30.0, timeout_s=500.0)
+    loiter = MissionMonitor(client(), KEYS, world, rules, emit=lambda _: None)
+    detour = MissionMonitor(client(), KEYS, world, rules, emit=lambda _: None)
+    try:
+        for step in range(0, 600):  # 0.1 s steps: back and forth between x 5 and 6, the route straight ahead
+            t = step * 0.1
+            x = 5.5 + 0.5 * math.sin(t)
+            loiter._take(loiter._on_truth, _truth_at(t, x, 0.0))
+            loiter._take(loiter._on_path, _path([(x, 0.0), (20.0, 0.0)]))
+        # the other robot is told the way ahead is shut and drives a detour away from the goal: 10 m back
+        # west, then north and east round; the distance to the goal grows for the first 40 s
+        route = [(5.0, 0.0), (-5.0, 0.0), (-5.0, 15.0), (20.0, 15.0), (20.0, 0.0)]
+        for step in range(0, 600):
+            t = step * 0.1
+            x = 5.0 - 0.25 * t  # 0.25 m/s west along the detour's first leg
+            detour._take(detour._on_truth, _truth_at(t, x, 0.0))
+            detour._take(detour._on_path, _path([(x, 0.0), *route[1:]]) if t > 1 else _path([(x, 0.0), (20.0, 0.0)]))
+    finally:
+        loiter.close()
+        detour.close()
+    assert loiter.state.outcome == "stuck" and loiter.state.sim_time_s < 40, "loitering: no progress at all"
+    assert detour.state.outcome is None, "40 s of driving away from the goal along the plan is progress"

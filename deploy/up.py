@@ -83,8 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=positive, default=300.0, metavar="SIM_SECONDS",
                    help="end the run after this much sim time (default 300)")
     p.add_argument("--stuck-after", type=positive, default=90.0, metavar="SIM_SECONDS",
-                   help="stuck when the best distance to the goal has not improved by 0.5 m for this long "
-                        "(default 90)")
+                   help="stuck when neither the best distance to the goal nor the planner's route still to "
+                        "drive has shortened by 0.5 m for this long (default 90)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="run directory for map, summary and figure (default runs/WORLD-MODE-TIME)")
     p.add_argument("--summary", type=Path, default=None, metavar="FILE.json",

@@ -22,6 +22,7 @@ import json
 import os
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -42,6 +43,27 @@ def _one_run(own_router: bool = False) -> tuple[dict, float]:
         if not summary_path.exists():
             raise RuntimeError(f"lagr up wrote no summary (exit {result.returncode}): {result.stdout[-600:]}")
         return json.loads(summary_path.read_text()), wall
+
+
+def _busy_core() -> subprocess.Popen:
+    """A process spinning on a core: the load the free-running lag is measured beside."""
+    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
+
+
+def _free_running_lag(busy: int) -> dict:
+    """The summary of a free-running cul_de_sac feedback mission at RTF 1 beside ``busy`` spinning processes."""
+    spinners = [_busy_core() for _ in range(busy)]
+    try:
+        with tempfile.TemporaryDirectory(prefix="lagr-bench-lag-") as tmp:
+            argv = ["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--rtf", "1", "--router", "auto",
+                    "--quiet", "--out", tmp, "--timeout", "200"]
+            subprocess.run(argv, capture_output=True, text=True, timeout=1200)
+            path = Path(tmp) / "summary.json"
+            return json.loads(path.read_text()) if path.exists() else {}
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
 
 
 def cpu_per_sim_second(summary: dict) -> dict[str, float]:
@@ -74,7 +96,18 @@ def run(quick: bool = False) -> list[Figure]:
     cpu_per_sim = statistics.median(p.get("total", 0.0) for p in per_sim)
     middle = min(per_sim, key=lambda p: abs(p.get("total", 0.0) - cpu_per_sim))
     ceiling = (os.cpu_count() or 1) / cpu_per_sim if cpu_per_sim > 0 else float("inf")
+    lags = {busy: _free_running_lag(busy) for busy in (0, 2)}
+    lag_figures = []
+    for busy, summary in lags.items():
+        lag = summary.get("lag_ms") or {}
+        if "p50" in lag:
+            suffix = "" if busy == 0 else "_busy"
+            lag_figures.append(Figure(f"system.lag_ms{suffix}", lag["p50"], "ms", peer="p95", peer_value=lag.get("p95"),
+                                      note=f"free-running at RTF 1{' beside 2 spinning processes' if busy else ''}: "
+                                           f"a pair's exposure to the first command that saw its terrain, median; "
+                                           f"the run: {summary.get('outcome')} after {summary.get('sim_time_s')} s"))
     return [
+        *lag_figures,
         Figure("system.rtf_lockstep", statistics.median(rtfs), "x", ">= 3", peer="router process of its own",
                peer_value=statistics.median(peer_rtfs),
                note=note + "; with a router of its own " + ", ".join(f"{r:.2f}" for r in peer_rtfs)),

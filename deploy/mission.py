@@ -8,9 +8,10 @@ feedback points and every host's status, and decides when the run is over:
 * ``collision`` the body touched an obstacle (the simulator counts contacts);
 * ``stuck``     for ``stuck_after_s`` sim seconds neither the best distance to the goal nor the planner's
   route has improved by ``progress_m``: a detour along the plan, away from the goal, shortens the route
-  still to drive and is progress; loitering shortens neither. The route is the planner's latest path
-  (the robot to the goal); a route that grows by more than ``new_route_m`` (the planner found the way it
-  had blocked, and another) is a new one, whose shortening counts from its own length;
+  still to drive and is progress; loitering shortens neither, and a route the planner finds shorter while
+  the robot stands (a cell seen free) is not the robot's progress. The route is the planner's latest path
+  (the robot to the goal); one longer by more than the robot's own motion explains, by ``new_route_m``
+  (the planner has chosen another way), is a new one, whose shortening counts from its own length;
 * ``timeout``   sim time reached ``timeout_s``.
 
 It also keeps the trajectory, path length, bumper hits, the smallest
@@ -98,6 +99,7 @@ class MissionMonitor:
         self._best_route = math.inf  # the shortest route still to drive, on the current route
         self._best_route_at = 0.0
         self._last_route: tuple[float, float, float] | None = None  # (length, robot x, y) at the last path
+        self._route_progress_path = 0.0  # the path length driven at the last progress on the route
         self._last_bumper = False
         self._last_clearance_t = -math.inf
         # a host is watched from its first status on: one still starting (the planner compiling its kernels)
@@ -107,6 +109,7 @@ class MissionMonitor:
         self.host_counters: dict[str, dict[str, int]] = {}  # the last status of each host
         self.clock_offsets_ms: dict[str, float] = {}  # each host's last reported clock offset (system clocks)
         self.worst_clock_offsets_ms: dict[str, float] = {}  # and the largest over the run
+        self.planner_lag_ms: dict[str, float] = {}  # a pair's exposure to the first command that saw it
         self._started = time.monotonic()
         self._first_truth: tuple[float, float] | None = None  # (wall, sim) of the first truth message
         self._last_truth_wall = 0.0
@@ -209,7 +212,11 @@ class MissionMonitor:
                 self._best_route = route  # its own length is where its progress counts from
                 return
         if route < self._best_route - r.progress_m:
-            self._best_route, self._best_route_at = route, s.sim_time_s
+            self._best_route = route
+            # Progress only if the robot drove it: a route the planner found shorter while the robot stood
+            # (a cell seen free) is the map's doing.
+            if s.path_length_m - self._route_progress_path >= r.progress_m:
+                self._best_route_at, self._route_progress_path = s.sim_time_s, s.path_length_m
 
     def _on_feedback(self, m) -> None:
         self.state.feedback_points.append((m.position.x, m.position.y))
@@ -241,6 +248,8 @@ class MissionMonitor:
                     self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0), abs(offset))
             if host == "planner":
                 self.state.planner_state = planner_state(values)
+                self.planner_lag_ms = {q: float(values[f"lag_ms_{q}"]) for q in ("p50", "p95")
+                                       if f"lag_ms_{q}" in values} or self.planner_lag_ms
 
     def _finish(self, outcome: str) -> None:
         self.state.outcome = outcome
@@ -294,6 +303,7 @@ class MissionMonitor:
                     "median": round(float(np.median(s.pose_errors)), 3), "max": round(max(s.pose_errors), 3)},
                 "host_counters": {h: dict(c) for h, c in sorted(self.host_counters.items())},
                 "clock_offset_ms": {h: round(v, 2) for h, v in sorted(self.worst_clock_offsets_ms.items())},
+                "lag_ms": dict(self.planner_lag_ms),
             }
 
     def mean_real_time_factor(self) -> float:

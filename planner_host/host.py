@@ -25,6 +25,7 @@ import math
 import os
 import threading
 import time
+from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -51,6 +52,7 @@ LOOKAHEAD_M = 1.2
 GOAL_TOLERANCE_M = 0.5
 # no terrain from any eye for this long (4 pairs a second from each, so 8 missed): stop rather than drive blind
 BLIND_AFTER_S = 1.0
+LAG_WINDOW = 200  # the last commands the reaction time is taken over
 # The cycle runs one simulator tick (10 ms) after the whole tenth, when the pose, the eyes' patches
 # and the hazards the other hosts sent at that tenth have all arrived. On the tenth itself, a cycle
 # used them or not as the threads fell, and lock-step runs were not repeatable.
@@ -148,6 +150,9 @@ class PlannerHost(Host):
         self.at_goal = False
         self.last_terrain_at: float | None = None  # on this host's clock: the last terrain patch, or the first cycle
         self.blind = False
+        self.newest_terrain_stamp: float | None = None  # the exposure time of the newest pair mapped
+        self._lag_counted_stamp: float | None = None
+        self.lags_s: deque[float] = deque(maxlen=LAG_WINDOW)
         self._announced_goal: tuple[float, float] | None = None
         self.last_decision: Decision | None = None
         self.counts = {"feedback_points": 0, "replans": 0}
@@ -206,6 +211,7 @@ class PlannerHost(Host):
             return
         stamp = messages.seconds(msg.header.stamp)
         self.last_terrain_at = self.clock.now()
+        self.newest_terrain_stamp = max(stamp, self.newest_terrain_stamp or stamp)
         self._changed(*self.mapper.add_terrain(msg.x, msg.y, msg.kind, msg.height, msg.confidence, stamp), stamp)
 
     def _on_colour(self, msg) -> None:
@@ -260,6 +266,13 @@ class PlannerHost(Host):
             self._log_rarely("cycle_errors", "cycle failed: %s", exc)
             self.count("cycle_errors")
         self._housekeeping(now)
+
+    def _lag_values(self) -> dict[str, str]:
+        lags = sorted(self.lags_s)
+        if not lags:
+            return {}
+        return {"lag_ms_p50": f"{1e3 * lags[len(lags) // 2]:.1f}",
+                "lag_ms_p95": f"{1e3 * lags[min(len(lags) - 1, int(0.95 * len(lags)))]:.1f}"}
 
     def _blind(self, now: float) -> bool:
         """True while no eye has mapped for ``BLIND_AFTER_S`` since the last patch or the first cycle (both lost,
@@ -401,6 +414,12 @@ class PlannerHost(Host):
         msg = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(now, "base_link"))
         msg.twist.linear.x, msg.twist.angular.z = float(v), float(omega)
         self.pub_cmd.put(msg)
+        # The stack's reaction time: from the exposure of the newest pair whose terrain this command is
+        # the first to have seen, to the command (system.lag_ms in lagr bench).
+        seen = self.newest_terrain_stamp
+        if seen is not None and seen != self._lag_counted_stamp:
+            self._lag_counted_stamp = seen
+            self.lags_s.append(now - seen)
 
     def _publish_votes(self, now: float, d: Decision, plan_direction: float | None) -> None:
         self.pub_votes.put(messages.default(
@@ -474,6 +493,7 @@ class PlannerHost(Host):
         return {
             "mode": self.mode.name,
             "blind": str(self.blind).lower(),
+            **self._lag_values(),
             "goal": "none" if self.goal is None else f"{self.goal[0]:.2f},{self.goal[1]:.2f}",
             "no_path": str(self.no_path),
             "at_goal": str(self.at_goal),

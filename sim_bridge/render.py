@@ -24,6 +24,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from sim_bridge import render_kernels
 from sim_bridge.world import Log, Round, World
 
 LABELS = {"sky": 0, "grass": 1, "dirt": 2, "mud": 3, "tree": 10, "log": 11, "rock": 12, "bush": 13}
@@ -52,14 +53,6 @@ def _noise_texture(rng: np.random.Generator, size: int = _TEXTURE_SIZE) -> np.nd
 # images a second.
 def _dot(a: np.ndarray, v) -> np.ndarray:
     return a[:, 0] * v[0] + a[:, 1] * v[1] + a[:, 2] * v[2]
-
-
-def _rotate(a: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """Rows of ``a`` rotated by ``r`` (a @ r.T) without BLAS."""
-    out = np.empty_like(a)
-    for i in range(3):
-        out[:, i] = a[:, 0] * r[i, 0] + a[:, 1] * r[i, 1] + a[:, 2] * r[i, 2]
-    return out
 
 
 def _texture_cache() -> Path:
@@ -387,6 +380,7 @@ class Frame:
 
 
 _NEAR = 0.05
+_NO_NOISE = np.zeros((0, 3), np.float32)
 _BOX_EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
 
 
@@ -433,23 +427,16 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
            rng: np.random.Generator | None = None, noise_sigma: float = 0.0) -> Frame:
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
     k = camera.k
-    d = _rotate(camera.rays, rotation.astype(np.float32))  # unit rays in the map frame
     t, ground, sky_colour, tg = camera.ground_geometry(rotation[2], position[2])
     t = t.copy()
 
-    # ground plane below the horizon (within range), sky above
-    gx = position[0] + tg * d[:, 0]
-    gy = position[1] + tg * d[:, 1]
-    zx = np.clip(((gx - scene.zone_origin[0]) * (1 / scene.zone_res)).astype(np.int32), 0,
-                 scene.zone_raster.shape[1] - 1)
-    zy = np.clip(((gy - scene.zone_origin[1]) * (1 / scene.zone_res)).astype(np.int32), 0,
-                 scene.zone_raster.shape[0] - 1)
-    zone = scene.zone_raster[zy, zx]
-    shade = 1.0 + scene.zone_contrast[zone] * scene.texture(gx, gy)
-    colour = np.take(scene.zone_colour, zone, axis=0) * shade[:, None]
-    colour[~ground] = sky_colour
-    label = scene.zone_label[zone]
-    label[~ground] = LABELS["sky"]
+    # ground plane below the horizon (within range), sky above; d: unit rays in the map frame
+    d, gx, gy, zone = render_kernels.rays_and_ground(
+        camera.rays, rotation.astype(np.float32), tg, float(position[0]), float(position[1]),
+        float(scene.zone_origin[0]), float(scene.zone_origin[1]), float(1 / scene.zone_res), scene.zone_raster)
+    colour, label = render_kernels.ground_and_sky(zone, scene.texture(gx, gy), ground, sky_colour,
+                                                  scene.zone_colour, scene.zone_contrast, scene.zone_label,
+                                                  np.uint8(LABELS["sky"]))
 
     # solids, each only over its screen-space box
     if len(scene.solids):
@@ -486,10 +473,6 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         colour[hit] = np.array(OBSTACLE_COLOURS[kind], np.float32) * (light * tex)[:, None]
         label[hit] = LABELS[kind]
 
-    if rng is not None and noise_sigma > 0:
-        colour += camera.pixel_noise(rng, noise_sigma)
-    np.clip(colour, 0, 255, out=colour)
-    rgb = colour.astype(np.uint8).reshape(k.height, k.width, 3)
-    depth = t * camera.depth_per_t
-    depth[np.isinf(depth)] = np.nan
-    return Frame(rgb, depth.reshape(k.height, k.width), label.reshape(k.height, k.width))
+    noise = camera.pixel_noise(rng, noise_sigma) if rng is not None and noise_sigma > 0 else _NO_NOISE
+    rgb, depth = render_kernels.finish(colour, noise, t, camera.depth_per_t)
+    return Frame(rgb.reshape(k.height, k.width, 3), depth.reshape(k.height, k.width), label.reshape(k.height, k.width))

@@ -30,6 +30,7 @@ from sim_bridge.world import Log, Round, World
 LABELS = {"sky": 0, "grass": 1, "dirt": 2, "mud": 3, "tree": 10, "log": 11, "rock": 12, "bush": 13}
 GROUND_COLOURS = {"grass": (72, 118, 42), "dirt": (128, 98, 68), "mud": (78, 60, 44)}
 OBSTACLE_COLOURS = {"tree": (92, 62, 42), "log": (120, 92, 64), "rock": (128, 126, 120), "bush": (34, 74, 52)}
+OBSTACLE_RGB = {kind: np.array(rgb, np.float32) for kind, rgb in OBSTACLE_COLOURS.items()}
 TEXTURE_CONTRAST = {"grass": 0.55, "dirt": 0.45, "mud": 0.25, "tree": 0.6, "log": 0.55, "rock": 0.5, "bush": 0.7}
 SKY_TOP, SKY_HORIZON = np.array([120, 160, 215], np.float32), np.array([200, 215, 230], np.float32)
 SUN = np.array([0.4, 0.3, 0.87]) / np.linalg.norm([0.4, 0.3, 0.87])
@@ -241,81 +242,21 @@ def _solid_box(solid) -> tuple[np.ndarray, float]:
     return np.array([[xs[0], ys[0]], [xs[1], ys[0]], [xs[1], ys[1]], [xs[0], ys[1]]]), h
 
 
-def _intersect_cylinder(o, d, solid) -> np.ndarray:
-    """Ray length to an upright cylinder (side or top), inf where missed."""
-    ox, oy = o[0] - solid.x, o[1] - solid.y
-    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-    a = dx * dx + dy * dy
-    b = 2 * (ox * dx + oy * dy)
-    c = ox * ox + oy * oy - solid.radius ** 2
-    disc = b * b - 4 * a * c
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t_side = (-b - np.sqrt(disc)) / (2 * a)
-    z = o[2] + t_side * dz
-    t = np.where((disc > 0) & (t_side > 0) & (z >= 0) & (z <= solid.height), t_side, np.inf)
-    if o[2] > solid.height:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_top = (solid.height - o[2]) / dz
-        hx, hy = ox + t_top * dx, oy + t_top * dy
-        top = (dz < 0) & (hx * hx + hy * hy <= solid.radius ** 2) & (t_top < t)
-        t[top] = t_top[top]
-    return t
-
-
-def _surface_cylinder(p, solid):
-    px, py, pz = p[:, 0] - solid.x, p[:, 1] - solid.y, p[:, 2]
-    top = pz >= solid.height - 1e-6
-    normal = np.stack([px / solid.radius, py / solid.radius, np.zeros_like(px)], -1)
-    normal[top] = (0, 0, 1)
-    su = np.where(top, px, np.arctan2(py, px) * solid.radius)
-    sv = np.where(top, py, pz)
-    return normal, su, sv
-
-
-def _intersect_capsule(o, d, solid):
-    """Ray vs capsule lying on the ground (Quilez's formula), unit rays."""
+def _capsule_terms(o, solid) -> tuple:
+    """What :func:`render_kernels.capsule_hits` takes of a capsule seen from ``o``, the dot products of
+    3-vectors computed as NumPy computes them (``@``), so that its hits are the NumPy formulation's."""
     a3 = np.array([solid.start[0], solid.start[1], solid.radius])
     b3 = np.array([solid.end[0], solid.end[1], solid.radius])
     r = solid.radius
     ba = b3 - a3
     oa = o - a3
     baba = ba @ ba
-    bard = _dot(d, ba)
     baoa = oa @ ba
-    rdoa = _dot(d, oa)
-    oaoa = oa @ oa
-    qa = baba - bard * bard
-    qb = baba * rdoa - baoa * bard
-    qc = baba * oaoa - baoa * baoa - r * r * baba
-    h = qb * qb - qa * qc
-    t = np.full(len(d), np.inf)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t_body = (-qb - np.sqrt(h)) / qa
-    y = baoa + t_body * bard
-    body = (h >= 0) & (t_body > 0) & (y > 0) & (y < baba)
-    t[body] = t_body[body]
-    for end, select in ((a3, ~body & (y <= 0)), (b3, ~body & (y >= baba))):
-        oc = o - end
-        cb = _dot(d, oc)
-        cc = oc @ oc - r * r
-        ch = cb * cb - cc
-        with np.errstate(invalid="ignore"):
-            t_cap = -cb - np.sqrt(ch)
-        cap = select & (h >= 0) & (ch > 0) & (t_cap > 0)
-        t[cap] = t_cap[cap]
-    return t
-
-
-def _surface_capsule(p, solid):
-    a3 = np.array([solid.start[0], solid.start[1], solid.radius])
-    ba = np.array([solid.end[0], solid.end[1], solid.radius]) - a3
-    baba = ba @ ba
-    along = np.clip(_dot(p - a3, ba) / baba, 0.0, 1.0)
-    radial = p - (a3 + along[:, None] * ba)
-    normal = radial / solid.radius
+    qc = baba * (oa @ oa) - baoa * baoa - r * r * baba
+    oc_a, oc_b = o - a3, o - b3
     side = np.cross(ba / math.sqrt(baba), [0, 0, 1.0])
-    angle = np.arctan2(radial[:, 2], _dot(radial, side))
-    return normal, along * math.sqrt(baba), angle * solid.radius
+    return (a3, ba, oc_a, oc_b, float(baba), float(baoa), float(qc), float(oc_a @ oc_a - r * r),
+            float(oc_b @ oc_b - r * r), float(r), side, math.sqrt(baba))
 
 
 def _intersect_prism(o, d, solid):
@@ -360,16 +301,6 @@ def _intersect_prism(o, d, solid):
         su[top], sv[top] = hx[top], hy[top]
         normal[top] = (0, 0, 1)
     return t, normal, su, sv
-
-
-def _intersect(o, d, solid):
-    """Ray lengths to ``solid`` and a function shading the hits: (normal, u, v) of hit points."""
-    if isinstance(solid, Round):
-        return _intersect_cylinder(o, d, solid), lambda p, hit: _surface_cylinder(p, solid)
-    if isinstance(solid, Log):
-        return _intersect_capsule(o, d, solid), lambda p, hit: _surface_capsule(p, solid)
-    t, normal, su, sv = _intersect_prism(o, d, solid)
-    return t, lambda p, hit: (normal[hit], su[hit], sv[hit])
 
 
 @dataclass
@@ -460,14 +391,29 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
                 continue
             u0, u1, v0, v1 = box
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
-        ts, shade_hits = _intersect(position, d[idx], solid)
+        kind = solid.kind
+        if isinstance(solid, Round):
+            hit, su, sv, light = render_kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y),
+                                                              float(solid.radius), float(solid.height), SUN)
+            if len(hit):
+                tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
+                render_kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
+            continue
+        if isinstance(solid, Log):
+            hit, su, sv, light = render_kernels.capsule_hits(position, d, idx, t, *_capsule_terms(position, solid),
+                                                             SUN)
+            if len(hit):
+                tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
+                render_kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
+            continue
+        # a rock: an upright prism, few in any world, in NumPy
+        ts, normals, sus, svs = _intersect_prism(position, d[idx], solid)
         closer = ts < t[idx]
         if not np.any(closer):
             continue
         hit = idx[closer]
         t[hit] = ts[closer]
-        normal, su, sv = shade_hits(position + ts[closer][:, None] * d[hit], closer)
-        kind = solid.kind
+        normal, su, sv = normals[closer], sus[closer], svs[closer]
         light = 0.55 + 0.45 * np.clip(_dot(normal, SUN), 0.0, 1.0)
         tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
         colour[hit] = np.array(OBSTACLE_COLOURS[kind], np.float32) * (light * tex)[:, None]

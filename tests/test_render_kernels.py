@@ -3,12 +3,15 @@ depend on every pixel, so "about the same" would be another run."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from sim_bridge import render, render_kernels
 from sim_bridge.cameras import CameraRig, RigParams
-from sim_bridge.world import load_world
+from sim_bridge.render import _capsule_terms, _dot, split_solids
+from sim_bridge.world import Log, Round, load_world
 
 POSES = [(0.0, 0.0, 0.0), (4.5, 1.2, 0.4), (9.0, -0.6, -0.3), (2.0, 3.0, 2.5), (-3.0, 7.5, -2.0), (12.0, 0.0, 3.1)]
 
@@ -71,3 +74,132 @@ def test_finishing_adds_the_noise_clips_and_marks_the_sky_as_numpy_does():
         rgb, depth2 = render_kernels.finish(colour, with_noise, t, per_t)
         assert np.array_equal(rgb, expected.astype(np.uint8))
         assert np.array_equal(depth2, depth, equal_nan=True) and depth2.dtype == np.float32
+
+
+# --- the NumPy formulation of the cylinder and capsule passes, as the renderer computed them before its
+# --- kernels: the definition the kernels are held to
+
+def _numpy_cylinder(o, d, solid) -> np.ndarray:
+    """Ray length to an upright cylinder (side or top), inf where missed."""
+    ox, oy = o[0] - solid.x, o[1] - solid.y
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    a = dx * dx + dy * dy
+    b = 2 * (ox * dx + oy * dy)
+    c = ox * ox + oy * oy - solid.radius ** 2
+    disc = b * b - 4 * a * c
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_side = (-b - np.sqrt(disc)) / (2 * a)
+    z = o[2] + t_side * dz
+    t = np.where((disc > 0) & (t_side > 0) & (z >= 0) & (z <= solid.height), t_side, np.inf)
+    if o[2] > solid.height:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_top = (solid.height - o[2]) / dz
+        hx, hy = ox + t_top * dx, oy + t_top * dy
+        top = (dz < 0) & (hx * hx + hy * hy <= solid.radius ** 2) & (t_top < t)
+        t[top] = t_top[top]
+    return t
+
+
+def _numpy_cylinder_surface(p, solid):
+    px, py, pz = p[:, 0] - solid.x, p[:, 1] - solid.y, p[:, 2]
+    top = pz >= solid.height - 1e-6
+    normal = np.stack([px / solid.radius, py / solid.radius, np.zeros_like(px)], -1)
+    normal[top] = (0, 0, 1)
+    su = np.where(top, px, np.arctan2(py, px) * solid.radius)
+    sv = np.where(top, py, pz)
+    return normal, su, sv
+
+
+def _numpy_capsule(o, d, solid):
+    """Ray vs capsule lying on the ground (Quilez's formula), unit rays."""
+    a3 = np.array([solid.start[0], solid.start[1], solid.radius])
+    b3 = np.array([solid.end[0], solid.end[1], solid.radius])
+    r = solid.radius
+    ba = b3 - a3
+    oa = o - a3
+    baba = ba @ ba
+    bard = _dot(d, ba)
+    baoa = oa @ ba
+    rdoa = _dot(d, oa)
+    oaoa = oa @ oa
+    qa = baba - bard * bard
+    qb = baba * rdoa - baoa * bard
+    qc = baba * oaoa - baoa * baoa - r * r * baba
+    h = qb * qb - qa * qc
+    t = np.full(len(d), np.inf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t_body = (-qb - np.sqrt(h)) / qa
+    y = baoa + t_body * bard
+    body = (h >= 0) & (t_body > 0) & (y > 0) & (y < baba)
+    t[body] = t_body[body]
+    for end, select in ((a3, ~body & (y <= 0)), (b3, ~body & (y >= baba))):
+        oc = o - end
+        cb = _dot(d, oc)
+        cc = oc @ oc - r * r
+        ch = cb * cb - cc
+        with np.errstate(invalid="ignore"):
+            t_cap = -cb - np.sqrt(ch)
+        cap = select & (h >= 0) & (ch > 0) & (t_cap > 0)
+        t[cap] = t_cap[cap]
+    return t
+
+
+def _numpy_capsule_surface(p, solid):
+    a3 = np.array([solid.start[0], solid.start[1], solid.radius])
+    ba = np.array([solid.end[0], solid.end[1], solid.radius]) - a3
+    baba = ba @ ba
+    along = np.clip(_dot(p - a3, ba) / baba, 0.0, 1.0)
+    radial = p - (a3 + along[:, None] * ba)
+    normal = radial / solid.radius
+    side = np.cross(ba / math.sqrt(baba), [0, 0, 1.0])
+    angle = np.arctan2(radial[:, 2], _dot(radial, side))
+    return normal, along * math.sqrt(baba), angle * solid.radius
+
+
+
+
+def _numpy_solid(position, d, idx, t, solid):
+    """What the renderer's loop did for one solid: the hits, their surface coordinates and light, and ``t``."""
+    if isinstance(solid, Round):
+        ts = _numpy_cylinder(position, d[idx], solid)
+    else:
+        ts = _numpy_capsule(position, d[idx], solid)
+    closer = ts < t[idx]
+    hit = idx[closer]
+    t[hit] = ts[closer]
+    p = position + ts[closer][:, None] * d[hit]
+    normal, su, sv = _numpy_cylinder_surface(p, solid) if isinstance(solid, Round) else \
+        _numpy_capsule_surface(p, solid)
+    light = 0.55 + 0.45 * np.clip(_dot(normal, render.SUN), 0.0, 1.0)
+    return hit, su, sv, light
+
+
+@pytest.mark.parametrize("world", ["cul_de_sac", "forest"])
+def test_the_cylinder_and_capsule_passes_are_numpy_s_to_the_last_bit(world):
+    rig = CameraRig(RigParams())
+    camera = rig.camera
+    solids = [s for s in split_solids(load_world(world).obstacles) if isinstance(s, (Round, Log))]
+    compared = 0
+    for x, y, yaw in POSES:
+        rotation = render.rot_z(yaw) @ rig.mount_rotation("left")
+        position = np.array([x, y, 0.0]) + render.rot_z(yaw) @ rig.camera_position("left", "left")
+        d, *_ = render_kernels.rays_and_ground(camera.rays, rotation.astype(np.float32),
+                                               camera.ground_geometry(rotation[2], position[2])[3],
+                                               float(position[0]), float(position[1]), 0.0, 0.0, 1.0,
+                                               np.zeros((1, 1), np.uint8))
+        t_numpy = camera.ground_geometry(rotation[2], position[2])[0].copy()
+        t_kernel = t_numpy.copy()
+        idx = np.arange(len(d))
+        for solid in solids:
+            expected = _numpy_solid(position, d, idx, t_numpy, solid)
+            if isinstance(solid, Round):
+                got = render_kernels.cylinder_hits(position, d, idx, t_kernel, float(solid.x), float(solid.y),
+                                                   float(solid.radius), float(solid.height), render.SUN)
+            else:
+                got = render_kernels.capsule_hits(position, d, idx, t_kernel, *_capsule_terms(position, solid),
+                                                  render.SUN)
+            for ours, theirs in zip(got, expected, strict=True):
+                assert np.array_equal(ours, theirs)
+            assert np.array_equal(t_kernel, t_numpy)
+            compared += len(expected[0])
+    assert compared > 1000, "the poses see the solids"

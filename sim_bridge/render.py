@@ -19,12 +19,12 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import cv2
 import numpy as np
 
-from sim_bridge import render_kernels
 from sim_bridge.world import Log, Round, World
 
 LABELS = {"sky": 0, "grass": 1, "dirt": 2, "mud": 3, "tree": 10, "log": 11, "rock": 12, "bush": 13}
@@ -133,12 +133,22 @@ class Intrinsics:
         return cls(width, height, (width / 2.0) / math.tan(math.radians(hfov_deg) / 2.0))
 
 
+@cache
+def _kernels():
+    """The compiled passes, imported on first use: importing numba takes 0.3 s, which the simulator should
+    spend after its router listens (it makes a ``Scene`` then), not before."""
+    from sim_bridge import render_kernels
+
+    return render_kernels
+
+
 class Scene:
     """A world prepared for ray casting: solids as arrays, ground textures."""
 
     def __init__(self, world: World, seed: int = 0) -> None:
         self.world = world
         self.baked = baked_texture(seed + 7919)
+        _kernels()
         self.solids = split_solids(world.obstacles)
         boxes = [_solid_box(solid) for solid in self.solids]
         self.corners = np.array(
@@ -243,7 +253,7 @@ def _solid_box(solid) -> tuple[np.ndarray, float]:
 
 
 def _capsule_terms(o, solid) -> tuple:
-    """What :func:`render_kernels.capsule_hits` takes of a capsule seen from ``o``, the dot products of
+    """What ``render_kernels.capsule_hits`` takes of a capsule seen from ``o``, the dot products of
     3-vectors computed as NumPy computes them (``@``), so that its hits are the NumPy formulation's."""
     a3 = np.array([solid.start[0], solid.start[1], solid.radius])
     b3 = np.array([solid.end[0], solid.end[1], solid.radius])
@@ -358,14 +368,15 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
            rng: np.random.Generator | None = None, noise_sigma: float = 0.0) -> Frame:
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
     k = camera.k
+    kernels = _kernels()
     t, ground, sky_colour, tg = camera.ground_geometry(rotation[2], position[2])
     t = t.copy()
 
     # ground plane below the horizon (within range), sky above; d: unit rays in the map frame
-    d, gx, gy, zone = render_kernels.rays_and_ground(
+    d, gx, gy, zone = kernels.rays_and_ground(
         camera.rays, rotation.astype(np.float32), tg, float(position[0]), float(position[1]),
         float(scene.zone_origin[0]), float(scene.zone_origin[1]), float(1 / scene.zone_res), scene.zone_raster)
-    colour, label = render_kernels.ground_and_sky(zone, scene.texture(gx, gy), ground, sky_colour,
+    colour, label = kernels.ground_and_sky(zone, scene.texture(gx, gy), ground, sky_colour,
                                                   scene.zone_colour, scene.zone_contrast, scene.zone_label,
                                                   np.uint8(LABELS["sky"]))
 
@@ -393,18 +404,18 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
         kind = solid.kind
         if isinstance(solid, Round):
-            hit, su, sv, light = render_kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y),
+            hit, su, sv, light = kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y),
                                                               float(solid.radius), float(solid.height), SUN)
             if len(hit):
                 tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
-                render_kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
+                kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
             continue
         if isinstance(solid, Log):
-            hit, su, sv, light = render_kernels.capsule_hits(position, d, idx, t, *_capsule_terms(position, solid),
+            hit, su, sv, light = kernels.capsule_hits(position, d, idx, t, *_capsule_terms(position, solid),
                                                              SUN)
             if len(hit):
                 tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
-                render_kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
+                kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
             continue
         # a rock: an upright prism, few in any world, in NumPy
         ts, normals, sus, svs = _intersect_prism(position, d[idx], solid)
@@ -420,5 +431,5 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         label[hit] = LABELS[kind]
 
     noise = camera.pixel_noise(rng, noise_sigma) if rng is not None and noise_sigma > 0 else _NO_NOISE
-    rgb, depth = render_kernels.finish(colour, noise, t, camera.depth_per_t)
+    rgb, depth = kernels.finish(colour, noise, t, camera.depth_per_t)
     return Frame(rgb.reshape(k.height, k.width, 3), depth.reshape(k.height, k.width), label.reshape(k.height, k.width))

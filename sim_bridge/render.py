@@ -178,11 +178,10 @@ class Scene:
         # remap wants 2-D maps of fewer than 32767 rows: fold the samples into rows of 512
         rows = -(-n // 512)
         scale = np.float32(1 / _TEXEL_M)
-        mu = (u.reshape(-1).astype(np.float32, copy=False) + np.float32(phase)) * scale
-        mv = (v.reshape(-1).astype(np.float32, copy=False) - np.float32(phase * 0.7)) * scale
-        if rows * 512 != n:
-            mu = np.pad(mu, (0, rows * 512 - n))
-            mv = np.pad(mv, (0, rows * 512 - n))
+        # the samples into zero-padded rows of 512 (np.pad costs more than the remap for a small solid)
+        mu, mv = np.zeros(rows * 512, np.float32), np.zeros(rows * 512, np.float32)
+        np.multiply(u.reshape(-1).astype(np.float32, copy=False) + np.float32(phase), scale, out=mu[:n])
+        np.multiply(v.reshape(-1).astype(np.float32, copy=False) - np.float32(phase * 0.7), scale, out=mv[:n])
         sampled = cv2.remap(self.baked, mu.reshape(rows, 512), mv.reshape(rows, 512), cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_WRAP)
         return (sampled.reshape(-1)[:n].astype(np.float32) - np.float32(128.0)) * np.float32(1 / 128.0)

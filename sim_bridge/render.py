@@ -30,7 +30,6 @@ from sim_bridge.world import Log, Round, World
 LABELS = {"sky": 0, "grass": 1, "dirt": 2, "mud": 3, "tree": 10, "log": 11, "rock": 12, "bush": 13}
 GROUND_COLOURS = {"grass": (72, 118, 42), "dirt": (128, 98, 68), "mud": (78, 60, 44)}
 OBSTACLE_COLOURS = {"tree": (92, 62, 42), "log": (120, 92, 64), "rock": (128, 126, 120), "bush": (34, 74, 52)}
-OBSTACLE_RGB = {kind: np.array(rgb, np.float32) for kind, rgb in OBSTACLE_COLOURS.items()}
 TEXTURE_CONTRAST = {"grass": 0.55, "dirt": 0.45, "mud": 0.25, "tree": 0.6, "log": 0.55, "rock": 0.5, "bush": 0.7}
 SKY_TOP, SKY_HORIZON = np.array([120, 160, 215], np.float32), np.array([200, 215, 230], np.float32)
 SUN = np.array([0.4, 0.3, 0.87]) / np.linalg.norm([0.4, 0.3, 0.87])
@@ -172,19 +171,26 @@ class Scene:
         self.zone_contrast = np.array([TEXTURE_CONTRAST[k] for k in self.zone_order], np.float32)
         self.zone_label = np.array([LABELS[k] for k in self.zone_order], np.uint8)
 
-    def texture(self, u: np.ndarray, v: np.ndarray, phase: float = 0.0) -> np.ndarray:
-        """Multi-octave noise in about [-1, 1] at surface coordinates (u, v) metres."""
+    def texture(self, u: np.ndarray, v: np.ndarray, phase: float | np.ndarray = 0.0) -> np.ndarray:
+        """Multi-octave noise in about [-1, 1] at surface coordinates (u, v) metres, shifted by ``phase``
+        (one for all samples, or one each: :func:`texture_phases`)."""
         n = u.size
         # remap wants 2-D maps of fewer than 32767 rows: fold the samples into rows of 512
         rows = -(-n // 512)
         scale = np.float32(1 / _TEXEL_M)
+        phase_u, phase_v = texture_phases(phase) if np.isscalar(phase) else phase
         # the samples into zero-padded rows of 512 (np.pad costs more than the remap for a small solid)
         mu, mv = np.zeros(rows * 512, np.float32), np.zeros(rows * 512, np.float32)
-        np.multiply(u.reshape(-1).astype(np.float32, copy=False) + np.float32(phase), scale, out=mu[:n])
-        np.multiply(v.reshape(-1).astype(np.float32, copy=False) - np.float32(phase * 0.7), scale, out=mv[:n])
+        np.multiply(u.reshape(-1).astype(np.float32, copy=False) + phase_u, scale, out=mu[:n])
+        np.multiply(v.reshape(-1).astype(np.float32, copy=False) - phase_v, scale, out=mv[:n])
         sampled = cv2.remap(self.baked, mu.reshape(rows, 512), mv.reshape(rows, 512), cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_WRAP)
         return (sampled.reshape(-1)[:n].astype(np.float32) - np.float32(128.0)) * np.float32(1 / 128.0)
+
+
+def texture_phases(phase: float) -> tuple[np.float32, np.float32]:
+    """The shifts of a surface's texture in u and v for its ``phase`` (each solid has its own)."""
+    return np.float32(phase), np.float32(phase * 0.7)
 
 
 class Camera:
@@ -363,6 +369,24 @@ def split_solids(solids, max_length: float = 3.0) -> list:
     return out
 
 
+def _paint_solids(scene: Scene, colour: np.ndarray, label: np.ndarray, hits: list[tuple], kernels) -> None:
+    """The solids' hits textured in one lookup and painted in one pass, in the solids' order (a pixel two
+    solids hit keeps the later, nearer one's colour, as painting each in turn did)."""
+    solids = [scene.solids[index] for index, *_ in hits]
+    counts = [len(hit) for _, hit, *_ in hits]
+    phases = [texture_phases(index * 1.37) for index, *_ in hits]
+    su = np.concatenate([h[2] for h in hits])
+    sv = np.concatenate([h[3] for h in hits])
+    phase_u = np.repeat(np.array([p[0] for p in phases], np.float32), counts)
+    phase_v = np.repeat(np.array([p[1] for p in phases], np.float32), counts)
+    contrast = np.repeat(np.array([TEXTURE_CONTRAST[s.kind] for s in solids], np.float32), counts)
+    tex = np.float32(1.0) + contrast * scene.texture(su, sv, (phase_u, phase_v))
+    base = np.repeat(np.array([OBSTACLE_COLOURS[s.kind] for s in solids], np.float32), counts, axis=0)
+    kinds = np.repeat(np.array([LABELS[s.kind] for s in solids], np.uint8), counts)
+    kernels.paint(colour, label, np.concatenate([h[1] for h in hits]), np.concatenate([h[4] for h in hits]), tex,
+                  base, kinds)
+
+
 def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndarray,
            rng: np.random.Generator | None = None, noise_sigma: float = 0.0) -> Frame:
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
@@ -387,6 +411,7 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         with np.errstate(divide="ignore", invalid="ignore"):
             us = k.fx * local[..., 0] / local[..., 2] + k.cx
             vs = k.fx * local[..., 1] / local[..., 2] + k.cy
+    hits: list[tuple] = []  # (solid index, pixels hit, u, v, light), in the solids' order
     for index, solid in enumerate(scene.solids):
         if near[index] > MAX_RANGE_M or not in_front[index].any():
             continue
@@ -401,33 +426,21 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
                 continue
             u0, u1, v0, v1 = box
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
-        kind = solid.kind
         if isinstance(solid, Round):
-            hit, su, sv, light = kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y),
-                                                              float(solid.radius), float(solid.height), SUN)
-            if len(hit):
-                tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
-                kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
-            continue
-        if isinstance(solid, Log):
-            hit, su, sv, light = kernels.capsule_hits(position, d, idx, t, *_capsule_terms(position, solid),
-                                                             SUN)
-            if len(hit):
-                tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
-                kernels.paint(colour, label, hit, light, tex, OBSTACLE_RGB[kind], LABELS[kind])
-            continue
-        # a rock: an upright prism, few in any world, in NumPy
-        ts, normals, sus, svs = _intersect_prism(position, d[idx], solid)
-        closer = ts < t[idx]
-        if not np.any(closer):
-            continue
-        hit = idx[closer]
-        t[hit] = ts[closer]
-        normal, su, sv = normals[closer], sus[closer], svs[closer]
-        light = 0.55 + 0.45 * np.clip(_dot(normal, SUN), 0.0, 1.0)
-        tex = 1.0 + TEXTURE_CONTRAST[kind] * scene.texture(su, sv, phase=index * 1.37)
-        colour[hit] = np.array(OBSTACLE_COLOURS[kind], np.float32) * (light * tex)[:, None]
-        label[hit] = LABELS[kind]
+            found = kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y), float(solid.radius),
+                                          float(solid.height), SUN)
+        elif isinstance(solid, Log):
+            found = kernels.capsule_hits(position, d, idx, t, *_capsule_terms(position, solid), SUN)
+        else:  # a rock: an upright prism, few in any world, in NumPy
+            ts, normals, sus, svs = _intersect_prism(position, d[idx], solid)
+            closer = ts < t[idx]
+            hit = idx[closer]
+            t[hit] = ts[closer]
+            found = (hit, sus[closer], svs[closer], 0.55 + 0.45 * np.clip(_dot(normals[closer], SUN), 0.0, 1.0))
+        if len(found[0]):
+            hits.append((index, *found))
+    if hits:
+        _paint_solids(scene, colour, label, hits, kernels)
 
     noise = camera.pixel_noise(rng, noise_sigma) if rng is not None and noise_sigma > 0 else _NO_NOISE
     rgb, depth = kernels.finish(colour, noise, t, camera.depth_per_t)

@@ -131,13 +131,15 @@ def cylinder_hits(position, d, idx, t, cx, cy, radius, height, sun):
 
 @njit(cache=True)
 def paint(colour, label, hits, light, texture, base, kind_label):
-    """``colour[hits] = base * (light * texture)`` (float64 products stored as float32), ``label[hits]``."""
+    """``colour[hits] = base * (light * texture)`` (float64 products stored as float32), ``label[hits]``, in
+    the order of ``hits``: where two solids hit one pixel the later, nearer one's colour stays. ``base``
+    (float32 RGB) and ``kind_label`` are per hit."""
     for k in range(hits.shape[0]):
         i = hits[k]
         shade = light[k] * np.float64(texture[k])
         for c in range(3):
-            colour[i, c] = np.float32(np.float64(base[c]) * shade)
-        label[i] = kind_label
+            colour[i, c] = np.float32(np.float64(base[k, c]) * shade)
+        label[i] = kind_label[k]
 
 
 @njit(cache=True, error_model="numpy")

@@ -83,10 +83,10 @@ class Ros2Bridge(Host):
         self.subscribe(self.keys.votes(), "lagr_msgs/msg/Votes", self._on_votes)
         self.subscribe(self.keys.feedback(), "lagr_msgs/msg/FeedbackPoint", self._on_feedback)
         self.subscribe(self.keys.hazard(), "lagr_msgs/msg/Hazard", self._on_hazard)
-        self.goal_out = self.publisher(self.keys.goal(), topics.GOAL.typename)
+        self.goal_out = self.publisher(topics.GOAL.key(self.keys), topics.GOAL.typename)
         self.node.subscription(self._endpoint(topics.GOAL), self._ros_input(topics.GOAL.typename, self._on_goal))
         if self.args.teleop:
-            self.cmd_out = self.publisher(self.keys.cmd(), "geometry_msgs/msg/TwistStamped")
+            self.cmd_out = self.publisher(topics.TELEOP.key(self.keys), "geometry_msgs/msg/TwistStamped")
             self.node.subscription(self._endpoint(topics.TELEOP),
                                    self._ros_input(topics.TELEOP.typename, self._on_cmd_vel))
         self.log.info("ROS 2 node /%s/%s on domain %d (%d topics out, goal_pose%s in)", self.keys.ns, NODE_NAME,

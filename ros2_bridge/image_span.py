@@ -24,33 +24,28 @@ def _align4(offset: int) -> int:
     return (offset + 3) & ~3
 
 
-def _skip_string(body: memoryview, offset: int) -> int:
+def _skip_sequence(body: memoryview, offset: int, what: str) -> int:
+    """Past a length-prefixed run of bytes (a string, or ``uint8[]`` such as the image data)."""
     offset = _align4(offset)
     if offset + 4 > len(body):
-        raise SpanError("truncated before a string's length")
+        raise SpanError(f"truncated before the {what}'s length")
     (length,) = _U32.unpack_from(body, offset)
     end = offset + 4 + length
     if end > len(body):
-        raise SpanError(f"a string of {length} bytes runs past the payload's end")
+        raise SpanError(f"the {what} of {length} bytes runs past the payload's end")
     return end
 
 
 def _skip_header(body: memoryview, offset: int) -> int:
-    return _skip_string(body, _align4(offset) + 8)  # stamp (sec, nanosec), then frame_id
+    return _skip_sequence(body, _align4(offset) + 8, "frame id")  # stamp (sec, nanosec), then frame_id
 
 
 def _skip_image(body: memoryview, offset: int) -> int:
     offset = _skip_header(body, offset)
     offset = _align4(offset) + 8  # height, width
-    offset = _skip_string(body, offset)  # encoding
+    offset = _skip_sequence(body, offset, "encoding")
     offset = _align4(offset + 1) + 4  # is_bigendian, then step
-    if offset + 4 > len(body):
-        raise SpanError("truncated before the image data's length")
-    (size,) = _U32.unpack_from(body, offset)
-    end = offset + 4 + size
-    if end > len(body):
-        raise SpanError(f"image data of {size} bytes runs past the payload's end")
-    return end
+    return _skip_sequence(body, offset, "image data")
 
 
 def left_image(stereo_pair_cdr: bytes) -> bytes:

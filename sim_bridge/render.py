@@ -267,11 +267,12 @@ def _capsule_terms(o, solid) -> tuple:
     oa = o - a3
     baba = ba @ ba
     baoa = oa @ ba
-    qc = baba * (oa @ oa) - baoa * baoa - r * r * baba
-    oc_a, oc_b = o - a3, o - b3
+    oaoa = oa @ oa
+    qc = baba * oaoa - baoa * baoa - r * r * baba
+    ob = o - b3
     side = np.cross(ba / math.sqrt(baba), [0, 0, 1.0])
-    return (a3, ba, oc_a, oc_b, float(baba), float(baoa), float(qc), float(oc_a @ oc_a - r * r),
-            float(oc_b @ oc_b - r * r), float(r), side, math.sqrt(baba))
+    return (a3, ba, oa, ob, float(baba), float(baoa), float(qc), float(oaoa - r * r), float(ob @ ob - r * r),
+            float(r), side, math.sqrt(baba))
 
 
 def _intersect_prism(o, d, solid):

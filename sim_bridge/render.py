@@ -388,6 +388,37 @@ def _paint_solids(scene: Scene, colour: np.ndarray, label: np.ndarray, hits: lis
                   base, kinds)
 
 
+def _screen_boxes(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndarray):
+    """Each solid within range that the camera may see, in the solids' order, with its pixel box (u0, u1,
+    v0, v1): the boxes of solids wholly in front of the camera all at once, the others clipped at the near
+    plane one by one."""
+    if not len(scene.solids):
+        return
+    k = camera.k
+    local = (scene.corners - position) @ rotation  # S×8×3 in the optical frame
+    near = np.hypot(scene.corners[..., 0] - position[0], scene.corners[..., 1] - position[1]).min(axis=1)
+    in_front = local[..., 2] > _NEAR
+    whole = in_front.all(axis=1)
+    seen = (near <= MAX_RANGE_M) & in_front.any(axis=1)
+    front = local[whole]
+    us = k.fx * front[..., 0] / front[..., 2] + k.cx
+    vs = k.fx * front[..., 1] / front[..., 2] + k.cy
+    # clipped to one past the image, so that a box off the screen stays empty and fits an integer
+    boxes = np.zeros((len(scene.solids), 4), np.int64)
+    boxes[whole, 0] = np.clip(np.floor(us.min(axis=1)), 0, k.width)
+    boxes[whole, 1] = np.clip(np.ceil(us.max(axis=1)), -1, k.width - 1)
+    boxes[whole, 2] = np.clip(np.floor(vs.min(axis=1)), 0, k.height)
+    boxes[whole, 3] = np.clip(np.ceil(vs.max(axis=1)), -1, k.height - 1)
+    for index in np.flatnonzero(seen).tolist():
+        if whole[index]:
+            u0, u1, v0, v1 = boxes[index].tolist()
+            if u0 > u1 or v0 > v1:
+                continue
+            yield index, (u0, u1, v0, v1)
+        elif (box := screen_box(camera, scene.corners[index], position, rotation)) is not None:
+            yield index, box
+
+
 def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndarray,
            rng: np.random.Generator | None = None, noise_sigma: float = 0.0) -> Frame:
     """Render one camera at ``position`` (map, metres) with ``rotation`` (optical→map)."""
@@ -405,27 +436,9 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
                                                   np.uint8(LABELS["sky"]))
 
     # solids, each only over its screen-space box
-    if len(scene.solids):
-        local = (scene.corners - position) @ rotation  # S×8×3 in the optical frame
-        near = np.hypot(scene.corners[..., 0] - position[0], scene.corners[..., 1] - position[1]).min(axis=1)
-        in_front = local[..., 2] > _NEAR
-        with np.errstate(divide="ignore", invalid="ignore"):
-            us = k.fx * local[..., 0] / local[..., 2] + k.cx
-            vs = k.fx * local[..., 1] / local[..., 2] + k.cy
     hits: list[tuple] = []  # (solid index, pixels hit, u, v, light), in the solids' order
-    for index, solid in enumerate(scene.solids):
-        if near[index] > MAX_RANGE_M or not in_front[index].any():
-            continue
-        if in_front[index].all():
-            u0, u1 = int(max(0, math.floor(us[index].min()))), int(min(k.width - 1, math.ceil(us[index].max())))
-            v0, v1 = int(max(0, math.floor(vs[index].min()))), int(min(k.height - 1, math.ceil(vs[index].max())))
-            if u0 > u1 or v0 > v1:
-                continue
-        else:
-            box = screen_box(camera, scene.corners[index], position, rotation)
-            if box is None:
-                continue
-            u0, u1, v0, v1 = box
+    for index, (u0, u1, v0, v1) in _screen_boxes(scene, camera, position, rotation):
+        solid = scene.solids[index]
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
         if isinstance(solid, Round):
             found = kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y), float(solid.radius),

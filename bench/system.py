@@ -96,8 +96,8 @@ def run(quick: bool = False) -> list[Figure]:
     cpu_per_sim = statistics.median(p.get("total", 0.0) for p in per_sim)
     middle = min(per_sim, key=lambda p: abs(p.get("total", 0.0) - cpu_per_sim))
     ceiling = (os.cpu_count() or 1) / cpu_per_sim if cpu_per_sim > 0 else float("inf")
-    # --quick keeps the idle reaction time only: a free-running mission is a minute and a half of wall time
-    lags = {busy: _free_running_lag(busy) for busy in ((0,) if quick else (0, 2))}
+    # the reaction time needs free-running missions, a minute and a half of wall time each: not in --quick
+    lags = {} if quick else {busy: _free_running_lag(busy) for busy in (0, 2)}
     lag_figures = []
     for busy, summary in lags.items():
         lag = summary.get("lag_ms") or {}

@@ -1,9 +1,12 @@
 """The paper's central result, as full distributed runs over localhost: in
 the cul-de-sac, the planner with feedback to the map reaches the goal; the
 planner with reactive controllers but no feedback does not (and does not
-collide)."""
+collide); free-running on a loaded machine, the robot with feedback still gets out."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import pytest
 
@@ -36,3 +39,21 @@ def test_an_agilex_scout2_on_its_own_protocol_leaves_the_cul_de_sac_with_feedbac
     assert s["vehicle"] == "agilex_scout2"
     assert s["outcome"] == "goal", brief(s)
     assert s["collisions"] == 0 and s["feedback_points"] >= 1, brief(s)
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(960)
+def test_free_running_on_a_loaded_machine_the_robot_still_leaves_the_cul_de_sac(tmp_path):
+    """As on a robot: every host on its own clock at real time, no lock-step to wait for a slow one, and two
+    processes spinning on the machine's cores beside them. The stack must still see, veto, feed back and reach
+    the goal, and say how long it took to react."""
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        s = cul_de_sac_mission(tmp_path, "feedback", "--rtf", "1", "--timeout", "240")
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
+    assert s["outcome"] == "goal", brief(s)
+    assert s["collisions"] == 0 and s["feedback_points"] >= 1, brief(s)
+    assert s["lag_ms"]["p50"] > 0 and s["lag_ms"]["p95"] >= s["lag_ms"]["p50"], s.get("lag_ms")

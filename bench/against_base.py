@@ -63,6 +63,17 @@ def _run_side(tree: Path, bin_dir: Path, suites: list[str], quick: bool, out: Pa
     return json.loads(out.read_text())
 
 
+def _record(compared: dict[str, Compared], side: str, figure: dict) -> None:
+    """One side's value of a figure, and of its peer (a figure of its own, named for the peer), if measured."""
+    measured = [(figure["name"], figure.get("value"))]
+    if figure.get("peer") and figure.get("peer_value") is not None:
+        measured.append((f"{figure['name']} ({figure['peer']})", figure["peer_value"]))
+    for name, value in measured:
+        if value is not None:
+            entry = compared.setdefault(name, Compared(name, figure.get("unit", "")))
+            getattr(entry, side).append(float(value))
+
+
 def run(base: str, suites: list[str], rounds: int, quick: bool) -> list[Compared]:
     """Every figure both sides measured, over ``rounds`` rounds."""
     try:
@@ -86,10 +97,7 @@ def run(base: str, suites: list[str], rounds: int, quick: bool) -> list[Compared
                 for side in order:
                     label = f"round {r + 1}/{rounds}, {side} ({revision[:10] if side == 'base' else 'working tree'})"
                     for figure in _run_side(trees[side], bin_dir, suites, quick, tmp_path / f"{side}-{r}.json", label):
-                        if figure.get("value") is None:
-                            continue
-                        entry = compared.setdefault(figure["name"], Compared(figure["name"], figure.get("unit", "")))
-                        getattr(entry, side).append(float(figure["value"]))
+                        _record(compared, side, figure)
         finally:
             _git("worktree", "remove", "--force", str(base_tree))
     return [c for c in compared.values() if c.base and c.new]

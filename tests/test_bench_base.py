@@ -39,3 +39,14 @@ def test_a_revision_that_is_not_there_is_one_line():
     with pytest.raises(against_base.BaseRunError) as refused:
         against_base.run("no-such-revision-anywhere", ["codec"], 3, True)
     assert str(refused.value).startswith("'no-such-revision-anywhere' is not a revision of the checkout at")
+
+
+def test_a_figure_s_peer_is_compared_as_a_figure_of_its_own():
+    compared: dict[str, against_base.Compared] = {}
+    for side, value, peer in (("base", 36.0, 20.0), ("new", 30.0, 20.5)):
+        against_base._record(compared, side, {"name": "eye.pair_ms", "unit": "ms", "value": value,
+                                              "peer": "SGBM alone", "peer_value": peer})
+    against_base._record(compared, "new", {"name": "eye.rss_mb", "unit": "MB", "value": None})
+    assert sorted(compared) == ["eye.pair_ms", "eye.pair_ms (SGBM alone)"]
+    assert compared["eye.pair_ms"].ratios == [30.0 / 36.0]
+    assert compared["eye.pair_ms (SGBM alone)"].ratios == [20.5 / 20.0]

@@ -8,8 +8,9 @@ feedback points and every host's status, and decides when the run is over:
 * ``collision`` the body touched an obstacle (the simulator counts contacts);
 * ``stuck``     for ``stuck_after_s`` sim seconds neither the best distance to the goal nor the planner's
   route has improved by ``progress_m``: a detour along the plan, away from the goal, shortens the route
-  still to drive and is progress; loitering shortens neither, and a route the planner finds shorter while
-  the robot stands (a cell seen free) is not the robot's progress. The route is the planner's latest path
+  still to drive and is progress; loitering shortens neither, and a route's shortening counts only as far as
+  the robot's own way (from where it stood at the route's best) explains it: one the planner finds shorter
+  while the robot stands or rocks in place (a cell seen free) is not the robot's progress. The route is the planner's latest path
   (the robot to the goal); one longer by more than the robot's own motion explains, by ``new_route_m``
   (the planner has chosen another way), is a new one, whose shortening counts from its own length;
 * ``timeout``   sim time reached ``timeout_s``.
@@ -99,7 +100,7 @@ class MissionMonitor:
         self._best_route = math.inf  # the shortest route still to drive, on the current route
         self._best_route_at = 0.0
         self._last_route: tuple[float, float, float] | None = None  # (length, robot x, y) at the last path
-        self._route_progress_path = 0.0  # the path length driven at the last progress on the route
+        self._best_route_pose = (math.nan, math.nan)  # where the robot stood when the route was at its best
         self._last_bumper = False
         self._last_clearance_t = -math.inf
         # a host is watched from its first status on: one still starting (the planner compiling its kernels)
@@ -209,14 +210,17 @@ class MissionMonitor:
             # Longer by more than the robot's own motion explains (backing away along the same route
             # lengthens it by as much as it moved): the planner has chosen another way.
             if route > last[0] + moved + r.new_route_m:
-                self._best_route = route  # its own length is where its progress counts from
+                self._best_route, self._best_route_pose = route, (s.x, s.y)  # progress counts from here
                 return
         if route < self._best_route - r.progress_m:
-            self._best_route = route
-            # Progress only if the robot drove it: a route the planner found shorter while the robot stood
-            # (a cell seen free) is the map's doing.
-            if s.path_length_m - self._route_progress_path >= r.progress_m:
-                self._best_route_at, self._route_progress_path = s.sim_time_s, s.path_length_m
+            # Progress only as far as the robot's own way from where it stood at the route's best explains
+            # the shortening: a route the planner found shorter while the robot stood or rocked in place
+            # (a cell seen free) is the map's doing, and counts from here on.
+            x0, y0 = self._best_route_pose
+            driven = math.hypot(s.x - x0, s.y - y0) if not math.isnan(x0) else 0.0
+            if min(self._best_route - route, driven) >= r.progress_m:
+                self._best_route_at = s.sim_time_s
+            self._best_route, self._best_route_pose = route, (s.x, s.y)
 
     def _on_feedback(self, m) -> None:
         self.state.feedback_points.append((m.position.x, m.position.y))

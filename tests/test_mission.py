@@ -122,3 +122,22 @@ def test_loitering_on_the_same_route_is_stuck_but_a_detour_along_a_new_route_is_
         detour.close()
     assert loiter.state.outcome == "stuck" and loiter.state.sim_time_s < 40, "loitering: no progress at all"
     assert detour.state.outcome is None, "40 s of driving away from the goal along the plan is progress"
+
+
+@pytest.mark.timeout(60)
+def test_a_route_the_map_shortens_while_the_robot_rocks_in_place_is_not_progress(client):
+    """Rocking on the spot drives a path, and cells seen free shorten the planner's route; neither is the
+    robot getting anywhere, so together they are not either."""
+    world = load_world("open_field")
+    rules = MissionRules(goal=(20.0, 0.0), stuck_after_s=30.0, timeout_s=500.0)
+    rocking = MissionMonitor(client(), KEYS, world, rules, emit=lambda _: None)
+    try:
+        for step in range(0, 600):
+            t = step * 0.1
+            x = 5.5 + 0.2 * math.sin(t)  # about 0.13 m of path a second, 0.4 m from end to end
+            bend = max(0.0, 12.0 - 0.6 * (t // 5))  # the route's detour 0.6 m shorter every 5 s
+            rocking._take(rocking._on_truth, _truth_at(t, x, 0.0))
+            rocking._take(rocking._on_path, _path([(x, 0.0), (12.0, bend), (20.0, 0.0)]))
+    finally:
+        rocking.close()
+    assert rocking.state.outcome == "stuck" and rocking.state.sim_time_s < 40

@@ -5,7 +5,7 @@
 
 ``--paper``: ``lagr experiment paper --runs 10`` with the pessimistic mode as
 well; ``--suite``: ``lagr experiment suite``; ``--check``: ``lagr experiment
-paper --runs 3`` on the code to compare run by run. The page's prose is
+paper --runs 10`` on the code to compare run by run. The page's prose is
 ``tools/results_page.template.md``; the figures are copied into
 ``docs/results/`` under the names the page links.
 """
@@ -84,6 +84,7 @@ def page(paper: Path, suite: Path, check: Path, commit: str, check_commit: str) 
         "PESSIMISTIC_TABLE": markdown(_table(paper_runs, ("pessimistic",))).rstrip(),
         "SUITE_TABLE": markdown(suite_rows).rstrip(),
         "CHECK_TABLE": check_md.rstrip() + f"\n\n{same} of {compared} runs the same in every column.",
+        "CHECK_SUMMARY": f"{same} of the {compared} runs of the paper's modes come out the same in every column",
     }.items():
         text = text.replace("{{" + key + "}}", value)
     return text
@@ -93,7 +94,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(prog="python3 -m tools.results_page", description=__doc__.split("\n\n")[0])
     parser.add_argument("--paper", type=Path, required=True, help="lagr experiment paper --runs 10 output")
     parser.add_argument("--suite", type=Path, required=True, help="lagr experiment suite output")
-    parser.add_argument("--check", type=Path, required=True, help="lagr experiment paper --runs 3 output")
+    parser.add_argument("--check", type=Path, required=True, help="lagr experiment paper --runs 10 output on the code to compare")
     parser.add_argument("--commit", required=True, help="the commit the tables were made on")
     parser.add_argument("--check-commit", required=True, help="the commit the check was made on")
     args = parser.parse_args()

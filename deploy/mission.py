@@ -10,9 +10,10 @@ feedback points and every host's status, and decides when the run is over:
   route has improved by ``progress_m``: a detour along the plan, away from the goal, shortens the route
   still to drive and is progress; loitering shortens neither, and a route's shortening counts only as far as
   the robot's own way (from where it stood at the route's best) explains it: one the planner finds shorter
-  while the robot stands or rocks in place (a cell seen free) is not the robot's progress. The route is the planner's latest path
-  (the robot to the goal); one longer by more than the robot's own motion explains, by ``new_route_m``
-  (the planner has chosen another way), is a new one, whose shortening counts from its own length;
+  while the robot stands or rocks in place (a cell seen free) is not the robot's progress. The route is the
+  planner's latest path (the robot to the goal); one longer by more than the robot's own motion explains, by
+  ``new_route_m`` (the planner has chosen another way), is a new one, whose shortening counts from its own
+  length;
 * ``timeout``   sim time reached ``timeout_s``.
 
 It also keeps the trajectory, path length, bumper hits, the smallest

@@ -94,7 +94,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(prog="python3 -m tools.results_page", description=__doc__.split("\n\n")[0])
     parser.add_argument("--paper", type=Path, required=True, help="lagr experiment paper --runs 10 output")
     parser.add_argument("--suite", type=Path, required=True, help="lagr experiment suite output")
-    parser.add_argument("--check", type=Path, required=True, help="lagr experiment paper --runs 10 output on the code to compare")
+    parser.add_argument("--check", type=Path, required=True, help="lagr experiment paper --runs 10 output, newer code")
     parser.add_argument("--commit", required=True, help="the commit the tables were made on")
     parser.add_argument("--check-commit", required=True, help="the commit the check was made on")
     args = parser.parse_args()

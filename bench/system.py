@@ -25,6 +25,8 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from bench.figures import Figure
@@ -45,25 +47,27 @@ def _one_run(own_router: bool = False) -> tuple[dict, float]:
         return json.loads(summary_path.read_text()), wall
 
 
-def _busy_core() -> subprocess.Popen:
-    """A process spinning on a core: the load the free-running lag is measured beside."""
-    return subprocess.Popen([sys.executable, "-c", "while True: pass"])
-
-
-def _free_running_lag(busy: int) -> dict:
-    """The summary of a free-running cul_de_sac feedback mission at RTF 1 beside ``busy`` spinning processes."""
-    spinners = [_busy_core() for _ in range(busy)]
+@contextmanager
+def spinning_cores(count: int) -> Iterator[None]:
+    """``count`` processes spinning on the machine's cores while the block runs: the load a free-running
+    mission is measured (and tested) beside."""
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
     try:
-        with tempfile.TemporaryDirectory(prefix="lagr-bench-lag-") as tmp:
-            argv = ["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--rtf", "1", "--router", "auto",
-                    "--quiet", "--out", tmp, "--timeout", "200"]
-            subprocess.run(argv, capture_output=True, text=True, timeout=1200)
-            path = Path(tmp) / "summary.json"
-            return json.loads(path.read_text()) if path.exists() else {}
+        yield
     finally:
         for spinner in spinners:
             spinner.kill()
             spinner.wait()
+
+
+def _free_running_lag(busy: int) -> dict:
+    """The summary of a free-running cul_de_sac feedback mission at RTF 1 beside ``busy`` spinning processes."""
+    with spinning_cores(busy), tempfile.TemporaryDirectory(prefix="lagr-bench-lag-") as tmp:
+        argv = ["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--rtf", "1", "--router", "auto",
+                "--quiet", "--out", tmp, "--timeout", "200"]
+        subprocess.run(argv, capture_output=True, text=True, timeout=1200)
+        path = Path(tmp) / "summary.json"
+        return json.loads(path.read_text()) if path.exists() else {}
 
 
 def cpu_per_sim_second(summary: dict) -> dict[str, float]:

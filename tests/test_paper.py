@@ -5,11 +5,9 @@ collide); free-running on a loaded machine, the robot with feedback still gets o
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 
+from bench.system import spinning_cores
 from tests.helpers.cul_de_sac import brief, cul_de_sac_mission
 
 
@@ -47,13 +45,8 @@ def test_free_running_on_a_loaded_machine_the_robot_still_leaves_the_cul_de_sac(
     """As on a robot: every host on its own clock at real time, no lock-step to wait for a slow one, and two
     processes spinning on the machine's cores beside them. The stack must still see, veto, feed back and reach
     the goal, and say how long it took to react."""
-    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
-    try:
+    with spinning_cores(2):
         s = cul_de_sac_mission(tmp_path, "feedback", "--rtf", "1", "--timeout", "240")
-    finally:
-        for spinner in spinners:
-            spinner.kill()
-            spinner.wait()
     assert s["outcome"] == "goal", brief(s)
     assert s["collisions"] == 0 and s["feedback_points"] >= 1, brief(s)
     assert s["lag_ms"]["p50"] > 0 and s["lag_ms"]["p95"] >= s["lag_ms"]["p50"], s.get("lag_ms")

@@ -28,17 +28,13 @@ from __future__ import annotations
 
 import os
 import statistics
-import subprocess
-import sys
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 
 import zenoh
 
 from bench.figures import Figure, percentile
-from bench.machine import StealTally
+from bench.machine import StealTally, spinning_cores
 from deploy.processes import Child, cpu_seconds, python_module, router_process
 from lagr import agilex, can_db, cpu_latency, messages, realtime
 from lagr.can_zenoh import ZenohBus
@@ -77,19 +73,6 @@ def _carrying(frames: list[tuple[float, float]], start: int, direction: float) -
     return None
 
 
-@contextmanager
-def _cores_busy(busy: bool) -> Iterator[None]:
-    """Every core kept busy by a spinning process at the ordinary priority, while the block runs."""
-    spinners = ([subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
-                if busy else [])
-    try:
-        yield
-    finally:
-        for spinner in spinners:
-            spinner.kill()
-            spinner.wait()
-
-
 def units_scheduling() -> list[str]:
     """The host's and router's options as the systemd units run them, as far as this process may."""
     return ["--rt-priority", RT_PRIORITY, *(["--cpu-latency-us", CPU_LATENCY_US] if cpu_latency.permitted() else [])]
@@ -104,7 +87,7 @@ def _latency(count: int, rt: bool = False, busy: bool = False, vehicle: str = "l
     database, frame_name, signal, sign = COMMAND_FRAMES[load_vehicle(vehicle).protocol]
     db = database()
     command_id = db.frame_id(frame_name)
-    with router_process(args=scheduling) as endpoint, _cores_busy(busy):
+    with router_process(args=scheduling) as endpoint, spinning_cores((os.cpu_count() or 1) if busy else 0):
         host = Child(python_module("lowlevel", "--connect", endpoint, "--vehicle", vehicle, *scheduling),
                      name="lowlevel")
         session = open_client(endpoint)

@@ -19,6 +19,8 @@ host's command-to-frame outliers follow it (docs/lowlevel.md).
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -27,6 +29,20 @@ from pathlib import Path
 import numpy as np
 
 from bench.figures import median_ms
+
+
+@contextmanager
+def spinning_cores(count: int) -> Iterator[None]:
+    """``count`` processes spinning at the ordinary priority while the block runs: the load a free-running
+    mission, the low-level host's latency and the clock agreement are measured (and tested) beside."""
+    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
+    try:
+        yield
+    finally:
+        for spinner in spinners:
+            spinner.kill()
+            spinner.wait()
+
 
 _POINTS = np.random.default_rng(0).normal(size=(20_000, 3)) * (4.0, 4.0, 0.05)
 _REPEATS = 15

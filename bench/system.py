@@ -22,14 +22,12 @@ import json
 import os
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 from bench.figures import Figure
+from bench.machine import spinning_cores
 
 RUNS = 3
 
@@ -45,19 +43,6 @@ def _one_run(own_router: bool = False) -> tuple[dict, float]:
         if not summary_path.exists():
             raise RuntimeError(f"lagr up wrote no summary (exit {result.returncode}): {result.stdout[-600:]}")
         return json.loads(summary_path.read_text()), wall
-
-
-@contextmanager
-def spinning_cores(count: int) -> Iterator[None]:
-    """``count`` processes spinning on the machine's cores while the block runs: the load a free-running
-    mission is measured (and tested) beside."""
-    spinners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
-    try:
-        yield
-    finally:
-        for spinner in spinners:
-            spinner.kill()
-            spinner.wait()
 
 
 def _free_running_lag(busy: int) -> dict:

@@ -110,7 +110,7 @@ class MissionMonitor:
         self._silent: set[str] = set()
         self.host_counters: dict[str, dict[str, int]] = {}  # the last status of each host
         self.clock_offsets_ms: dict[str, float] = {}  # each host's last reported clock offset (system clocks)
-        self.worst_clock_offsets_ms: dict[str, float] = {}  # and the largest over the run
+        self.worst_clock_offsets_ms: dict[str, float] = {}  # and the largest settled one over the run
         self.planner_lag_ms: dict[str, float] = {}  # a pair's exposure to the first command that saw it
         self._started = time.monotonic()
         self._first_truth: tuple[float, float] | None = None  # (wall, sim) of the first truth message
@@ -250,7 +250,9 @@ class MissionMonitor:
                     offset = math.nan
                 if math.isfinite(offset):
                     self.clock_offsets_ms[host] = offset
-                    self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0), abs(offset))
+                    if values.get("clock_offset_settled") != "false":  # a wide first estimate is not the worst
+                        self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0),
+                                                                abs(offset))
             if host == "planner":
                 self.state.planner_state = planner_state(values)
                 self.planner_lag_ms = {q: float(values[f"lag_ms_{q}"]) for q in ("p50", "p95")

@@ -172,10 +172,11 @@ class Eye(Host):
             self._refusing = refusing
             estimate = self.clock_agreement.offset()
             if refusing:
-                self.log.error("not mapping: this computer's clock is %+.0f ms off the low-level host's (over "
-                               "--clock-offset-max-ms %g): at 1 rad/s an obstacle 8 m away would land %.2f m off; "
-                               "synchronise the clocks (docs/deployment.md, Time on a robot with several computers)",
-                               estimate.offset_s * 1e3, self.args.clock_offset_max_ms, 8 * abs(estimate.offset_s))
+                self.log.error("not mapping: this computer's clock is %+.0f ms (±%.0f) off the low-level host's "
+                               "(over --clock-offset-max-ms %g): at 1 rad/s an obstacle 8 m away would land %.2f m "
+                               "off; synchronise the clocks (docs/deployment.md, Time on a robot with several "
+                               "computers)", estimate.offset_s * 1e3, estimate.uncertainty_s * 1e3,
+                               self.args.clock_offset_max_ms, 8 * abs(estimate.offset_s))
             else:
                 self.log.info("the clocks agree again (%+.1f ms): mapping again",
                               estimate.offset_s * 1e3 if estimate else float("nan"))

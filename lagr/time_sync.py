@@ -7,7 +7,16 @@ departure. Every other host asks once a second and, with its own clock when it s
 came, has four timestamps: the offset ``((t1 - t0) + (t2 - t3)) / 2`` and the round trip
 ``(t3 - t0) - (t2 - t1)``. The estimate is the median offset of the quarter of the last exchanges with the
 shortest round trips (a delayed answer is asymmetric, and says least about the offset); its uncertainty
-half the shortest round trip plus the spread of those offsets.
+half the shortest round trip plus the range of those offsets. That is a bound, not a guess: an exchange's
+offset is off the truth by at most half its round trip (however the delay splits between the two ways), and
+the median is within the range of the exchange with the shortest one.
+
+The bounds are judged with the uncertainty (:meth:`ClockAgreement.state`): an offset is over a bound only
+when it is over by more than its uncertainty, within it only when it is within by as much, and *settling*
+in between, until the estimate has settled (its uncertainty a quarter of the warning bound, or
+``SETTLE_EXCHANGES`` exchanges made), when the estimate itself is judged. On a busy computer the first
+exchanges can take tens of milliseconds, and a correct clock would otherwise be reported wrong; a clock
+really over a bound is still found at the first exchange that is over it by more than its round trip.
 
 Zenoh's own timestamps (its HLC) are not used: they are the router's hybrid logical clock, made to order
 events, not to compare two hosts' system clocks.
@@ -34,6 +43,8 @@ WINDOW = 16  # exchanges the estimate is made from (16 s at one a second)
 STEP_EXCHANGES, STEP_AGREE_S, STEP_S = 3, 0.002, 0.005  # 3 exchanges within 2 ms, 5 ms from the rest: a step
 WARN_MS = 10.0  # default bound above which a host warns
 MAX_MS = 50.0  # default bound above which an eye stops mapping
+SETTLE_EXCHANGES = 8  # after this many exchanges an estimate is judged by itself, however wide
+SETTLED_SHARE = 0.25  # or once its uncertainty is this share of the warning bound (2.5 ms of 10 ms)
 
 log = logging.getLogger("time_sync")
 
@@ -101,8 +112,7 @@ class OffsetEstimator:
             return None
         best = sorted(self.samples, key=lambda s: s[1])[:max(1, len(self.samples) // 4)]
         offsets = [offset for offset, _ in best]
-        spread = (max(offsets) - min(offsets)) / 2
-        return Offset(statistics.median(offsets), best[0][1] / 2 + spread, len(self.samples))
+        return Offset(statistics.median(offsets), best[0][1] / 2 + max(offsets) - min(offsets), len(self.samples))
 
 
 class OffsetMonitor:
@@ -159,12 +169,15 @@ class OffsetMonitor:
                 return
 
 
-OK, WARN, OVER, UNKNOWN = "ok", "warn", "over", "unknown"
+OK, WARN, OVER, UNKNOWN, SETTLING = "ok", "warn", "over", "unknown", "settling"
+STATES = (OK, WARN, OVER, UNKNOWN, SETTLING)
+_RANK = {OK: 0, UNKNOWN: 0, SETTLING: 0, WARN: 1, OVER: 2}
 
 
 class ClockAgreement:
-    """A host's view of its clock against the reference: the estimate, its state against the two bounds,
-    a warning logged once each time the state gets worse (and a line when it is good again), status values."""
+    """A host's view of its clock against the reference: the estimate, its state against the two bounds
+    (judged with the estimate's uncertainty), a warning logged once each time the state gets worse (and a
+    line when it is good again), status values."""
 
     def __init__(self, monitor: OffsetMonitor | None, warn_ms: float = WARN_MS, max_ms: float = MAX_MS,
                  logger: logging.Logger = log, role: str = "") -> None:
@@ -175,6 +188,11 @@ class ClockAgreement:
     def offset(self) -> Offset | None:
         return self.monitor.offset() if self.monitor is not None else None
 
+    def settled(self, estimate: Offset) -> bool:
+        """Whether ``estimate`` is judged by itself: narrow enough, or made of enough exchanges."""
+        return estimate.exchanges >= SETTLE_EXCHANGES or \
+            estimate.uncertainty_s * 1e3 <= SETTLED_SHARE * self.warn_ms
+
     def state(self) -> str:
         if self.monitor is None:
             return OK
@@ -182,21 +200,24 @@ class ClockAgreement:
         if estimate is None:
             return UNKNOWN
         off_ms = abs(estimate.offset_s) * 1e3
-        return OVER if off_ms > self.max_ms else WARN if off_ms > self.warn_ms else OK
+        if self.settled(estimate):
+            return OVER if off_ms > self.max_ms else WARN if off_ms > self.warn_ms else OK
+        low, high = off_ms - estimate.uncertainty_s * 1e3, off_ms + estimate.uncertainty_s * 1e3
+        return OVER if low > self.max_ms else WARN if low > self.warn_ms else OK if high <= self.warn_ms \
+            else SETTLING
 
     def check(self) -> str:
         """The state, with a log line when it changed for the worse or came back to good (call at 1 Hz)."""
         state = self.state()
-        rank = {OK: 0, UNKNOWN: 0, WARN: 1, OVER: 2}
-        if rank[state] > rank[self._reported]:
+        if _RANK[state] > _RANK[self._reported]:
             estimate = self.offset()
             self.log.warning("this computer's clock is %+.1f ms (±%.1f) off the low-level host's, over the %s bound "
                              "of %g ms: synchronise the clocks (chrony; docs/deployment.md, Time on a robot with "
                              "several computers)", estimate.offset_s * 1e3, estimate.uncertainty_s * 1e3,
                              "hard" if state == OVER else "warning", self.max_ms if state == OVER else self.warn_ms)
-        elif rank[state] < rank[self._reported] and state == OK:
+        elif _RANK[state] < _RANK[self._reported] and state == OK:
             self.log.info("this computer's clock agrees with the low-level host's again")
-        if state != UNKNOWN:
+        if state not in (UNKNOWN, SETTLING):
             self._reported = state
         return state
 
@@ -208,6 +229,7 @@ class ClockAgreement:
         if estimate is not None:
             values["clock_offset_ms"] = f"{estimate.offset_s * 1e3:.2f}"
             values["clock_offset_uncertainty_ms"] = f"{estimate.uncertainty_s * 1e3:.2f}"
+            values["clock_offset_settled"] = str(self.settled(estimate)).lower()
         return values
 
     def close(self) -> None:

@@ -275,6 +275,21 @@ def _capsule_terms(o, solid) -> tuple:
             float(r), side, math.sqrt(baba))
 
 
+def cylinder_surface(hx: np.ndarray, hy: np.ndarray, hz: np.ndarray, radius: float, height: float):
+    """The surface coordinates (u, v) of hits on an upright cylinder, from the hit points relative to its foot
+    (``render_kernels.cylinder_hits``): x, y on the top, arc length and height on the side. The angle is
+    NumPy's ``arctan2``, the same function on every path, so a frame does not depend on which one ran."""
+    top = hz >= height - 1e-6
+    return np.where(top, hx, np.arctan2(hy, hx) * radius), np.where(top, hy, hz)
+
+
+def capsule_surface(along: np.ndarray, angle_y: np.ndarray, angle_x: np.ndarray,
+                    radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The arc coordinate round a capsule's axis of its hits (``render_kernels.capsule_hits``), by NumPy's
+    ``arctan2`` (as :func:`cylinder_surface`)."""
+    return along, np.arctan2(angle_y, angle_x) * radius
+
+
 def _intersect_prism(o, d, solid):
     """Ray vs upright polygonal prism (sides and top)."""
     poly = np.array(solid.polygon, dtype=np.float64)
@@ -441,10 +456,13 @@ def render(scene: Scene, camera: Camera, position: np.ndarray, rotation: np.ndar
         solid = scene.solids[index]
         idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
         if isinstance(solid, Round):
-            found = kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y), float(solid.radius),
-                                          float(solid.height), SUN)
+            hit, hx, hy, hz, light = kernels.cylinder_hits(position, d, idx, t, float(solid.x), float(solid.y),
+                                                           float(solid.radius), float(solid.height), SUN)
+            found = (hit, *cylinder_surface(hx, hy, hz, solid.radius, solid.height), light)
         elif isinstance(solid, Log):
-            found = kernels.capsule_hits(position, d, idx, t, *_capsule_terms(position, solid), SUN)
+            hit, along, angle_y, angle_x, light = kernels.capsule_hits(position, d, idx, t,
+                                                                       *_capsule_terms(position, solid), SUN)
+            found = (hit, *capsule_surface(along, angle_y, angle_x, solid.radius), light)
         else:  # a rock: an upright prism, few in any world, in NumPy
             ts, normals, sus, svs = _intersect_prism(position, d[idx], solid)
             closer = ts < t[idx]

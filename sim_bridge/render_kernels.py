@@ -3,8 +3,12 @@
 Each does in one loop what ``render`` did in a dozen NumPy passes over the 76 800 pixels of a 320×240
 image, with the same arithmetic in the same order and the same types (float32 where NumPy computed in
 float32, float64 where it widened), so the images are the same to the last bit: the lock-step runs depend on
-every pixel (``tests/test_render_kernels.py`` holds each pass to its NumPy formulation, bit for bit). The texture
-lookup stays OpenCV's ``remap`` between the passes.
+every pixel (``tests/test_render_kernels.py`` holds each pass to its NumPy formulation, bit for bit). The
+kernels use only what IEEE 754 rounds exactly (``+ - * /``, ``sqrt``, comparisons), which every processor
+computes alike; the one transcendental function, the angle round a solid's axis, is left to NumPy's
+``arctan2`` after the kernel (``render.cylinder_surface``, ``render.capsule_surface``), because a compiled
+``arctan2`` (the C library's) and NumPy's (its own SIMD code on processors with AVX-512) differ in the last
+place on some processors. The texture lookup stays OpenCV's ``remap`` between the passes.
 """
 
 from __future__ import annotations
@@ -84,15 +88,17 @@ def finish(colour, noise, t, depth_per_t):
 @njit(cache=True, error_model="numpy")
 def cylinder_hits(position, d, idx, t, cx, cy, radius, height, sun):
     """Rays ``d[idx]`` against an upright cylinder (side and top): where it is nearer than ``t`` (float32,
-    updated), the pixels hit, their surface coordinates (float64) and the sun's light on them (float64)."""
+    updated), the pixels hit, the hit points relative to the cylinder's foot (x, y, z, float64: their surface
+    coordinates are ``render.cylinder_surface``'s) and the sun's light on them (float64)."""
     n = idx.shape[0]
     ox, oy, oz = position[0] - cx, position[1] - cy, position[2]
     c = ox * ox + oy * oy - radius * radius
     r2 = radius * radius
     above = oz > height
     hits = np.empty(n, np.int64)
-    su = np.empty(n, np.float64)
-    sv = np.empty(n, np.float64)
+    hx_out = np.empty(n, np.float64)
+    hy_out = np.empty(n, np.float64)
+    hz_out = np.empty(n, np.float64)
     light = np.empty(n, np.float64)
     m = 0
     for k in range(n):
@@ -118,15 +124,14 @@ def cylinder_hits(position, d, idx, t, cx, cy, radius, height, sun):
         pz = position[2] + ts * np.float64(dz)
         if pz >= height - 1e-6:
             n0, n1, n2 = 0.0, 0.0, 1.0
-            su[m], sv[m] = px, py
         else:
             n0, n1, n2 = px / radius, py / radius, 0.0
-            su[m], sv[m] = np.arctan2(py, px) * radius, pz
+        hx_out[m], hy_out[m], hz_out[m] = px, py, pz
         lit = n0 * sun[0] + n1 * sun[1] + n2 * sun[2]
         light[m] = 0.55 + 0.45 * min(max(lit, 0.0), 1.0)
         hits[m] = i
         m += 1
-    return hits[:m], su[:m], sv[:m], light[:m]
+    return hits[:m], hx_out[:m], hy_out[:m], hz_out[:m], light[:m]
 
 
 @njit(cache=True)
@@ -145,7 +150,9 @@ def paint(colour, label, hits, light, texture, base, kind_label):
 @njit(cache=True, error_model="numpy")
 def capsule_hits(position, d, idx, t, a3, ba, oc_a, oc_b, baba, baoa, qc, cc_a, cc_b, radius, side, sqrt_baba,
                  sun):
-    """Rays ``d[idx]`` against a capsule lying on the ground (Quilez's formula), as :func:`cylinder_hits`.
+    """Rays ``d[idx]`` against a capsule lying on the ground (Quilez's formula), as :func:`cylinder_hits`: the
+    pixels hit, the distance along the axis (float64), the two arguments of the angle round it (``arctan2(y,
+    x)``, taken by ``render.capsule_surface``) and the light.
 
     The scalars that NumPy took as dot products of 3-vectors (``baba``, ``baoa``, ``qc``, ``cc_a``, ``cc_b``,
     ``side``) come from the caller, computed as NumPy computes them, so every hit is NumPy's.
@@ -154,7 +161,8 @@ def capsule_hits(position, d, idx, t, a3, ba, oc_a, oc_b, baba, baoa, qc, cc_a, 
     oa = position - a3
     hits = np.empty(n, np.int64)
     su = np.empty(n, np.float64)
-    sv = np.empty(n, np.float64)
+    angle_y = np.empty(n, np.float64)
+    angle_x = np.empty(n, np.float64)
     light = np.empty(n, np.float64)
     m = 0
     for k in range(n):
@@ -198,7 +206,7 @@ def capsule_hits(position, d, idx, t, a3, ba, oc_a, oc_b, baba, baoa, qc, cc_a, 
         lit = n0 * sun[0] + n1 * sun[1] + n2 * sun[2]
         light[m] = 0.55 + 0.45 * min(max(lit, 0.0), 1.0)
         su[m] = along * sqrt_baba
-        sv[m] = np.arctan2(r2, r0 * side[0] + r1 * side[1] + r2 * side[2]) * radius
+        angle_y[m], angle_x[m] = r2, r0 * side[0] + r1 * side[1] + r2 * side[2]
         hits[m] = i
         m += 1
-    return hits[:m], su[:m], sv[:m], light[:m]
+    return hits[:m], su[:m], angle_y[:m], angle_x[:m], light[:m]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from bench.system import spinning_cores
+from bench.machine import spinning_cores
 from tests.helpers.cul_de_sac import brief, cul_de_sac_mission
 
 

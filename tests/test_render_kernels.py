@@ -1,5 +1,8 @@
-"""The renderer's compiled passes give, bit for bit, what their NumPy formulation gives: the lock-step runs
-depend on every pixel, so "about the same" would be another run."""
+"""The renderer's compiled passes give, bit for bit, what their NumPy formulation gives, and so does a whole
+frame (the bytes a camera publishes) on every shipped world: the lock-step runs depend on every pixel, so
+"about the same" would be another run. Both sides run on the processor at hand, with the same NumPy: the
+kernels use only exactly rounded arithmetic and leave ``arctan2`` to NumPy, so the equality holds on any
+processor (docs/architecture.md#repeatable-runs says what differs between processors)."""
 
 from __future__ import annotations
 
@@ -11,7 +14,7 @@ import pytest
 from sim_bridge import render, render_kernels
 from sim_bridge.cameras import CameraRig, RigParams
 from sim_bridge.render import _capsule_terms, _dot, split_solids
-from sim_bridge.world import Log, Round, load_world
+from sim_bridge.world import Log, Round, load_world, shipped_worlds
 
 POSES = [(0.0, 0.0, 0.0), (4.5, 1.2, 0.4), (9.0, -0.6, -0.3), (2.0, 3.0, 2.5), (-3.0, 7.5, -2.0), (12.0, 0.0, 3.1)]
 
@@ -193,13 +196,65 @@ def test_the_cylinder_and_capsule_passes_are_numpy_s_to_the_last_bit(world):
         for solid in solids:
             expected = _numpy_solid(position, d, idx, t_numpy, solid)
             if isinstance(solid, Round):
-                got = render_kernels.cylinder_hits(position, d, idx, t_kernel, float(solid.x), float(solid.y),
-                                                   float(solid.radius), float(solid.height), render.SUN)
+                hit, hx, hy, hz, light = render_kernels.cylinder_hits(
+                    position, d, idx, t_kernel, float(solid.x), float(solid.y), float(solid.radius),
+                    float(solid.height), render.SUN)
+                got = (hit, *render.cylinder_surface(hx, hy, hz, solid.radius, solid.height), light)
             else:
-                got = render_kernels.capsule_hits(position, d, idx, t_kernel, *_capsule_terms(position, solid),
-                                                  render.SUN)
+                hit, along, angle_y, angle_x, light = render_kernels.capsule_hits(
+                    position, d, idx, t_kernel, *_capsule_terms(position, solid), render.SUN)
+                got = (hit, *render.capsule_surface(along, angle_y, angle_x, solid.radius), light)
             for ours, theirs in zip(got, expected, strict=True):
                 assert np.array_equal(ours, theirs)
             assert np.array_equal(t_kernel, t_numpy)
             compared += len(expected[0])
     assert compared > 1000, "the poses see the solids"
+
+
+def _numpy_frame(scene, camera, position, rotation):
+    """A whole noiseless frame as the NumPy formulation renders it: the ground, each solid in its order over
+    its screen box (rocks by the renderer's own NumPy prism), textured and lit, and the finishing pass."""
+    k = camera.k
+    d, _, _, _, colour, label = _numpy_ground(scene, camera, position, rotation)
+    t = camera.ground_geometry(rotation[2], position[2])[0].copy()
+    for index, (u0, u1, v0, v1) in render._screen_boxes(scene, camera, position, rotation):
+        solid = scene.solids[index]
+        idx = (np.arange(v0, v1 + 1)[:, None] * k.width + np.arange(u0, u1 + 1)[None, :]).reshape(-1)
+        if isinstance(solid, (Round, Log)):
+            hit, su, sv, light = _numpy_solid(position, d, idx, t, solid)
+        else:
+            ts, normals, sus, svs = render._intersect_prism(position, d[idx], solid)
+            closer = ts < t[idx]
+            hit = idx[closer]
+            t[hit] = ts[closer]
+            su, sv = sus[closer], svs[closer]
+            light = 0.55 + 0.45 * np.clip(_dot(normals[closer], render.SUN), 0.0, 1.0)
+        if not len(hit):
+            continue
+        phase = render.texture_phases(index * 1.37)
+        tex = np.float32(1.0) + np.float32(render.TEXTURE_CONTRAST[solid.kind]) * scene.texture(su, sv, phase)
+        base = np.array(render.OBSTACLE_COLOURS[solid.kind], np.float32).astype(np.float64)
+        colour[hit] = (base[None, :] * (light * tex.astype(np.float64))[:, None]).astype(np.float32)
+        label[hit] = render.LABELS[solid.kind]
+    rgb = np.clip(colour, 0, 255).astype(np.uint8)
+    depth = t * camera.depth_per_t
+    depth[np.isinf(depth)] = np.nan
+    return rgb.reshape(k.height, k.width, 3), depth.reshape(k.height, k.width), label.reshape(k.height, k.width)
+
+
+@pytest.mark.parametrize("world", shipped_worlds())
+def test_a_whole_frame_is_the_numpy_formulation_s_to_the_last_byte(world):
+    scene, rig = render.Scene(load_world(world), 0), CameraRig(RigParams())
+    camera = rig.camera
+    solid_pixels = 0
+    for x, y, yaw in POSES:
+        for pair in ("left", "right"):
+            rotation = render.rot_z(yaw) @ rig.mount_rotation(pair)
+            position = np.array([x, y, 0.0]) + render.rot_z(yaw) @ rig.camera_position(pair, "left")
+            frame = render.render(scene, camera, position, rotation)
+            rgb, depth, label = _numpy_frame(scene, camera, position, rotation)
+            assert frame.rgb.tobytes() == rgb.tobytes()
+            assert frame.label.tobytes() == label.tobytes()
+            assert np.array_equal(frame.depth, depth, equal_nan=True) and frame.depth.dtype == depth.dtype
+            solid_pixels += int(np.count_nonzero(label >= render.LABELS["tree"]))
+    assert solid_pixels > 1000, "the poses see the solids"

@@ -33,6 +33,21 @@ def test_the_estimate_finds_the_offset_through_asymmetric_and_late_answers():
     assert estimate.exchanges == 16
 
 
+def test_the_uncertainty_bounds_the_error_however_the_delays_split():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        true_offset = rng.uniform(-0.3, 0.3)
+        estimator = time_sync.OffsetEstimator()
+        for _ in range(int(rng.integers(1, 17))):
+            out, back = rng.exponential(0.01), rng.exponential(0.01)  # a busy computer: long, lopsided delays
+            t0 = 1000.0 + rng.uniform(0, 10)
+            t1 = t0 - true_offset + out
+            t2 = t1 + rng.uniform(0, 0.002)
+            estimator.add(t0, t1, t2, t2 + true_offset + back)
+            estimate = estimator.estimate()
+            assert abs(estimate.offset_s - true_offset) <= estimate.uncertainty_s + 1e-12
+
+
 def test_an_exchange_whose_clock_jumped_says_nothing():
     estimator = time_sync.OffsetEstimator()
     estimator.add(10.0, 10.0, 10.0, 9.0)  # answered before it was asked
@@ -58,6 +73,52 @@ def test_a_shifted_clock_is_measured_over_zenoh_against_the_reference(client):
         assert values["clock_offset"] == "over" and abs(float(values["clock_offset_ms"]) - 200) < 5
     finally:
         served.undeclare()
+
+
+class _SlowFirst:
+    """The reference's clock, whose first reading is held up ``delay_s``: a busy computer slow to take the first
+    request, which makes the first exchange's round trip long and its offset lopsided."""
+
+    def __init__(self, delay_s: float) -> None:
+        self.delay_s = delay_s
+
+    def __call__(self) -> float:
+        delay, self.delay_s = self.delay_s, 0.0
+        if delay:
+            time.sleep(delay)
+        return time.time()
+
+
+@pytest.mark.parametrize(("shift_s", "states"), [(0.0, {"settling", "ok"}), (0.030, {"settling", "warn"})])
+def test_a_slow_first_answer_makes_no_false_warning_and_a_wrong_clock_is_still_found(client, caplog, shift_s,
+                                                                                     states):
+    keys = Keys(f"slowfirst{int(shift_s * 1e3)}")
+    reference, host = client(), client()
+    served = time_sync.serve_reference(reference, keys.time_reference(), _SlowFirst(0.0))
+    monitor = time_sync.OffsetMonitor(host, keys.time_reference(), WallClock(ClockShift(shift_s)).now)
+    agreement = time_sync.ClockAgreement(monitor, warn_ms=10, max_ms=50, logger=logging.getLogger("t"))
+    caplog.set_level(logging.INFO, "t")
+    try:
+        deadline = time.monotonic() + 10  # until the router knows the queryable
+        while not monitor.exchange():
+            assert time.monotonic() < deadline, "the reference never answered"
+        monitor.estimator.samples.clear()
+        served.undeclare()
+        served = time_sync.serve_reference(reference, keys.time_reference(), _SlowFirst(0.07))
+        while not monitor.exchange():
+            assert time.monotonic() < deadline, "the reference never answered"
+        first = monitor.offset()
+        assert first.uncertainty_s > 0.03, "the first exchange was the slow one"
+        seen = [agreement.check()]
+        for _ in range(4):
+            assert monitor.exchange()
+            seen.append(agreement.check())
+    finally:
+        served.undeclare()
+    assert seen[0] == "settling" and set(seen) == states, seen
+    warnings = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warnings) == (1 if shift_s else 0), warnings
+    assert abs(monitor.offset().offset_s - shift_s) < 0.005
 
 
 def test_no_reference_is_unknown_not_wrong(client):
@@ -95,6 +156,37 @@ def test_the_bounds_warn_once_per_worsening_and_say_when_the_clocks_agree_again(
     assert "+200.0 ms" in warnings[1] and "chrony" in warnings[1]
     assert [r.getMessage() for r in caplog.records if r.levelno == logging.INFO] == \
         ["this computer's clock agrees with the low-level host's again"]
+
+
+@pytest.mark.parametrize(("offset_ms", "uncertainty_ms", "exchanges", "state"), [
+    (38.6, 35.5, 1, "settling"),  # a correct clock's first exchange on a busy computer: neither within nor over
+    (4.0, 5.0, 1, "ok"),  # within the warning bound, however the delays split
+    (30.0, 1.0, 1, "warn"),  # over it by more than the uncertainty: found at the first exchange
+    (253.0, 60.0, 1, "over"),  # a wide first estimate, but over the hard bound whatever it hides
+    (60.0, 35.0, 1, "warn"),  # surely over the warning bound, perhaps not over the hard one
+    (12.0, 2.0, 2, "warn"),  # narrow enough to be judged by itself
+    (8.0, 6.0, 7, "settling"),
+    (8.0, 6.0, 8, "ok"),  # enough exchanges: judged by itself
+    (12.0, 6.0, 8, "warn"),
+])
+def test_the_bounds_are_judged_with_the_uncertainty(offset_ms, uncertainty_ms, exchanges, state):
+    fixed = _Fixed()
+    fixed.value = time_sync.Offset(offset_ms / 1e3, uncertainty_ms / 1e3, exchanges)
+    agreement = time_sync.ClockAgreement(fixed, warn_ms=10, max_ms=50)
+    assert agreement.state() == state
+    assert agreement.status_values()["clock_offset_settled"] == str(exchanges >= 8 or uncertainty_ms <= 2.5).lower()
+
+
+def test_a_settling_estimate_warns_of_nothing_and_a_settled_one_of_what_it_finds(caplog):
+    fixed = _Fixed()
+    agreement = time_sync.ClockAgreement(fixed, warn_ms=10, max_ms=50, logger=logging.getLogger("t"))
+    caplog.set_level(logging.INFO, "t")
+    states = []
+    for offset_ms, uncertainty_ms, exchanges in ((38.6, 35.5, 1), (20.0, 15.0, 2), (0.4, 0.6, 3), (0.5, 0.5, 9)):
+        fixed.value = time_sync.Offset(offset_ms / 1e3, uncertainty_ms / 1e3, exchanges)
+        states.append(agreement.check())
+    assert states == ["settling", "settling", "ok", "ok"]
+    assert not caplog.records, "a correct clock is never reported off"
 
 
 def test_a_clock_shift_ends_when_it_is_told_to():

@@ -16,6 +16,7 @@ from pathlib import Path
 from deploy.processes import python_module
 from deploy.supervisor import HostSpec
 from lagr.vehicle_profile import VehicleProfile, command_line_name, load_vehicle
+from planner_host.modes import DEFAULT_MODE
 from sim_bridge.world import World
 
 ROBOT_HOSTS = ("sim", "lowlevel", "eye/left", "eye/right", "planner")
@@ -26,7 +27,7 @@ LOCKSTEP_MEMBERS = ("lowlevel", "eye/left", "eye/right", "planner")
 class MissionOptions:
     world_path: Path
     world: World
-    mode: str = "feedback"
+    mode: str = DEFAULT_MODE
     lockstep: bool = True
     rtf: float = 1.0
     seed: int = 0

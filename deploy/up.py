@@ -68,11 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=MODES, default=DEFAULT_MODE,
                    help=f"control mode (default {DEFAULT_MODE}): {help_text()}")
     add_vehicle_argument(p)
-    timing = p.add_mutually_exclusive_group()
-    timing.add_argument("--lockstep", action="store_true", default=True,
-                        help="sim time waits for every host each tick (default; reproducible on any machine)")
-    timing.add_argument("--rtf", type=positive, default=None, metavar="X",
-                        help="free-run the simulator at X times real time instead of lock-step")
+    p.add_argument("--rtf", type=positive, default=None, metavar="X",
+                   help="free-run the simulator at X times real time instead of lock-step (the default: sim time "
+                        "waits for every host each tick, the same run on any load)")
     p.add_argument("--clock", choices=("sim", "wall"), default="sim",
                    help="sim: every host follows the simulator's clock (default); wall: each host reads its own "
                         "system clock, as on a robot of several computers (free-running at --rtf 1)")

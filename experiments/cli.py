@@ -36,18 +36,6 @@ from planner_host.modes import MODES, PAPER_MODES
 from sim_bridge.world import WorldError, load_world
 
 SUITE_WORLDS = ("open_field", "forest", "narrow_passage", "mud_field")
-# The paper's expectations (§V), checked against our table.
-EXPECTED = {
-    "planner-only": ("collides in >= 90 % of runs", lambda r: r["collision_runs"] >= 0.9 * r["runs"]),
-    "reactive-only": ("never reaches the goal, never collides",
-                      lambda r: r["goal_pct"] == 0 and r["collision_runs"] == 0),
-    "planner-reactive": ("never reaches the goal, never collides",
-                         lambda r: r["goal_pct"] == 0 and r["collision_runs"] == 0),
-    "feedback": ("reaches the goal in >= 90 % of runs, no collision",
-                 lambda r: r["goal_pct"] >= 90 and r["collision_runs"] == 0),
-}
-
-
 def progress(done: int, total: int, started: float, label: str) -> None:
     elapsed = time.monotonic() - started
     eta = elapsed / done * (total - done) if done else 0.0
@@ -130,9 +118,9 @@ def figures(results: list[tuple[RunSpec, dict]], out: Path) -> list[Path]:
 def expectations(table: list[dict]) -> list[str]:
     lines = []
     for row in table:
-        if row["world"] == "cul_de_sac" and row["mode"] in EXPECTED:
-            text, check = EXPECTED[row["mode"]]
-            lines.append(f"{row['mode']}: paper: {text} — ours: {'yes' if check(row) else 'NO'} "
+        expected = MODES[row["mode"]].expected if row["mode"] in MODES else None
+        if row["world"] == "cul_de_sac" and expected is not None:
+            lines.append(f"{row['mode']}: paper: {expected.text} — ours: {'yes' if expected.holds(row) else 'NO'} "
                          f"({row['goal_pct']:g} % goal, {row['collision_runs']} of {row['runs']} collided)")
     return lines
 

@@ -178,9 +178,6 @@ class Clock:
         """Block until time ``t``; False if stopped or the clock jumped back."""
         raise NotImplementedError
 
-    def sleep(self, duration: float, stop: threading.Event) -> bool:
-        return self.wait_until(self.now() + duration, stop)
-
     def wait_started(self, stop: threading.Event, timeout_s: float | None = None) -> bool:
         """Block until the clock has a time (immediate for wall time)."""
         return True

@@ -153,11 +153,8 @@ def build_config_dict(options: SessionOptions, default_mode: str = "client") -> 
     return data
 
 
-def build_config(options: SessionOptions, default_mode: str = "client") -> zenoh.Config:
-    return _zenoh_config(build_config_dict(options, default_mode), options)
-
-
-def _zenoh_config(data: dict, options: SessionOptions) -> zenoh.Config:
+def zenoh_config(data: dict, options: SessionOptions) -> zenoh.Config:
+    """``data`` (from :func:`build_config_dict`) as Zenoh's config; what Zenoh refuses, one line naming the file."""
     try:
         return zenoh.Config.from_json5(json.dumps(data))
     except Exception as exc:
@@ -168,7 +165,7 @@ def _zenoh_config(data: dict, options: SessionOptions) -> zenoh.Config:
 def open_session(options: SessionOptions, default_mode: str = "client") -> zenoh.Session:
     """Open a session; raise RouterUnreachable naming the endpoints on failure."""
     data = build_config_dict(options, default_mode)
-    config = _zenoh_config(data, options)
+    config = zenoh_config(data, options)
     try:
         return zenoh.open(config)
     except zenoh.ZError as exc:

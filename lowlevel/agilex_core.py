@@ -47,11 +47,6 @@ class AgileXCore(LowLevelCore):
         super().__init__(*args, **kwargs)
         db = agilex.database()
         self._own_ids = {db.frame_id(name) for name in _OWN}
-        self._handlers = {name: getattr(self, f"_on_{name.lower()}") for name in db.message_names()
-                          if hasattr(self, f"_on_{name.lower()}")}
-        for motor in range(1, agilex.MOTORS + 1):
-            self._handlers[f"ACTUATOR_HS_{motor}"] = self._on_actuator_hs
-            self._handlers[f"ACTUATOR_LS_{motor}"] = self._on_actuator_ls
         self.control_mode: int | None = None  # as 0x211 last said
         self.vehicle_state: int | None = None
         self.battery_v: float | None = None
@@ -62,6 +57,14 @@ class AgileXCore(LowLevelCore):
         self._reported: set[str] = set()  # faults already logged
 
     # --- frames from the base ----------------------------------------------------------
+
+    def frame_handlers(self) -> dict:
+        return {
+            "SYSTEM_STATE": self._on_system_state, "MOTION_STATE": self._on_motion_state,
+            "ODOMETRY": self._on_odometry,
+            **{f"ACTUATOR_HS_{motor}": self._on_actuator_hs for motor in range(1, agilex.MOTORS + 1)},
+            **{f"ACTUATOR_LS_{motor}": self._on_actuator_ls for motor in range(1, agilex.MOTORS + 1)},
+        }
 
     def on_frame(self, frame: can.Message) -> None:
         if frame.arbitration_id in self._own_ids and not frame.is_extended_id:

@@ -64,6 +64,15 @@ RESUME_WAIT_S = 0.5  # at most this long without odometry after a resume, for th
 ENCODER_JUMP_M = 1.0  # wheel travel between two encoder frames no robot makes: the counts jumped
 
 
+def dispatch_table(handlers: dict[str, Callable], known: list[str]) -> dict[str, Callable]:
+    """The declared table of CAN message → handler, refused at once if it names a message the database does
+    not define: a message renamed in the DBC must not leave its handler silently unused."""
+    unknown = sorted(set(handlers) - set(known))
+    if unknown:
+        raise ValueError(f"handlers for messages the CAN database does not define: {', '.join(unknown)}")
+    return handlers
+
+
 def _travel(before: tuple[int, int], after: tuple[int, int], per_m: float) -> tuple[float, float]:
     """Left and right wheel travel (m) from encoder counts ``before`` to ``after``, ``per_m`` counts a metre."""
     return (after[0] - before[0]) / per_m, (after[1] - before[1]) / per_m
@@ -113,10 +122,18 @@ class LowLevelCore:
         self._last_encoder_time: float | None = None
         self._last_send: float | None = None
         # looked up once: on_frame runs 400 times a second
-        self._handlers = {name: getattr(self, f"_on_{name.lower()}") for name in can_db.message_names()
-                          if hasattr(self, f"_on_{name.lower()}")}
+        self._handlers = dispatch_table(self.frame_handlers(), self.database().message_names())
 
     # --- frames from the vehicle ---------------------------------------------------
+
+    def frame_handlers(self) -> dict[str, Callable]:
+        """Which handler each message of the vehicle's database goes to (the others are only counted)."""
+        return {
+            "WHEEL_SPEEDS": self._on_wheel_speeds, "MOTOR_CURRENTS": self._on_motor_currents,
+            "IMU_RATES": self._on_imu_rates, "IMU_ACCEL": self._on_imu_accel, "ENCODERS": self._on_encoders,
+            "VEHICLE_STATUS": self._on_vehicle_status, "GPS_STATUS": self._on_gps_status,
+            "GPS_POSITION": self._on_gps_position,
+        }
 
     def on_frame(self, frame: can.Message) -> None:
         if frame.arbitration_id == can_db.frame_id("DRIVE_CMD"):

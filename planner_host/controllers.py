@@ -239,9 +239,6 @@ class Veto:
     def rotation_blocked(self, points: np.ndarray) -> np.ndarray:
         return self.with_margin.rotation_blocked(points)
 
-    def translation_blocked(self, points: np.ndarray) -> np.ndarray:
-        return self.with_margin.translation_blocked(points)
-
     def drift(self, age: np.ndarray | None, n: int) -> np.ndarray:
         """The extra margin of each point: how far the pose may have drifted since the map saw it."""
         if age is None:

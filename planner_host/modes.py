@@ -27,13 +27,22 @@ FOOTPRINTS: Mapping[str, Callable[[VehicleProfile], float]] = {
 
 
 @dataclass(frozen=True)
+class Expectation:
+    """What the paper found of a mode in its cul-de-sac (§V), and the check of a results row against it."""
+
+    text: str
+    holds: Callable[[Mapping], bool]  # of a results row: runs, goal_pct, collision_runs
+
+
+@dataclass(frozen=True)
 class ControlMode:
     name: str
     summary: str  # one line, for --help and the docs
     controllers: tuple[str, ...]
     planner: str | None  # the planner's footprint (a FOOTPRINTS key), or None: no global planner
     feedback: bool  # vetoes of the plan's direction become intraversable points in the map
-    in_paper: bool  # one of the paper's four experiments (lagr experiment paper)
+    in_paper: bool  # one of the paper's four experiments (lagr experiment paper), in the paper's order
+    expected: Expectation | None = None  # the paper's outcome in the cul-de-sac
 
     @property
     def plans(self) -> bool:
@@ -48,19 +57,25 @@ class ControlMode:
         return controllers.build(self.controllers, settings, vehicle)
 
 
+_STUCK_SAFE = Expectation("never reaches the goal, never collides",
+                          lambda r: r["goal_pct"] == 0 and r["collision_runs"] == 0)
+
 MODES: Mapping[str, ControlMode] = {m.name: m for m in (
     ControlMode("planner-only", "follow the optimistic plan, nothing reactive", ("follow-plan",),
-                "optimistic", feedback=False, in_paper=True),
+                "optimistic", feedback=False, in_paper=True,
+                expected=Expectation("collides in >= 90 % of runs", lambda r: r["collision_runs"] >= 0.9 * r["runs"])),
     ControlMode("reactive-only", "head for the goal with the reactive avoid and veto controllers, no planner",
-                ("goal-heading", *REACTIVE), None, feedback=False, in_paper=True),
+                ("goal-heading", *REACTIVE), None, feedback=False, in_paper=True, expected=_STUCK_SAFE),
     ControlMode("planner-reactive", "the optimistic plan voted on with the reactive controllers",
-                ("follow-plan", *REACTIVE), "optimistic", feedback=False, in_paper=True),
+                ("follow-plan", *REACTIVE), "optimistic", feedback=False, in_paper=True, expected=_STUCK_SAFE),
     ControlMode("feedback", "planner-reactive, and vetoes of the plan fed back into the map (the paper's method)",
-                ("follow-plan", *REACTIVE), "optimistic", feedback=True, in_paper=True),
+                ("follow-plan", *REACTIVE), "optimistic", feedback=True, in_paper=True,
+                expected=Expectation("reaches the goal in >= 90 % of runs, no collision",
+                                     lambda r: r["goal_pct"] >= 90 and r["collision_runs"] == 0)),
     ControlMode("pessimistic", "planner-reactive with a planner that grows obstacles by the whole body (baseline)",
                 ("follow-plan", *REACTIVE), "pessimistic", feedback=False, in_paper=False),
 )}
-PAPER_MODES = tuple(name for name, m in MODES.items() if m.in_paper)
+PAPER_MODES = tuple(name for name, m in MODES.items() if m.in_paper)  # in the paper's order
 DEFAULT_MODE = "feedback"
 
 

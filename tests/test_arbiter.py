@@ -44,7 +44,7 @@ def test_turning_in_place_swings_the_tail_into_an_obstacle_the_circle_misses():
     rock = [(-0.45, -0.45)]
     assert math.hypot(*rock[0]) > LAGR.optimistic_radius_m
     veto = Veto("stereo")
-    mask = veto.rotation_blocked(np.array(rock)) | veto.translation_blocked(np.array(rock))
+    mask = veto.with_margin.blocked(np.array(rock))
     assert mask[index_of(90)], "turning left swings the tail right, into the rock"
     assert not mask[index_of(0)], "driving straight on is free"
 
@@ -52,7 +52,7 @@ def test_turning_in_place_swings_the_tail_into_an_obstacle_the_circle_misses():
 def test_a_free_direction_is_not_vetoed_and_a_blocked_one_is():
     veto = Veto("stereo")
     ahead = np.array([(0.8, 0.0)])  # 0.8 m straight ahead
-    mask = veto.rotation_blocked(ahead) | veto.translation_blocked(ahead)
+    mask = veto.with_margin.blocked(ahead)
     assert mask[index_of(0)]
     assert not mask[index_of(-90)] and not mask[index_of(90)], "turning aside keeps the tail clear of it"
     assert mask[index_of(180)], "turning round swings the 0.9 m tail through it"

@@ -18,7 +18,7 @@ import yaml
 
 from deploy.router import Router
 from eye.host import Eye
-from lagr.session import SessionOptions, build_config
+from lagr.session import SessionOptions, build_config_dict, zenoh_config
 from lowlevel.host import LowLevel
 from planner_host.host import PlannerHost
 from sim_bridge.host import SimBridge
@@ -49,8 +49,9 @@ def check_command(argv: list[str]) -> None:
             name = name.removeprefix(prefix)
         local = ROOT / "deploy" / "zenoh" / name
         assert local.exists(), f"{parsed.zenoh_config} is not a shipped config"
-        build_config(SessionOptions(config_file=local, mode=parsed.mode, connect=parsed.connect or [],
-                                    listen=parsed.listen or []), cls.default_mode)
+        options = SessionOptions(config_file=local, mode=parsed.mode, connect=parsed.connect or [],
+                                 listen=parsed.listen or [])
+        zenoh_config(build_config_dict(options, cls.default_mode), options)
 
 
 def compose_services() -> dict:

@@ -524,3 +524,12 @@ def test_the_host_reads_a_bus_without_drain_at_its_tick_and_counts_a_failed_rece
     host.bus = _BrokenBus()
     host._read_frames()
     assert host.counters["bus_errors"] == 1
+
+
+def test_a_handler_for_a_message_the_database_does_not_define_fails_at_once():
+    from lowlevel.core import dispatch_table
+
+    handlers = {"WHEEL_SPEEDS": print, "WHEEL_SPEED": print}  # as if the DBC had renamed a message
+    with pytest.raises(ValueError, match="does not define: WHEEL_SPEED$"):
+        dispatch_table(handlers, can_db.message_names())
+    assert set(dispatch_table({"WHEEL_SPEEDS": print}, can_db.message_names())) == {"WHEEL_SPEEDS"}

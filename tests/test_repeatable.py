@@ -33,7 +33,7 @@ COMPARED = {
 def run(out: Path) -> tuple[int, str]:
     out.mkdir()
     result = subprocess.run(
-        ["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--seed", "0", "--lockstep",
+        ["lagr", "up", "--world", "cul_de_sac", "--mode", "feedback", "--seed", "0",
          "--timeout", str(SIM_SECONDS), "--router", "auto", "--quiet", "--out", str(out / "run"),
          "--record", str(out / "run.mcap"), "--record-exclude", "lagr/sim/camera/**",
          "--record-exclude", "lagr/sim/truth/*/depth", "--record-exclude", "lagr/sim/truth/*/label"],

@@ -15,12 +15,16 @@ from lagr.session import (
     RouterUnreachable,
     SessionConfigError,
     SessionOptions,
-    build_config,
     build_config_dict,
     open_session,
+    zenoh_config,
 )
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def _config(options: SessionOptions) -> zenoh.Config:
+    return zenoh_config(build_config_dict(options), options)
 
 
 def all_json5_files():
@@ -42,7 +46,7 @@ def test_no_config_enables_multicast(path):
 
 @pytest.mark.parametrize("path", all_json5_files(), ids=lambda p: p.name)
 def test_zenoh_accepts_every_shipped_config(path):
-    config = build_config(SessionOptions(config_file=path))
+    config = _config(SessionOptions(config_file=path))
     assert json5.loads(config.get_json("scouting/multicast/enabled")) is False
 
 
@@ -68,11 +72,11 @@ def test_a_lossless_session_keeps_the_files_publication_rules_and_adds_its_own(t
     data = build_config_dict(SessionOptions(config_file=path, lossless=True))
     own = {"key_exprs": ["a/**"], "config": {"priority": "data_high"}}
     assert data["qos"]["publication"] == [own, LOSSLESS_PUBLICATION]
-    assert isinstance(build_config(SessionOptions(config_file=path, lossless=True)), zenoh.Config)
+    assert isinstance(_config(SessionOptions(config_file=path, lossless=True)), zenoh.Config)
     assert "qos" not in build_config_dict(SessionOptions())
     path.write_text("{qos: {publication: {}}}")
     with pytest.raises(SessionConfigError, match="qos.publication"):
-        build_config(SessionOptions(config_file=path, lossless=True))
+        _config(SessionOptions(config_file=path, lossless=True))
 
 
 def test_defaults_match_the_shipped_client_config():
@@ -89,16 +93,16 @@ def test_bad_config_files_give_clear_errors(tmp_path, text, message):
     path = tmp_path / "broken.json5"
     path.write_text(text)
     with pytest.raises(SessionConfigError, match=message):
-        build_config(SessionOptions(config_file=path))
+        _config(SessionOptions(config_file=path))
 
 
 def test_missing_config_file(tmp_path):
     with pytest.raises(SessionConfigError, match="cannot read"):
-        build_config(SessionOptions(config_file=tmp_path / "nope.json5"))
+        _config(SessionOptions(config_file=tmp_path / "nope.json5"))
 
 
 def test_config_is_a_real_zenoh_config():
-    assert isinstance(build_config(SessionOptions()), zenoh.Config)
+    assert isinstance(_config(SessionOptions()), zenoh.Config)
 
 
 def test_a_port_in_use_is_said_in_one_line_without_zenoh_s_source_locations(router):

@@ -26,9 +26,9 @@ def test_the_check_says_which_runs_are_the_same():
 
 
 def test_the_page_fills_every_placeholder(tmp_path):
-    for name, runs in (("paper", [run(m, s) for m in (*results_page.PAPER_ORDER, "pessimistic") for s in (0, 1)]),
+    for name, runs in (("paper", [run(m, s) for m in (*results_page.PAPER_MODES, "pessimistic") for s in (0, 1)]),
                        ("suite", [run("feedback", 0, world="forest")]),
-                       ("check", [run(m, 0) for m in results_page.PAPER_ORDER])):
+                       ("check", [run(m, 0) for m in results_page.PAPER_MODES])):
         (tmp_path / name).mkdir()
         (tmp_path / name / "results.json").write_text(json.dumps(runs))
     text = results_page.page(tmp_path / "paper", tmp_path / "suite", tmp_path / "check", "abc1234", "def5678")

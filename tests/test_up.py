@@ -47,7 +47,7 @@ def test_lagr_up_open_field_reaches_the_goal_in_lockstep(tmp_path):
     summary_path = tmp_path / "out.json"
     figure_path = tmp_path / "run.png"
     result = subprocess.run(
-        ["lagr", "up", "--world", "open_field", "--lockstep", "--router", "auto", "--out", str(tmp_path / "run"),
+        ["lagr", "up", "--world", "open_field", "--router", "auto", "--out", str(tmp_path / "run"),
          "--summary", str(summary_path), "--figure", str(figure_path), "--timeout", "150"],
         capture_output=True, text=True, timeout=380)
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]

@@ -19,12 +19,12 @@ from pathlib import Path
 
 from experiments.cli import expectations
 from experiments.table import markdown, rows
+from planner_host.modes import PAPER_MODES
 
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATE = Path(__file__).with_name("results_page.template.md")
 PAGE = ROOT / "docs" / "results.md"
 FIGURES = ROOT / "docs" / "results"
-PAPER_ORDER = ("planner-only", "reactive-only", "planner-reactive", "feedback")
 SUITE_FIGURES = (("narrow_passage", "feedback"), ("narrow_passage", "pessimistic"),
                  ("random_cul_de_sac_3", "feedback"), ("random_cul_de_sac_3", "pessimistic"))
 SAME = ("outcome", "sim_time_s", "path_length_m", "feedback_points", "min_clearance_m")
@@ -45,7 +45,7 @@ def check_table(table_runs: list[dict], check_runs: list[dict]) -> tuple[str, in
     lines = ["| mode | seed | outcome | sim time | path length | feedback points | min clearance | the same |",
              "|---|---|---|---|---|---|---|---|"]
     same = compared = 0
-    for s in sorted(check_runs, key=lambda s: (PAPER_ORDER.index(s["mode"]), s["seed"])):
+    for s in sorted(check_runs, key=lambda s: (PAPER_MODES.index(s["mode"]), s["seed"])):
         before = by_key.get((s["mode"], s["seed"]))
         equal = before is not None and all(before[k] == s[k] for k in SAME)
         compared += before is not None
@@ -59,7 +59,7 @@ def check_table(table_runs: list[dict], check_runs: list[dict]) -> tuple[str, in
 def copy_figures(paper: Path, suite: Path) -> list[Path]:
     FIGURES.mkdir(parents=True, exist_ok=True)
     wanted = [(paper / "figures" / f"cul_de_sac-{m}{kind}.png", f"cul_de_sac-{m}{kind}.png")
-              for m in PAPER_ORDER for kind in ("", "-votes")]
+              for m in PAPER_MODES for kind in ("", "-votes")]
     wanted.append((paper / "figures" / "cul_de_sac-pessimistic.png", "cul_de_sac-pessimistic.png"))
     wanted += [(suite / "figures" / f"{w}-{m}.png", f"{w}-{m}.png") for w, m in SUITE_FIGURES]
     copied = []
@@ -72,7 +72,7 @@ def copy_figures(paper: Path, suite: Path) -> list[Path]:
 
 def page(paper: Path, suite: Path, check: Path, commit: str, check_commit: str) -> str:
     paper_runs, suite_runs, check_runs = _summaries(paper), _summaries(suite), _summaries(check)
-    four = _table(paper_runs, PAPER_ORDER)
+    four = _table(paper_runs, PAPER_MODES)
     check_md, same, compared = check_table(paper_runs, check_runs)
     suite_rows = [r for r in rows(suite_runs) if r["world"] != "cul_de_sac"]
     text = TEMPLATE.read_text()

@@ -141,9 +141,9 @@ class Recorder(Host):
             self.sink.close()
             self.log.info("wrote %d messages on %d keys to %s", self.written, len(self.per_key), self.args.output)
 
-    def status_values(self) -> dict[str, str]:
-        return {"received": str(self.received), "written": str(self.written), "untyped": str(self.untyped),
-                "backlog": str(self.queue.qsize()), "keys": str(len(self.per_key))}
+    def status_values(self) -> dict[str, object]:
+        return {"received": self.received, "written": self.written, "backlog": self.queue.qsize(),
+                "keys": len(self.per_key)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -105,8 +105,8 @@ class Replay(Host):
                 self.log.info("at %.1f s of the recording, %d messages sent", (m.log_time_ns - start_ns) / 1e9,
                               self.sent)
 
-    def status_values(self) -> dict[str, str]:
-        return {"sent": str(self.sent), "left_out": str(self.skipped), "loops": str(self.passes)}
+    def status_values(self) -> dict[str, object]:
+        return {"sent": self.sent, "left_out": self.skipped, "loops": self.passes}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -90,9 +90,9 @@ class Viewer(Host):
         if self.server is not None:
             self.server.stop()
 
-    def status_values(self) -> dict[str, str]:
-        return {"forwarded": str(self.forwarded), "channels": str(len(self.channels)),
-                "port": str(self.server.port if self.server else self.args.port)}
+    def status_values(self) -> dict[str, object]:
+        return {"forwarded": self.forwarded, "channels": len(self.channels),
+                "port": int(self.server.port if self.server else self.args.port)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

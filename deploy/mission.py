@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import zenoh
 
-from lagr import messages
+from lagr import messages, status
 from lagr.keys import Keys
 from lagr.vehicle_profile import VehicleProfile, load_vehicle
 from sim_bridge.world import World, footprint_clearance
@@ -235,28 +235,23 @@ class MissionMonitor:
                 self._silent.discard(host)
                 self.emit(f"{'launcher':<9}| {host} is answering again")
         try:
-            msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding),
-                                         "diagnostic_msgs/msg/DiagnosticArray")
-        except messages.DecodeError:
+            got = status.from_message(messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding),
+                                                             status.ARRAY))
+        except (messages.DecodeError, status.StatusError):
             self.malformed += 1
             return
-        values = {kv.key: kv.value for st in msg.status for kv in st.values}
+        fields = got.fields
         with self.lock:
-            self.host_counters[host] = {k: int(values[k]) for k in COUNTERS if values.get(k, "").isdigit()}
-            if "clock_offset_ms" in values:  # hosts on the system clock: how far off the low-level host's
-                try:
-                    offset = float(values["clock_offset_ms"])
-                except ValueError:
-                    offset = math.nan
-                if math.isfinite(offset):
-                    self.clock_offsets_ms[host] = offset
-                    if values.get("clock_offset_settled") != "false":  # a wide first estimate is not the worst
-                        self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0),
-                                                                abs(offset))
+            self.host_counters[host] = {k: got.counters[k] for k in COUNTERS if k in got.counters}
+            offset = fields.get("clock_offset_ms")  # hosts on the system clock: how far off the low-level host's
+            if isinstance(offset, float) and math.isfinite(offset):
+                self.clock_offsets_ms[host] = offset
+                if fields.get("clock_offset_settled", True):  # a wide first estimate is not the worst
+                    self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0), abs(offset))
             if host == "planner":
-                self.state.planner_state = planner_state(values)
-                self.planner_lag_ms = {q: float(values[f"lag_ms_{q}"]) for q in ("p50", "p95")
-                                       if f"lag_ms_{q}" in values} or self.planner_lag_ms
+                self.state.planner_state = planner_state(fields)
+                self.planner_lag_ms = {q: fields[f"lag_ms_{q}"] for q in ("p50", "p95")
+                                       if f"lag_ms_{q}" in fields} or self.planner_lag_ms
 
     def _finish(self, outcome: str) -> None:
         self.state.outcome = outcome
@@ -332,15 +327,15 @@ class MissionMonitor:
         self._subs.clear()
 
 
-def planner_state(values: dict[str, str]) -> str:
-    """A word for what the planning host is doing, from its status values."""
-    if values.get("at_goal") == "True":
+def planner_state(fields: dict) -> str:
+    """A word for what the planning host is doing, from its typed status fields."""
+    if fields.get("at_goal"):
         return "at goal"
-    if values.get("blind") == "true":
+    if fields.get("blind"):
         return "waiting: no terrain"
-    if values.get("no_path") == "True":
+    if fields.get("no_path"):
         return "no path"
-    if values.get("all_vetoed") == "True":
+    if fields.get("all_vetoed"):
         return "all vetoed"
-    chosen = values.get("chosen_deg", "-")
-    return "driving" if chosen == "-" else f"driving {chosen}°"
+    chosen = fields.get("chosen_deg")
+    return "driving" if chosen is None else f"driving {chosen}°"

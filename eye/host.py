@@ -218,17 +218,17 @@ class Eye(Host):
         with self._lock:
             self._pending = None
 
-    def status_values(self) -> dict[str, str]:
-        values = {"pairs_processed": str(getattr(self, "processed", 0)), "source": self.args.source,
-                  "mapping": "no: clocks disagree" if getattr(self, "_refusing", False) else "yes"}
+    def status_values(self) -> dict[str, object]:
+        values: dict[str, object] = {"pairs_processed": getattr(self, "processed", 0), "source": self.args.source,
+                                     "mapping": not getattr(self, "_refusing", False)}
         if getattr(self, "video", None) is not None:
-            values["video_pairs_read"] = str(self.video.read)
-            values["video_pairs_dropped"] = str(self.video.dropped)
+            values["video_pairs_read"] = self.video.read
+            values["video_pairs_dropped"] = self.video.dropped
         if getattr(self, "cycle_ms", None):
-            values["cycle_ms_median"] = f"{float(np.median(self.cycle_ms)):.1f}"
+            values["cycle_ms_median"] = float(np.median(self.cycle_ms))
         if getattr(self, "processor", None) is not None:
-            values["colour_updates"] = str(self.processor.model.updates)
-            values["hazards_known"] = str(len(self.hazards))
+            values["colour_updates"] = int(self.processor.model.updates)
+            values["hazards_known"] = len(self.hazards)
         return values
 
 

@@ -37,7 +37,7 @@ from typing import Any
 
 import zenoh
 
-from lagr import cpu_latency, messages, realtime, time_sync, validate
+from lagr import cpu_latency, messages, realtime, status, time_sync, validate
 from lagr.argtypes import bounded, positive
 from lagr.clock import Clock, ClockShift, RateLoop, SimClock, WallClock
 from lagr.keys import KeyExprError, Keys
@@ -164,8 +164,17 @@ class Host:
         """The clock went back from ``old`` to ``new``: reset time-based state."""
         self.log.warning("clock jumped back from %.3f to %.3f s; resetting time-based state", old, new)
 
-    def status_values(self) -> dict[str, str]:
-        """Extra key/values for the status message."""
+    # the status fields of a host from outside this project (a shipped host's are declared in lagr/status.py)
+    status_fields: tuple[status.Field, ...] = ()
+
+    def status_values(self) -> dict[str, Any]:
+        """This kind of host's own status fields, typed (each declared in ``lagr/status.py`` or
+        :attr:`status_fields`; a value of None is left out)."""
+        return {}
+
+    def status_counters(self) -> dict[str, int]:
+        """Counts this kind of host keeps outside :meth:`count` (per CAN error kind, per frame, ...), for the
+        status's counters."""
         return {}
 
     # --- helpers for subclasses --------------------------------------------
@@ -236,7 +245,7 @@ class Host:
         self.clock.on_jump(self.on_clock_jump)
         self._start_time_sync()
         self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
-        self._status_publisher = self.publisher(self.keys.status(self.name), "diagnostic_msgs/msg/DiagnosticArray")
+        self._status_publisher = self.publisher(self.keys.status(self.name), status.ARRAY)
         self.setup()
         self._loops = self.loops()
         # Join only once set up: a member holds the simulator at its first tick until its rate
@@ -278,33 +287,29 @@ class Host:
     def status_message(self) -> Any:
         with self._counter_lock:
             counters = dict(self.counters)
-        values = {"uptime_s": f"{time.monotonic() - self.started_at:.1f}", "pid": str(os.getpid())}
         for name in ("in", "out", "dropped", "malformed"):
-            values[name] = str(counters.pop(name, 0))
-        values.update({name: str(value) for name, value in sorted(counters.items())})
+            counters.setdefault(name, 0)
         if isinstance(self.clock, SimClock):
-            values["clock_malformed"] = str(self.clock.malformed)
-            values["clock_ticks_missed"] = str(self.clock.ticks_missed)
-        values["clock_epoch"] = str(self.clock.epoch)
-        values["time_s"] = f"{self.clock.now():.3f}"
-        values["scheduling"] = self.scheduling
-        values["cpu_latency_us"] = str(self.cpu_latency.latency_us) if self.cpu_latency is not None else "none"
-        values.update(self.clock_agreement.status_values())
-        values.update(self.status_values())
+            counters["clock_malformed"] = self.clock.malformed
+            counters["clock_ticks_missed"] = self.clock.ticks_missed
+        counters.update(self.status_counters())
+        values: dict[str, Any] = {
+            "uptime_s": time.monotonic() - self.started_at, "pid": os.getpid(), "clock_epoch": self.clock.epoch,
+            "time_s": self.clock.now(), "scheduling": self.scheduling,
+            "cpu_latency_us": self.cpu_latency.latency_us if self.cpu_latency is not None else None,
+            **self.clock_agreement.status_values(), **self.status_values(),
+        }
         kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
-        status = messages.default(
-            "diagnostic_msgs/msg/DiagnosticStatus",
-            level=0,
-            name=self.name,
-            message="running",
-            hardware_id=self.name,
-            values=[kv(key=k, value=v) for k, v in values.items()],
-        )
-        return messages.default(
-            "diagnostic_msgs/msg/DiagnosticArray",
-            header=messages.header(self.clock.now()),
-            status=[status],
-        )
+
+        def entry(name: str, pairs: list[tuple[str, str]]) -> Any:
+            return messages.default("diagnostic_msgs/msg/DiagnosticStatus", level=0, name=name,
+                                    message="running", hardware_id=self.name,
+                                    values=[kv(key=k, value=v) for k, v in pairs])
+
+        return messages.default(status.ARRAY, header=messages.header(self.clock.now()), status=[
+            entry(self.name, status.encode_fields(self.name, values, self.status_fields)),
+            entry(self.name + status.COUNTERS_SUFFIX, status.encode_counters(dict(sorted(counters.items())))),
+        ])
 
     def _status_loop(self) -> None:
         # Status runs on wall time so a paused simulation still shows liveness.

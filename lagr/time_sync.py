@@ -221,15 +221,15 @@ class ClockAgreement:
             self._reported = state
         return state
 
-    def status_values(self) -> dict[str, str]:
+    def status_values(self) -> dict[str, object]:
         if self.monitor is None:
             return {"clock_offset": self.role or "n/a"}
         estimate = self.offset()
-        values = {"clock_offset": self.state(), "clock_offset_unanswered": str(self.monitor.unanswered)}
+        values: dict[str, object] = {"clock_offset": self.state(), "clock_offset_unanswered": self.monitor.unanswered}
         if estimate is not None:
-            values["clock_offset_ms"] = f"{estimate.offset_s * 1e3:.2f}"
-            values["clock_offset_uncertainty_ms"] = f"{estimate.uncertainty_s * 1e3:.2f}"
-            values["clock_offset_settled"] = str(self.settled(estimate)).lower()
+            values["clock_offset_ms"] = estimate.offset_s * 1e3
+            values["clock_offset_uncertainty_ms"] = estimate.uncertainty_s * 1e3
+            values["clock_offset_settled"] = self.settled(estimate)
         return values
 
     def close(self) -> None:

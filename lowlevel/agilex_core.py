@@ -143,7 +143,7 @@ class AgileXCore(LowLevelCore):
         return agilex.database().encode("MOTION_COMMAND", {"LinearVelocity": v, "AngularVelocity": omega},
                                         timestamp=now)
 
-    def status(self) -> dict[str, str]:
+    def status(self) -> dict[str, object]:
         values = super().status()
         with self.lock:
             values.update({
@@ -151,9 +151,9 @@ class AgileXCore(LowLevelCore):
                 else "unknown",
                 "vehicle_state": agilex.VEHICLE_STATES.get(self.vehicle_state, "unknown")
                 if self.vehicle_state is not None else "unknown",
-                "battery_v": "unknown" if self.battery_v is None else f"{self.battery_v:.1f}",
+                "battery_v": None if self.battery_v is None else float(self.battery_v),
                 "base_faults": ",".join(self.faults()) or "none",
-                "can_mode_requests": str(self.mode_requests),
+                "can_mode_requests": int(self.mode_requests),
                 "motor_currents_a": ",".join(f"{c:.1f}" for c in self.motor_currents),
             })
         return values

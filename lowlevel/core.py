@@ -337,24 +337,28 @@ class LowLevelCore:
             self._unseen = False
             self.hazards = HazardDetector(self.hazards.params, self.vehicle)
 
-    def status(self) -> dict[str, str]:
+    def status(self) -> dict[str, object]:
+        """The status fields (``lagr/status.py``, lowlevel)."""
         with self.lock:
-            values = {
+            return {
                 "mode": MODE_NAMES.get(self.state.mode, str(self.state.mode)),
-                "estop": str(self.state.estop),
-                "bumper": str(self.state.bumper),
-                "vehicle_watchdog_fault": str(self.state.watchdog_fault),
-                "watchdog_trips": str(self.shaper.watchdog_trips),
-                "watchdog_active": str(self.shaper.watchdog_tripped),
-                "drive_frames_sent": str(self.sent),
-                "pose_initialised": str(self.pose.initialised),
-                "heading_known": str(self.pose.heading_known),
-                "gps_used": str(self.pose.gps_used),
-                "gps_rejected": str(self.pose.gps_rejected),
+                "estop": bool(self.state.estop),
+                "bumper": bool(self.state.bumper),
+                "vehicle_watchdog_fault": bool(self.state.watchdog_fault),
+                "watchdog_trips": int(self.shaper.watchdog_trips),
+                "watchdog_active": bool(self.shaper.watchdog_tripped),
+                "drive_frames_sent": int(self.sent),
+                "pose_initialised": bool(self.pose.initialised),
+                "heading_known": bool(self.pose.heading_known),
+                "gps_used": int(self.pose.gps_used),
+                "gps_rejected": int(self.pose.gps_rejected),
                 "hazards": ",".join(f"{k}:{v}" for k, v in self.hazards.counts.items()),
             }
-            values.update({f"can_error_{k}": str(v) for k, v in sorted(self.errors.items())})
-            values.update({f"cmd_rejected_{k}": str(v) for k, v in sorted(self.commands_rejected.items())})
-            values.update({f"frames_{k}": str(v) for k, v in sorted(self.frames.items())})
-        return values
+
+    def status_counters(self) -> dict[str, int]:
+        """Each CAN error kind, each refused command kind and each message's frames, counted."""
+        with self.lock:
+            return {**{f"can_error_{k}": v for k, v in sorted(self.errors.items())},
+                    **{f"cmd_rejected_{k}": v for k, v in sorted(self.commands_rejected.items())},
+                    **{f"frames_{k}": v for k, v in sorted(self.frames.items())}}
 

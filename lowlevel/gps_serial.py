@@ -73,7 +73,9 @@ class SerialGps:
         if self.port is not None:
             self._close(0.0)
 
-    def status(self) -> dict[str, str]:
-        values = {"gps_receiver": self.url, "gps_fixes": str(self.fixes), "gps_port_errors": str(self.port_errors)}
-        values.update({f"gps_nmea_{k}": str(v) for k, v in sorted(self.reader.errors.items())})
-        return values
+    def status(self) -> dict[str, object]:
+        return {"gps_receiver": self.url, "gps_fixes": int(self.fixes), "gps_port_errors": int(self.port_errors)}
+
+    def status_counters(self) -> dict[str, int]:
+        """The NMEA sentences refused, by kind."""
+        return {f"gps_nmea_{k}": int(v) for k, v in sorted(self.reader.errors.items())}

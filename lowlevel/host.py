@@ -244,7 +244,7 @@ class LowLevel(Host):
         self.log.info("hazard %s at (%.2f, %.2f)", ("bumper", "motor current", "wheel slip")[hazard.kind],
                       hazard.x, hazard.y)
 
-    def status_values(self) -> dict[str, str]:
+    def status_values(self) -> dict[str, object]:
         core = getattr(self, "core", None)
         if core is None:
             return {}
@@ -253,9 +253,16 @@ class LowLevel(Host):
             values.update(self.gps.status())
         values["bus"] = f"{self.bus_description['interface']}:{self.bus_description['channel']}"
         values["bus_state"] = str(getattr(self.bus, "state", "unknown")).rsplit(".", 1)[-1]
-        if isinstance(getattr(self.bus, "malformed", None), int):  # the zenoh bus: samples that did not decode
-            values["can_samples_malformed"] = str(self.bus.malformed)
         return values
+
+    def status_counters(self) -> dict[str, int]:
+        core = getattr(self, "core", None)
+        counters = core.status_counters() if core is not None else {}
+        if getattr(self, "gps", None) is not None:
+            counters.update(self.gps.status_counters())
+        if isinstance(getattr(self.bus, "malformed", None), int):  # the zenoh bus: samples that did not decode
+            counters["can_samples_malformed"] = self.bus.malformed
+        return counters
 
     def teardown(self) -> None:
         if getattr(self, "gps", None) is not None:

@@ -267,12 +267,12 @@ class PlannerHost(Host):
             self.count("cycle_errors")
         self._housekeeping(now)
 
-    def _lag_values(self) -> dict[str, str]:
+    def _lag_values(self) -> dict[str, float]:
         lags = sorted(self.lags_s)
         if not lags:
             return {}
-        return {"lag_ms_p50": f"{1e3 * lags[len(lags) // 2]:.1f}",
-                "lag_ms_p95": f"{1e3 * lags[min(len(lags) - 1, int(0.95 * len(lags)))]:.1f}"}
+        return {"lag_ms_p50": 1e3 * lags[len(lags) // 2],
+                "lag_ms_p95": 1e3 * lags[min(len(lags) - 1, int(0.95 * len(lags)))]}
 
     def _blind(self, now: float) -> bool:
         """True while no eye has mapped for ``BLIND_AFTER_S`` since the last patch or the first cycle (both lost,
@@ -486,24 +486,25 @@ class PlannerHost(Host):
         if getattr(self, "mapper", None) is not None:
             self._save()
 
-    def status_values(self) -> dict[str, str]:
+    def status_values(self) -> dict[str, object]:
         if getattr(self, "mapper", None) is None:
             return {}
         d = self.last_decision
         return {
             "mode": self.mode.name,
-            "blind": str(self.blind).lower(),
+            "blind": self.blind,
             **self._lag_values(),
-            "goal": "none" if self.goal is None else f"{self.goal[0]:.2f},{self.goal[1]:.2f}",
-            "no_path": str(self.no_path),
-            "at_goal": str(self.at_goal),
-            "feedback_points": str(self.counts["feedback_points"]),
-            "replans": str(self.counts["replans"]),
-            "fresh_searches": str(self.planner.fresh_searches),
-            "known_cells": str(int((self.mapper.cost != 255).sum())),
-            "lethal_cells": str(int((self.mapper.cost == LETHAL).sum())),
-            "chosen_deg": "-" if d is None or d.index < 0 else f"{math.degrees(ACTIONS[d.index]):.0f}",
-            "all_vetoed": str(bool(d is not None and d.vetoed.all())),
+            "goal_x": None if self.goal is None else float(self.goal[0]),
+            "goal_y": None if self.goal is None else float(self.goal[1]),
+            "no_path": bool(self.no_path),
+            "at_goal": bool(self.at_goal),
+            "feedback_points": int(self.counts["feedback_points"]),
+            "replans": int(self.counts["replans"]),
+            "fresh_searches": int(self.planner.fresh_searches),
+            "known_cells": int((self.mapper.cost != 255).sum()),
+            "lethal_cells": int((self.mapper.cost == LETHAL).sum()),
+            "chosen_deg": None if d is None or d.index < 0 else round(math.degrees(ACTIONS[d.index])),
+            "all_vetoed": bool(d is not None and d.vetoed.all()),
         }
 
 

@@ -194,10 +194,10 @@ class Ros2Bridge(Host):
         cmd.twist.linear.x, cmd.twist.angular.z = latest[1].speed, latest[1].yaw_rate
         self.cmd_out.put(cmd)
 
-    def status_values(self) -> dict[str, str]:
+    def status_values(self) -> dict[str, object]:
         published = {name: pub.published for name, pub in self.publishers.items()}
-        return {"ros_domain_id": str(self.args.ros_domain_id), "ros_topics": str(len(published)),
-                "ros_published": str(sum(published.values()))}
+        return {"ros_domain_id": self.args.ros_domain_id, "ros_topics": len(published),
+                "ros_published": sum(published.values())}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

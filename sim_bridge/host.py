@@ -250,24 +250,28 @@ class SimBridge(Host):
                 if delay > 0 and self.stop_event.wait(delay):
                     break
 
-    def status_values(self) -> dict[str, str]:
-        values = {
-            "sim_time_s": f"{self.sim_time:.2f}",
-            "real_time_factor": f"{self.rtf_measured:.2f}",
-            "collisions": str(self.vehicle.collisions) if hasattr(self, "vehicle") else "0",
-            "can_sent": str(getattr(getattr(self, "can_side", None), "sent", 0)),
-            "can_commands": str(getattr(getattr(self, "can_side", None), "commands", 0)),
-        }
+    def status_values(self) -> dict[str, object]:
         side = getattr(self, "can_side", None)
+        values: dict[str, object] = {
+            "sim_time_s": float(self.sim_time),
+            "real_time_factor": float(self.rtf_measured),
+            "collisions": int(self.vehicle.collisions) if hasattr(self, "vehicle") else 0,
+            "can_sent": int(getattr(side, "sent", 0)),
+            "can_commands": int(getattr(side, "commands", 0)),
+        }
         if side is not None:
-            values.update({f"can_rejected_{k}": str(v) for k, v in side.rejected.items()})
-            values["watchdog_fault"] = str(side.watchdog_fault)
-        if getattr(self, "bus", None) is not None:
-            values["can_samples_malformed"] = str(self.bus.malformed)  # samples on the CAN key that did not decode
+            values["watchdog_fault"] = bool(side.watchdog_fault)
         if getattr(self, "coordinator", None) is not None:
             values["lockstep_members"] = ",".join(sorted(self.coordinator.active()))
             values["lockstep_dropped"] = ",".join(sorted(self.coordinator.dropped))
         return values
+
+    def status_counters(self) -> dict[str, int]:
+        side = getattr(self, "can_side", None)
+        counters = {f"can_rejected_{k}": int(v) for k, v in side.rejected.items()} if side is not None else {}
+        if getattr(self, "bus", None) is not None:
+            counters["can_samples_malformed"] = int(self.bus.malformed)  # samples on the CAN key that did not decode
+        return counters
 
     def teardown(self) -> None:
         if getattr(self, "nmea", None) is not None:

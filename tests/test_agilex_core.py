@@ -64,7 +64,7 @@ def test_the_host_puts_a_standby_base_in_can_mode_and_again_whenever_it_reports_
     assert [f.arbitration_id for f in sent(base_bus)] == [0x421]
     core.on_frame(system_state(control_mode=agilex.CAN_COMMAND))
     assert sent(base_bus) == [], "in CAN mode nothing more is asked"
-    assert core.status()["mode"] == "can" and core.status()["can_mode_requests"] == "2"
+    assert core.status()["mode"] == "can" and core.status()["can_mode_requests"] == 2
 
 
 def test_commands_drive_the_base_only_in_can_mode_and_never_against_the_radio_or_an_estop(base):
@@ -83,7 +83,7 @@ def test_commands_drive_the_base_only_in_can_mode_and_never_against_the_radio_or
         frames = motion_bytes(sent(base_bus))
         assert frames and all(f == bytes(8) for f in frames), f"{name}: zero motion, still sent"
         assert core.status()["mode"] == name
-    assert core.status()["vehicle_state"] == "estop" and core.status()["estop"] == "True"
+    assert core.status()["vehicle_state"] == "estop" and core.status()["estop"] is True
 
 
 def test_no_command_for_120_ms_zeroes_the_motion_well_inside_the_base_s_500_ms(base):
@@ -123,7 +123,7 @@ def test_battery_errors_driver_states_and_currents_reach_the_status(base):
         current_x10 = 120 if motor == 2 else 15
         core.on_frame(frame(0x251 + motor, [0, 0, current_x10 >> 8, current_x10 & 0xFF, 0, 0, 0, 0]))
     status = core.status()
-    assert status["battery_v"] == "24.3"
+    assert status["battery_v"] == pytest.approx(24.3)
     assert status["base_faults"] == "battery_fault,rc_signal_lost,error_bit15,motor2_motor_over_temperature"
     assert status["motor_currents_a"] == "1.5,1.5,12.0,1.5"
 

@@ -324,7 +324,7 @@ def test_a_looping_replay_jumps_the_clock_back_and_hosts_reset_and_carry_on(reco
     try:
         replay.wait_for_line("started", 30)
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not any(int(s.get("clock_epoch", 0)) >= 2 for s in statuses):
+        while time.monotonic() < deadline and not any(s.get("clock_epoch", 0) >= 2 for s in statuses):
             time.sleep(0.2)  # status arrives once a second; there is no event for "two jumps happened"
         jumped_at = time.monotonic()
         time.sleep(1.5)
@@ -333,7 +333,7 @@ def test_a_looping_replay_jumps_the_clock_back_and_hosts_reset_and_carry_on(reco
         planner.stop()
         for sub in subs:
             sub.undeclare()
-    assert any(int(s.get("clock_epoch", 0)) >= 2 for s in statuses), "the planner saw the clock jump back twice"
+    assert any(s.get("clock_epoch", 0) >= 2 for s in statuses), "the planner saw the clock jump back twice"
     assert "jumped back" in planner.text()
     assert any(t > jumped_at for t in commands), "and kept commanding after it"
     assert planner.proc.returncode == 0

@@ -78,7 +78,7 @@ def test_a_host_holds_the_request_while_it_runs(router, client):
     if before is not None and before <= 3:
         pytest.skip(f"something else on this machine already holds a latency of {before} µs")
     with running_with_status(client(), router, "lowlevel", "lowlevel", "--cpu-latency-us", "3") as (host, status):
-        assert status["cpu_latency_us"] == "3"
+        assert status["cpu_latency_us"] == 3
         assert cpu_latency.current_us() == 3
         fds = Path(f"/proc/{host.proc.pid}/fd")
         assert any(os.readlink(fd) == cpu_latency.DEVICE for fd in fds.iterdir())

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lagr import messages
+from lagr import messages, status
 from lagr.host import Host
 from planner_host.arbiter import Arbiter
 from planner_host.controllers import Controller
@@ -27,6 +27,8 @@ def test_the_howto_blocks_run_and_make_what_they_say():
     assert isinstance(Arbiter([keep_heading]).decide(ns["ctx"]).vetoed, np.ndarray)
     assert "keep_out" in ns["mapper"].grids(), "the new layer's grid is part of the saved map"
     assert issubclass(ns["Thermometer"], Host)
+    own = ns["Thermometer"].status_fields
+    assert status.encode_fields("thermometer", {"readings": 3}, own) == [("readings", "3")]
     parser = ns["Thermometer"].build_parser()
     assert parser.parse_args(["--rate", "2"]).rate == 2.0
     assert messages.encode(messages.default("std_msgs/msg/Float32", data=ns["read_celsius"]()))

@@ -173,7 +173,7 @@ def test_estop_and_radio_take_precedence(buses):
     core.tick()
     frame = drive_frames(vehicle_bus)[-1]
     assert frame["Enable"] == 0 and frame["LeftSpeed"] == 0
-    assert core.status()["estop"] == "True" and core.status()["mode"] == "STOPPED"
+    assert core.status()["estop"] is True and core.status()["mode"] == "STOPPED"
     core.on_frame(status_frame(mode=can_db.MODES["RC"], counter=1))
     assert core.status()["mode"] == "RC"
 
@@ -194,15 +194,15 @@ def test_garbage_frames_are_dropped_and_counted_per_kind(buses):
     for counter in (0, 1):
         core.on_frame(status_frame(counter=counter))
     core.on_frame(status_frame(bumper=1, estop=1, counter=9))  # not of the stream: dropped, not obeyed
-    assert core.status()["bumper"] == "False" and core.status()["estop"] == "False"
+    assert core.status()["bumper"] is False and core.status()["estop"] is False
     core.on_frame(status_frame(counter=2))  # the stream goes on as if the stray frame had not been
     expected = {"unknown_id": 1, "wrong_dlc": 2, "out_of_range": 1, "counter_skip": 1}
     assert {k: core.errors[k] for k in expected} == expected
     assert core.frames["VEHICLE_STATUS"] == 3, "the frames of the stream still count"
-    assert core.status()["can_error_unknown_id"] == "1"
+    assert core.status_counters()["can_error_unknown_id"] == 1
     for counter in (4, 5, 6):  # 3 was lost: 4 is dropped, and the stream is back at 5
         core.on_frame(status_frame(bumper=1, counter=counter))
-        assert core.status()["bumper"] == str(counter != 4)
+        assert core.status()["bumper"] is (counter != 4)
     assert core.errors["counter_skip"] == 2 and core.frames["VEHICLE_STATUS"] == 5
 
 

@@ -218,13 +218,13 @@ def test_a_recorded_can_trace_replays_into_the_host(router, client, tmp_path, ho
                    env={"LAGR_ZENOH_CONNECT": router}, name="can.player")
     try:
         assert player.proc.wait(timeout=60) == 0, player.text()
-        status = inbox.wait_for(lambda items: next((s for s in items if int(s.get("frames_ENCODERS", 0)) > 50
-                                                    and int(s.get("frames_GPS_POSITION", 0)) > 3), None), 15)
+        status = inbox.wait_for(lambda items: next((s for s in items if s.get("frames_ENCODERS", 0) > 50
+                                                    and s.get("frames_GPS_POSITION", 0) > 3), None), 15)
     finally:
         player.stop()
         sub.undeclare()
-    assert status["pose_initialised"] == "True"
-    assert int(status.get("can_error_unknown_id", 0)) == 0
+    assert status["pose_initialised"] is True
+    assert status.get("can_error_unknown_id", 0) == 0
 
 
 
@@ -245,11 +245,11 @@ def test_garbage_on_the_bus_and_on_the_command_key_is_counted(router, client, ho
         nan = messages.default("geometry_msgs/msg/TwistStamped", header=messages.header(0.0))
         nan.twist.linear.x = float("nan")
         cmd.put(messages.encode(nan))
-        status = inbox.wait_for(lambda items: next((s for s in items if s.get("can_error_unknown_id") == "5"
-                                                    and s.get("can_error_wrong_dlc") == "5"
-                                                    and s.get("malformed") == "5"
-                                                    and s.get("can_samples_malformed") == "1"
-                                                    and s.get("rejected") == "1"), None), 15)
+        status = inbox.wait_for(lambda items: next((s for s in items if s.get("can_error_unknown_id") == 5
+                                                    and s.get("can_error_wrong_dlc") == 5
+                                                    and s.get("malformed") == 5
+                                                    and s.get("can_samples_malformed") == 1
+                                                    and s.get("rejected") == 1), None), 15)
         assert child.proc.poll() is None, "the host keeps running"
         assert status["bus"] == "zenoh:vehicle"
     finally:

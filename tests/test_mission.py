@@ -13,7 +13,7 @@ import time
 import pytest
 
 from deploy.mission import MissionMonitor, MissionRules
-from lagr import messages
+from lagr import messages, status
 from lagr.keys import Keys
 from sim_bridge.world import load_world
 
@@ -45,11 +45,11 @@ def test_the_summary_is_the_moment_the_goal_was_reached_not_when_the_hosts_stopp
     assert summary["feedback_points"] == 0
 
 
-def _status(host: str, **values: str):
+def _status(host: str, **values):
     kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
-    status = messages.default("diagnostic_msgs/msg/DiagnosticStatus", name=host,
-                              values=[kv(key=k, value=v) for k, v in values.items()])
-    return messages.default("diagnostic_msgs/msg/DiagnosticArray", header=messages.header(0.0), status=[status])
+    entry = messages.default("diagnostic_msgs/msg/DiagnosticStatus", name=host,
+                             values=[kv(key=k, value=v) for k, v in status.encode_fields(host, values)])
+    return messages.default(status.ARRAY, header=messages.header(0.0), status=[entry])
 
 
 class _Sample:
@@ -70,8 +70,8 @@ def test_a_host_still_starting_is_not_reported_silent_one_that_stopped_is_and_th
     world = load_world("open_field")
     monitor = MissionMonitor(client(), KEYS, world, MissionRules(goal=world.goal), emit=said.append)
     try:
-        monitor._on_status(_Sample(KEYS.status("eye/left"), _status("eye/left", clock_offset_ms="-31.5")))
-        monitor._on_status(_Sample(KEYS.status("planner"), _status("planner", clock_offset_ms="2.0")))
+        monitor._on_status(_Sample(KEYS.status("eye/left"), _status("eye/left", clock_offset_ms=-31.5)))
+        monitor._on_status(_Sample(KEYS.status("planner"), _status("planner", clock_offset_ms=2.0)))
         time.sleep(0.1)  # longer than the (patched) silence bound: nothing else is waited for here
         silent = monitor.check_liveness()
         line = monitor.progress_line()

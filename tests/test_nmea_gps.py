@@ -68,7 +68,7 @@ def test_the_receiver_is_read_through_pyserial_from_the_simulator_s_server():
         assert _wait_for(lambda: len(fixes) == 5, lambda: gps.poll(time.monotonic()))
         assert fixes[-1].latitude == pytest.approx(33.7756 + 4e-5, abs=1e-7)
         assert fixes[-1].course_deg == pytest.approx(90.0), "heading east is a course of 90 degrees"
-        assert gps.status()["gps_fixes"] == "5"
+        assert gps.status()["gps_fixes"] == 5
     finally:
         gps.close()
         server.close()
@@ -115,9 +115,9 @@ def test_the_low_level_host_fixes_its_pose_from_the_simulator_s_nmea_receiver(ro
                                  timeout_s=60) as (_, status):
             deadline = time.monotonic() + 30
             while time.monotonic() < deadline and not got.is_set():
-                got.wait(0.2) if int(status.get("gps_used", "0")) < 3 else got.set()
-            assert int(status.get("gps_fixes", "0")) >= 3, status
-            assert int(status["gps_used"]) >= 3 and status.get("pose_initialised") == "True", status
+                got.wait(0.2) if status.get("gps_used", 0) < 3 else got.set()
+            assert status.get("gps_fixes", 0) >= 3, status
+            assert status["gps_used"] >= 3 and status.get("pose_initialised") is True, status
             assert status["mode"] == "can", "and the base took CAN mode from the host"
     finally:
         sim.stop()

@@ -57,13 +57,13 @@ def test_host_follows_sim_clock_and_reports_a_backwards_jump(router, client, hos
     child = host_process("planner_host", "--clock", "sim")
     assert wait_for_subscribers(clock)
     _publish_clock(clock, 500.0)
-    status = inbox.wait_for(lambda items: next((s for s in items if s["time_s"] == "500.000"), None))
-    assert status["clock_epoch"] == "0"
+    status = inbox.wait_for(lambda items: next((s for s in items if s["time_s"] == 500.0), None))
+    assert status["clock_epoch"] == 0
     clock.put(b"not a clock message")
     _publish_clock(clock, 20.0)  # a replay restarts
-    status = inbox.wait_for(lambda items: next((s for s in items if s["clock_epoch"] == "1"), None))
-    assert status["time_s"] == "20.000"
-    assert status["clock_malformed"] == "1"
+    status = inbox.wait_for(lambda items: next((s for s in items if s["clock_epoch"] == 1), None))
+    assert status["time_s"] == 20.0
+    assert status["clock_malformed"] == 1
     assert child.proc.poll() is None, "the host must survive the jump and the garbage"
     child.stop()
     assert "clock jumped back from 500.000 to 20.000" in child.text()

@@ -144,10 +144,10 @@ def test_hiroz_sees_the_robot_as_a_ros2_node_receives_its_data_and_its_goals_are
         for args in (("1", "1", "base_link"), ("500", "0", "map")):  # an unknown frame; outside the map
             refused = probe(router, "goal", "/lagr/goal_pose", *args, "20")
             assert refused.returncode == 0, refused.stdout + refused.stderr
-        _wait_until(lambda: status.get("goal_unknown_frame") == "1" and status.get("goal_outside_map") == "1",
+        _wait_until(lambda: status.get("goal_unknown_frame") == 1 and status.get("goal_outside_map") == 1,
                     15, "the bridge to count both refusals")
         assert len(inbox.items) == 1, "a refused goal never reaches the robot"
-        assert status["goals"] == "1" and int(status["out"]) > 0
+        assert status["goals"] == 1 and status["out"] > 0
     goals.undeclare()
 
 
@@ -170,7 +170,7 @@ def test_teleop_from_hiroz_is_clamped_to_the_vehicle_and_stops_when_it_stops(rou
     assert speeds == {round(vehicle.top_speed_mps, 6)}, "50 m/s clamped to the profile's top speed"
     assert {round(cmd.twist.angular.z, 6) for _, cmd in received} == {0.1}
     assert received[-1][0] - ended <= 0.4 + 0.3, "commands stop once cmd_vel has been quiet for the hold"
-    assert int(status.get("teleop_clamped", "0")) >= 1
+    assert status.get("teleop_clamped", 0) >= 1
 
 
 @pytest.mark.timeout(400)

@@ -194,10 +194,10 @@ def test_a_can_sample_that_does_not_decode_is_counted_and_the_vehicle_carries_on
     try:
         bus._put(b"\x00\x01\x00\x00\xff\xff\xff\x7f", bus._batch_encoding)  # 2**31 - 1 frames that are not there
         bus._put(b"garbage", bus._frame_encoding)
-        status = inbox.wait_for(lambda items: next((s for s in items if s.get("can_samples_malformed") == "2"),
+        status = inbox.wait_for(lambda items: next((s for s in items if s.get("can_samples_malformed") == 2),
                                                    None), 15)
         assert child.proc.poll() is None, "the simulator keeps running"
-        assert float(status["sim_time_s"]) > 0
+        assert status["sim_time_s"] > 0
     finally:
         bus.shutdown()
         sub.undeclare()

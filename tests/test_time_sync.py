@@ -70,7 +70,7 @@ def test_a_shifted_clock_is_measured_over_zenoh_against_the_reference(client):
         agreement = time_sync.ClockAgreement(monitor, warn_ms=10, max_ms=50)
         assert agreement.state() == time_sync.OVER
         values = agreement.status_values()
-        assert values["clock_offset"] == "over" and abs(float(values["clock_offset_ms"]) - 200) < 5
+        assert values["clock_offset"] == "over" and abs(values["clock_offset_ms"] - 200) < 5
     finally:
         served.undeclare()
 
@@ -174,7 +174,7 @@ def test_the_bounds_are_judged_with_the_uncertainty(offset_ms, uncertainty_ms, e
     fixed.value = time_sync.Offset(offset_ms / 1e3, uncertainty_ms / 1e3, exchanges)
     agreement = time_sync.ClockAgreement(fixed, warn_ms=10, max_ms=50)
     assert agreement.state() == state
-    assert agreement.status_values()["clock_offset_settled"] == str(exchanges >= 8 or uncertainty_ms <= 2.5).lower()
+    assert agreement.status_values()["clock_offset_settled"] is (exchanges >= 8 or uncertainty_ms <= 2.5)
 
 
 def test_a_settling_estimate_warns_of_nothing_and_a_settled_one_of_what_it_finds(caplog):

@@ -5,28 +5,29 @@ from __future__ import annotations
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import Any
 
 from deploy.processes import Child, python_module
-from lagr import messages
+from lagr import messages, status
 from lagr.keys import Keys
 
 
-def status_values(sample) -> dict[str, str]:
-    """The key/values of a host's DiagnosticArray status sample."""
-    msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), "diagnostic_msgs/msg/DiagnosticArray")
-    return {kv.key: kv.value for kv in msg.status[0].values}
+def status_values(sample) -> dict[str, Any]:
+    """A host's status sample, typed (``lagr/status.py``): its fields and counters in one mapping."""
+    msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), status.ARRAY)
+    return status.from_message(msg).values()
 
 
 @contextmanager
 def running_with_status(session, router: str, module: str, name: str, *args: str,
-                        timeout_s: float = 30.0) -> Iterator[tuple[Child, dict[str, str]]]:
+                        timeout_s: float = 30.0) -> Iterator[tuple[Child, dict[str, Any]]]:
     """``python -m module --connect router *args`` started, with its first status heard; yields the
     process and its latest status values (kept up to date), and stops it afterwards."""
-    status: dict[str, str] = {}
+    latest: dict[str, Any] = {}
     heard = threading.Event()
 
     def on_status(sample) -> None:
-        status.update(status_values(sample))
+        latest.update(status_values(sample))
         heard.set()
 
     sub = session.declare_subscriber(Keys().status(name), on_status)
@@ -34,7 +35,7 @@ def running_with_status(session, router: str, module: str, name: str, *args: str
     try:
         host.wait_for_line("started", timeout_s)
         assert heard.wait(10), f"no status from {name}"
-        yield host, status
+        yield host, latest
     finally:
         sub.undeclare()
         host.stop()

@@ -16,6 +16,10 @@ feedback points and every host's status, and decides when the run is over:
   length;
 * ``timeout``   sim time reached ``timeout_s``.
 
+The goal is the one the planning host drives to: the world's, or one sent while the mission runs (ROS 2's
+*2D Goal Pose*, the goal key), heard on the goal key and in the planner's status (``goal_x``, ``goal_y``);
+progress towards a new goal counts from the moment it came.
+
 It also keeps the trajectory, path length, bumper hits, the smallest
 clearance between the real footprint and any obstacle, and warns (through
 ``emit``) when a host's status stops arriving.
@@ -122,6 +126,7 @@ class MissionMonitor:
                                                                        self._on_feedback)),
             session.declare_subscriber(keys.status_all(), self._on_status),
             session.declare_subscriber(keys.odom(), self._decoded("nav_msgs/msg/Odometry", self._on_odom)),
+            session.declare_subscriber(keys.goal(), self._decoded("geometry_msgs/msg/PoseStamped", self._on_goal)),
         ]
         self._last_pose_error_t = -math.inf
 
@@ -223,6 +228,24 @@ class MissionMonitor:
                 self._best_route_at = s.sim_time_s
             self._best_route, self._best_route_pose = route, (s.x, s.y)
 
+    def _on_goal(self, m) -> None:
+        """A goal sent while the mission runs (ROS 2's *2D Goal Pose*, the goal key): what the planner drives
+        to from now on, so what the mission is judged against."""
+        goal = (m.pose.position.x, m.pose.position.y)
+        if all(math.isfinite(v) for v in goal):  # as the planning host takes it
+            self._adopt_goal(goal)
+
+    def _adopt_goal(self, goal: tuple[float, float]) -> None:
+        """Judge the mission against ``goal`` from now on (call under the lock); progress counts afresh."""
+        if math.hypot(goal[0] - self.rules.goal[0], goal[1] - self.rules.goal[1]) < 0.01:
+            return
+        s = self.state
+        self.rules.goal = (float(goal[0]), float(goal[1]))
+        self._best, self._best_at = math.inf, s.sim_time_s
+        self._best_route, self._best_route_at, self._last_route = math.inf, s.sim_time_s, None
+        self.emit(f"{'launcher':<9}| the goal is now ({goal[0]:.2f}, {goal[1]:.2f}): the mission is judged "
+                  "against it")
+
     def _on_feedback(self, m) -> None:
         self.state.feedback_points.append((m.position.x, m.position.y))
 
@@ -249,6 +272,9 @@ class MissionMonitor:
                 if fields.get("clock_offset_settled", True):  # a wide first estimate is not the worst
                     self.worst_clock_offsets_ms[host] = max(self.worst_clock_offsets_ms.get(host, 0.0), abs(offset))
             if host == "planner":
+                if self.state.outcome is None and isinstance(fields.get("goal_x"), float) \
+                        and isinstance(fields.get("goal_y"), float):
+                    self._adopt_goal((fields["goal_x"], fields["goal_y"]))  # the goal the planner drives to
                 self.state.planner_state = planner_state(fields)
                 self.planner_lag_ms = {q: fields[f"lag_ms_{q}"] for q in ("p50", "p95")
                                        if f"lag_ms_{q}" in fields} or self.planner_lag_ms
@@ -299,6 +325,7 @@ class MissionMonitor:
                 "bumper_hits": s.bumper_hits,
                 "feedback_points": len(s.feedback_points),
                 "min_clearance_m": None if math.isinf(s.min_clearance_m) else round(s.min_clearance_m, 3),
+                "goal": list(self.rules.goal),
                 "goal_distance_m": None if math.isinf(s.goal_distance_m) else round(s.goal_distance_m, 3),
                 "real_time_factor": round(self.mean_real_time_factor(), 3),
                 "pose_error_m": None if not s.pose_errors else {

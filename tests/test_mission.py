@@ -141,3 +141,54 @@ def test_a_route_the_map_shortens_while_the_robot_rocks_in_place_is_not_progress
     finally:
         rocking.close()
     assert rocking.state.outcome == "stuck" and rocking.state.sim_time_s < 40
+
+
+def _goal(x: float, y: float):
+    msg = messages.default("geometry_msgs/msg/PoseStamped", header=messages.header(0.0, "map"))
+    msg.pose.position.x, msg.pose.position.y = x, y
+    return msg
+
+
+@pytest.mark.timeout(60)
+def test_a_goal_sent_while_the_mission_runs_is_the_one_it_is_judged_against(client):
+    world = load_world("open_field")
+    said: list[str] = []
+    monitor = MissionMonitor(client(), KEYS, world, MissionRules(goal=world.goal, stuck_after_s=12.0),
+                             emit=said.append)
+
+    def at(t: float, x: float, y: float = 0.0) -> None:
+        monitor._take(monitor._on_truth, messages.default("lagr_msgs/msg/SimTruth", header=messages.header(t, "map"),
+                                                          x=x, y=y))
+
+    try:
+        for step in range(4):  # towards the world's goal, then standing from 3 s on
+            at(float(step), float(step))
+        for step in range(4, 11):
+            at(float(step), 3.0)
+        monitor._take(monitor._on_goal, _goal(31.0, -14.0))  # rviz2's 2D Goal Pose at 10 s, further than the old
+        monitor._take(monitor._on_goal, _goal(float("nan"), 0.0))  # not a goal the planner takes either
+        for step in range(11, 21):  # 17 s without progress towards the old goal, 10 s since the new one
+            at(float(step), 3.0)
+        assert not monitor.finished.is_set(), "progress towards the new goal counts from its arrival"
+        at(21.0, 30.5, -13.8)
+        summary = monitor.summary(world.name, "feedback", 0, 1.0)
+    finally:
+        monitor.close()
+    assert summary["outcome"] == "goal" and summary["goal"] == [31.0, -14.0]
+    assert summary["goal_distance_m"] == pytest.approx(math.hypot(0.5, 0.2), abs=1e-3)
+    assert any("the goal is now (31.00, -14.00)" in line for line in said)
+
+
+@pytest.mark.timeout(60)
+def test_the_planner_s_goal_in_its_status_is_the_mission_s(client):
+    world = load_world("open_field")
+    monitor = MissionMonitor(client(), KEYS, world, MissionRules(goal=world.goal), emit=lambda _: None)
+    try:
+        monitor._on_status(_Sample(KEYS.status("planner"), _status("planner", goal_x=2.0, goal_y=-1.0,
+                                                                   at_goal=False)))
+        monitor._take(monitor._on_truth, messages.default("lagr_msgs/msg/SimTruth", header=messages.header(1.0, "map"),
+                                                          x=2.1, y=-0.8))
+        summary = monitor.summary(world.name, "feedback", 0, 1.0)
+    finally:
+        monitor.close()
+    assert summary["goal"] == [2.0, -1.0] and summary["outcome"] == "goal"

@@ -5,6 +5,7 @@ sends."""
 
 from __future__ import annotations
 
+import json
 import re
 import threading
 import time
@@ -194,8 +195,11 @@ def test_lagr_up_ros2_on_a_router_it_joins_drives_to_the_goal_hiroz_sends(tmp_pa
         assert near.returncode == 0, f"{out}{err}\n{launcher.text()[-3000:]}"
         x, y = map(float, re.search(r"near x=(\S+) y=(\S+)", out).groups())
         assert abs(x - goal[0]) <= 1.0 and abs(y - goal[1]) <= 1.0
+        assert launcher.proc.wait(timeout=60) == 0, "lagr up judged the mission against the sent goal: reached"
         text = launcher.text()
         assert "goal (8.00, 5.00) from ROS 2" in text and "[planner] goal (8.00, 5.00)" in text
+        summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+        assert summary["outcome"] == "goal" and summary["goal"] == [8.0, 5.0], summary
     finally:
         launcher.stop(grace_s=60)  # SIGTERM: lagr up stops every host it started
 

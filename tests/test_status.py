@@ -11,7 +11,8 @@ from lagr import messages, status
 def _array(*entries: tuple[str, list[tuple[str, str]]]):
     kv = messages.msg_class("diagnostic_msgs/msg/KeyValue")
     return messages.default(status.ARRAY, status=[
-        messages.default("diagnostic_msgs/msg/DiagnosticStatus", name=name, values=[kv(key=k, value=v) for k, v in pairs])
+        messages.default("diagnostic_msgs/msg/DiagnosticStatus", name=name,
+                         values=[kv(key=k, value=v) for k, v in pairs])
         for name, pairs in entries])
 
 

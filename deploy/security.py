@@ -48,6 +48,7 @@ IDENTITIES: dict[str, str | None] = {
     "planner": "planner",
     "tools": None,
 }
+TOOL_HOSTS = ("recorder", "ros2", "viewer", "replay")  # hosts that run as the tools identity
 ROUTER_NAMES = ("localhost", "router")
 ROUTER_IPS = ("127.0.0.1",)
 VALID_DAYS = 3650
@@ -151,6 +152,10 @@ def acl_config(ns: str = "lagr") -> dict:
                           "messages": ["liveliness_token"],
                           "key_exprs": [k.alive(host), k.lockstep_member(host)]})
             own_rules.append(f"{identity}: liveliness")
+        if identity == "tools":  # the recorder, the ROS 2 bridge, the viewer and a replay are hosts too
+            rules.append({"id": "tools: liveliness", "permission": "allow", "flows": ["ingress"],
+                          "messages": ["liveliness_token"], "key_exprs": [k.alive(t) for t in TOOL_HOSTS]})
+            own_rules.append("tools: liveliness")
         if identity == "planner":  # serves the map on request
             rules.append({"id": "planner: map server", "permission": "allow", "flows": ["ingress"],
                           "messages": ["declare_queryable", "reply"], "key_exprs": [k.map()]})

@@ -26,12 +26,14 @@ from collections.abc import Sequence
 from datetime import datetime
 from pathlib import Path
 
+import zenoh
+
 from deploy import port_in_use
 from deploy.console import Console
 from deploy.mission import MissionMonitor, MissionRules
 from deploy.mission_figure import mission_figure
 from deploy.netns import NetnsError, NetnsLab, unavailable_reason
-from deploy.processes import READY_MARK, Child, ProcessStartError, python_module
+from deploy.processes import Child, ProcessStartError, python_module
 from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs, ros2_bridge_spec
@@ -51,7 +53,6 @@ EXIT_START_FAILED = 4
 EXIT_USAGE = 2
 START_TIMEOUT_S = 180.0
 SIM_START_TIMEOUT_S = 60.0  # the simulator as router: its session is open and its world loaded
-STARTED_MARK = "] started (ns="  # the line every host logs once its session and setup are done
 STALL_AFTER_S = 60.0  # wall seconds without sim time advancing
 
 
@@ -170,6 +171,8 @@ class Launch:
         self.supervisor = Supervisor(console.log)
         self.monitor: MissionMonitor | None = None
         self.session = None
+        self.up: set[str] = set()  # hosts whose liveliness token is there: set up and running
+        self._up_lock = threading.Lock()
         self.interrupted = threading.Event()
         self.started_at = time.monotonic()
         self._cpu_from: tuple[float, dict[str, float]] | None = None  # (wall, each host's CPU s) at the first tick
@@ -231,7 +234,7 @@ class Launch:
         elif self.own_router:
             router = self.supervisor.start(self.router_spec())
             say(f"{'launcher':<9}| router started (pid {router.proc.pid})")
-            router.wait_for_line(READY_MARK, 20.0)
+            self._wait_listening(router, self.router, 20.0)
         else:  # the simulator first: it is the router the others connect to
             sim = self._start(specs.pop(0))
             say(f"{'launcher':<9}| sim started (pid {sim.proc.pid}), the network's router")
@@ -241,6 +244,7 @@ class Launch:
             waited.append("sim")
         if self.session is None:
             self.session = open_session(launcher_session, "client")
+        self._watch_tokens()
         rules = MissionRules(goal=self.world.goal, timeout_s=self.args.timeout, stuck_after_s=self.args.stuck_after)
         self.monitor = MissionMonitor(self.session, self.keys, self.world, rules, emit=say,
                                       vehicle=self.args.vehicle, odom_in_sim_time=self.args.clock == "sim")
@@ -273,16 +277,29 @@ class Launch:
                         from None
                 time.sleep(0.02)  # polling a port: nothing signals that it opened
 
+    def _watch_tokens(self) -> None:
+        """Keep :attr:`up`: the hosts whose liveliness token is declared (the tokens there already too)."""
+        def on_token(sample: zenoh.Sample) -> None:
+            host = self.keys.host_from_alive(str(sample.key_expr))
+            with self._up_lock:
+                (self.up.add if sample.kind == zenoh.SampleKind.PUT else self.up.discard)(host)
+
+        assert self.session is not None
+        self._token_watch = self.session.liveliness().declare_subscriber(self.keys.alive_all(), on_token,
+                                                                         history=True)
+
     def _start(self, spec: HostSpec) -> Child:
         spec.restart = not self.args.no_restart
         return self.supervisor.start(spec)
 
     def _wait_started(self, names: list[str]) -> None:
+        """Until every host of ``names`` has declared its liveliness token (it does once set up)."""
         # Polled rather than blocking on one child, so Ctrl-C and restarts are seen.
         deadline = time.monotonic() + START_TIMEOUT_S
         waiting = list(names)
         while waiting and not self.interrupted.is_set():
-            waiting = [n for n in waiting if STARTED_MARK not in self.supervisor.child(n).text()]
+            with self._up_lock:
+                waiting = [n for n in waiting if n not in self.up]
             if time.monotonic() > deadline:
                 raise ProcessStartError(f"{', '.join(waiting)} not started within {START_TIMEOUT_S:.0f} s")
             self.interrupted.wait(0.1)

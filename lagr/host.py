@@ -244,7 +244,6 @@ class Host:
             self.clock = clock
         self.clock.on_jump(self.on_clock_jump)
         self._start_time_sync()
-        self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
         self._status_publisher = self.publisher(self.keys.status(self.name), status.ARRAY)
         self.setup()
         self._loops = self.loops()
@@ -255,6 +254,8 @@ class Host:
             self._join_lockstep()
         self._status_thread = threading.Thread(target=self._status_loop, name=f"{self.name}-status", daemon=True)
         self._status_thread.start()
+        # Declared once set up: the token says the host is up (what lagr up waits for), and goes when it stops.
+        self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
         self.log.info("started (ns=%s, clock=%s)", self.keys.ns, self.args.clock)
 
     def _start_time_sync(self) -> None:

@@ -179,6 +179,12 @@ class Keys:
     def alive(self, host: str) -> str:
         return f"{self.ns}/alive/{host}"
 
+    def alive_all(self) -> str:
+        return f"{self.ns}/alive/**"
+
+    def host_from_alive(self, key: str) -> str:
+        return key.removeprefix(f"{self.ns}/alive/")
+
     # derived topics for viewers (lagr view, lagr bag add-view)
     def view(self, what: str) -> str:
         return f"{self.ns}/view/{what}"

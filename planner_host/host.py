@@ -312,24 +312,16 @@ class PlannerHost(Host):
                     self.planner.set_goal(*goal, pose[:2])
                 self.path = self.planner.plan(pose[:2])
                 self.counts["replans"] += 1
-            if self.path is None and self.feedback is not None and self.mapper.feedback.any():
-                # Feedback points say "the real robot cannot drive the plan here"; when they leave
-                # no way at all they have walled the robot in, which no obstruction does: forget them.
-                self.log.warning("no path with %d feedback cells in the map: forgetting them",
-                                 int(self.mapper.feedback.sum()))
-                self.count("feedback_cleared")
-                self._changed(*self.mapper.clear_feedback(), now)
-                with self.lock:
-                    self.path = self.planner.plan(pose[:2])
-            if self.path is None:
-                # A hazard is the robot's own report of where it stood (a slip, a bump); a ring of
-                # them round it, grown by the planner's circle, can wall it in where it stands,
-                # which the ground there did not: when no way is left, forget those within reach.
-                reach = self.planner.inflation_m + self.vehicle.optimistic_radius_m + self.grid.resolution
-                changed = self.mapper.clear_hazards_near(pose[0], pose[1], reach)
-                if len(changed[0]):
-                    self.log.warning("no path with hazards within %.2f m of the robot: forgetting them", reach)
-                    self.count("hazards_cleared")
+            # No way left: forget, in turn, what the robot itself put in the map that can wall it in, and
+            # plan again after each (the first that leaves a way ends it).
+            for forget in (self._forget_feedback, self._forget_hazards_near):
+                if self.path is not None:
+                    break
+                forgotten = forget(pose)
+                if forgotten is not None:
+                    counter, warning, changed = forgotten
+                    self.log.warning(warning)
+                    self.count(counter)
                     self._changed(*changed, now)
                     with self.lock:
                         self.path = self.planner.plan(pose[:2])
@@ -365,6 +357,24 @@ class PlannerHost(Host):
                                       plan_direction=float(plan_direction or 0.0))
                 fb.position.x, fb.position.y = spot
                 self.pub_feedback.put(fb)
+
+    def _forget_feedback(self, pose) -> tuple[str, str, tuple] | None:
+        """Feedback points say "the real robot cannot drive the plan here"; when they leave no way at all they
+        have walled the robot in, which no obstruction does: forget them (counter, warning, changed cells)."""
+        if self.feedback is None or not self.mapper.feedback.any():
+            return None
+        warning = f"no path with {int(self.mapper.feedback.sum())} feedback cells in the map: forgetting them"
+        return "feedback_cleared", warning, self.mapper.clear_feedback()
+
+    def _forget_hazards_near(self, pose) -> tuple[str, str, tuple] | None:
+        """A hazard is the robot's own report of where it stood (a slip, a bump); a ring of them round it,
+        grown by the planner's circle, can wall it in where it stands, which the ground there did not: forget
+        those within reach."""
+        reach = self.planner.inflation_m + self.vehicle.optimistic_radius_m + self.grid.resolution
+        changed = self.mapper.clear_hazards_near(pose[0], pose[1], reach)
+        if not len(changed[0]):
+            return None
+        return "hazards_cleared", f"no path with hazards within {reach:.2f} m of the robot: forgetting them", changed
 
     def _direction_along(self, pose, path: np.ndarray) -> float:
         d = np.hypot(path[:, 0] - pose[0], path[:, 1] - pose[1])

@@ -12,13 +12,12 @@
   speed and current, 0x261..0x264 driver state and 0x311 odometry (each
   side's cumulative travel, mm) every 20 ms, big-endian as the DBC declares.
 
-The same interface as :class:`sim_bridge.vehicle_can.VehicleCanSide`, so the
-simulator runs either protocol.
+What every simulated base does alike (the watchdog, who drives, the frames' cycles) is
+:class:`sim_bridge.simulated_base.SimulatedBase`'s, so the simulator runs either protocol.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 from collections import Counter
 
@@ -27,9 +26,8 @@ import can
 from lagr import agilex
 from lagr.can_db import CanFrameError
 from sim_bridge.sensors import Sensors
+from sim_bridge.simulated_base import SimulatedBase
 from sim_bridge.vehicle import Vehicle
-
-log = logging.getLogger("sim")
 
 FEEDBACK = ("SYSTEM_STATE", "MOTION_STATE", *(f"ACTUATOR_HS_{m}" for m in range(1, agilex.MOTORS + 1)),
             *(f"ACTUATOR_LS_{m}" for m in range(1, agilex.MOTORS + 1)), "ODOMETRY")
@@ -37,28 +35,20 @@ BATTERY_V = 26.4
 HL_COMM_ERROR = 0x0200  # agilex.ERROR_BITS: the host stopped commanding
 
 
-class AgileXCanSide:
+class AgileXCanSide(SimulatedBase):
+    FEEDBACK = FEEDBACK
+    COMMAND_TIMEOUT_S = agilex.PROTECTION_S
+    TIMEOUT_WARNING = "base communication protection: no motion command for %.0f ms, stopped"
+
     def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors) -> None:
-        self.bus = bus
-        self.batch = hasattr(bus, "send_batch")
-        self.vehicle = vehicle
-        self.sensors = sensors
+        super().__init__(bus, vehicle, sensors)
         self.db = agilex.database()
-        self.rejected: Counter[str] = Counter()
-        self.commands = 0
         self.mode_frames = 0
         self.control_mode = agilex.STANDBY
-        self.last_command_time: float | None = None
-        self.watchdog_fault = False
-        self.estop = False
-        self.rc_active = False
-        self.rc_speeds = (0.0, 0.0)  # wheel speeds the radio asks for
         self._commanded = (0.0, 0.0)  # (v, omega)
-        self._next_due = {name: 0.0 for name in FEEDBACK}
         self._counts: Counter[str] = Counter()
         self._ids = {self.db.frame_id("MOTION_COMMAND"): "MOTION_COMMAND",
                      self.db.frame_id("CONTROL_MODE_CONFIG"): "CONTROL_MODE_CONFIG"}
-        self.sent = 0
 
     def poll(self, now: float) -> None:
         """Take every frame waiting on the bus."""
@@ -79,26 +69,17 @@ class AgileXCanSide:
                 self.last_command_time = now
                 self._commanded = (signals["LinearVelocity"], signals["AngularVelocity"])
 
-    def apply(self, now: float) -> None:
-        """Decide the wheel set-points from mode, commands, protection, e-stop and radio."""
+    def before_apply(self) -> None:
         if self.rc_active:
             self.control_mode = agilex.REMOTE_CONTROL
         elif self.control_mode == agilex.REMOTE_CONTROL:
             self.control_mode = agilex.STANDBY  # the radio switched off: back to standby, as at power-up
-        stale = self.last_command_time is None or now - self.last_command_time > agilex.PROTECTION_S
-        if stale and not self.watchdog_fault and self.last_command_time is not None:
-            log.warning("base communication protection: no motion command for %.0f ms, stopped",
-                        agilex.PROTECTION_S * 1000)
-        self.watchdog_fault = stale and self.last_command_time is not None
-        if self.estop:
-            targets = (0.0, 0.0)
-        elif self.rc_active:
-            targets = self.rc_speeds
-        elif self.control_mode != agilex.CAN_COMMAND or stale:
-            targets = (0.0, 0.0)
-        else:
-            targets = self.vehicle.vehicle.wheel_speeds(*self._commanded)
-        self.vehicle.set_wheel_targets(*targets)
+
+    def obeys_commands(self) -> bool:
+        return self.control_mode == agilex.CAN_COMMAND
+
+    def commanded_wheel_speeds(self) -> tuple[float, float]:
+        return self.vehicle.vehicle.wheel_speeds(*self._commanded)
 
     def _signals(self, name: str) -> dict[str, float]:
         v = self.vehicle
@@ -122,19 +103,8 @@ class AgileXCanSide:
             return {"Rpm": rpm, "Current": wheel.current(v.params), "PulseCount": 0}
         return {"DriverVoltage": BATTERY_V, "DriverTemp": 30, "MotorTemp": 30, "DriverState": 0x40}
 
-    def send_due(self, now: float) -> None:
-        """Send every feedback frame whose cycle has come round."""
-        due = [name for name in FEEDBACK if now + 1e-9 >= self._next_due[name]]
-        if not due:
-            return
-        frames = []
-        for name in due:
-            frames.append(self.db.encode(name, self._signals(name), timestamp=now))
-            period = self.db.cycle_time_s(name)
-            self._next_due[name] = max(self._next_due[name] + period, now + period * 0.5)
-        if self.batch:
-            self.bus.send_batch(frames)
-        else:
-            for frame in frames:
-                self.bus.send(frame)
-        self.sent += len(frames)
+    def cycle_time_s(self, name: str) -> float:
+        return self.db.cycle_time_s(name)
+
+    def feedback_frames(self, due: list[str], now: float) -> list[can.Message]:
+        return [self.db.encode(name, self._signals(name), timestamp=now) for name in due]

@@ -10,39 +10,27 @@ RC_COMMAND.
 
 from __future__ import annotations
 
-import logging
-from collections import Counter
-
 import can
 
 from lagr import can_db
 from sim_bridge.sensors import Sensors
+from sim_bridge.simulated_base import SimulatedBase
 from sim_bridge.vehicle import Vehicle
-
-log = logging.getLogger("sim")
 
 FEEDBACK = ("WHEEL_SPEEDS", "ENCODERS", "MOTOR_CURRENTS", "VEHICLE_STATUS", "RC_COMMAND", "IMU_RATES", "IMU_ACCEL",
             "IMU_ATTITUDE", "GPS_POSITION", "GPS_STATUS")
 
 
-class VehicleCanSide:
+class VehicleCanSide(SimulatedBase):
+    FEEDBACK = FEEDBACK
+    COMMAND_TIMEOUT_S = can_db.COMMAND_TIMEOUT_S
+    TIMEOUT_WARNING = "vehicle watchdog: no valid DRIVE_CMD for %.0f ms, motors stopped"
+
     def __init__(self, bus: can.BusABC, vehicle: Vehicle, sensors: Sensors) -> None:
-        self.bus = bus
-        self.batch = hasattr(bus, "send_batch")  # a cycle's frames as one sample (the zenoh bus)
-        self.vehicle = vehicle
-        self.sensors = sensors
+        super().__init__(bus, vehicle, sensors)
         self.counters = can_db.CounterSource()
         self.rolling = can_db.RollingCounter()
-        self.rejected: Counter[str] = Counter()
-        self.commands = 0
-        self.last_command_time: float | None = None
-        self.watchdog_fault = False
-        self.estop = False
-        self.rc_active = False
-        self.rc_speeds = (0.0, 0.0)
         self._commanded = (0.0, 0.0)
-        self._next_due = {name: 0.0 for name in FEEDBACK}
-        self.sent = 0
 
     def poll(self, now: float) -> None:
         """Take every frame waiting on the bus."""
@@ -64,33 +52,18 @@ class VehicleCanSide:
             enabled = signals["Enable"] >= 0.5
             self._commanded = (signals["LeftSpeed"], signals["RightSpeed"]) if enabled else (0.0, 0.0)
 
-    def apply(self, now: float) -> None:
-        """Decide the wheel set-points from commands, watchdog, e-stop and radio."""
-        stale = self.last_command_time is None or now - self.last_command_time > can_db.COMMAND_TIMEOUT_S
-        if stale and not self.watchdog_fault and self.last_command_time is not None:
-            log.warning("vehicle watchdog: no valid DRIVE_CMD for %.0f ms, motors stopped",
-                        can_db.COMMAND_TIMEOUT_S * 1000)
-        self.watchdog_fault = stale and self.last_command_time is not None
-        if self.estop:
-            targets = (0.0, 0.0)
-        elif self.rc_active:
-            targets = self.rc_speeds
-        elif stale:
-            targets = (0.0, 0.0)
-        else:
-            targets = self._commanded
-        self.vehicle.set_wheel_targets(*targets)
+    def commanded_wheel_speeds(self) -> tuple[float, float]:
+        return self._commanded
 
     def mode(self) -> int:
         if self.estop:
             return can_db.MODES["STOPPED"]
         return can_db.MODES["RC"] if self.rc_active else can_db.MODES["AUTO"]
 
-    def send_due(self, now: float) -> None:
-        """Send every feedback frame whose cycle has come round."""
-        due = [name for name in FEEDBACK if now + 1e-9 >= self._next_due[name]]
-        if not due:
-            return
+    def cycle_time_s(self, name: str) -> float:
+        return can_db.cycle_time_s(name)
+
+    def feedback_frames(self, due: list[str], now: float) -> list[can.Message]:
         values: dict[str, dict[str, float]] = {}
         if any(n.startswith("IMU") for n in due):
             values.update(self.sensors.imu())
@@ -110,11 +83,4 @@ class VehicleCanSide:
             if can_db.has_counter(name):
                 signals["Counter"] = self.counters.next(name)
             frames.append(can_db.encode(name, signals, timestamp=now))
-            period = can_db.cycle_time_s(name)
-            self._next_due[name] = max(self._next_due[name] + period, now + period * 0.5)
-        if self.batch:
-            self.bus.send_batch(frames)  # one Zenoh sample for the cycle's frames (lagr.can_zenoh)
-        else:
-            for frame in frames:
-                self.bus.send(frame)
-        self.sent += len(frames)
+        return frames

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from bag.mcap_io import McapSink, read_messages
 from bag.view_topics import ViewDeriver
-from lagr.keys import Keys
+from lagr.wire.keys import Keys
 
 
 def add_view(source: Path, target: Path, ns: str | None = None) -> tuple[int, int]:

@@ -16,8 +16,8 @@ from pathlib import Path
 import can
 
 from bag.mcap_io import read_messages
-from lagr import messages
-from lagr.can_cdr import BATCH_TYPE, FD_FRAME_TYPE, FRAME_TYPE, decode_fd_frame, msg_to_frame
+from lagr.wire import messages
+from lagr.wire.can_cdr import BATCH_TYPE, FD_FRAME_TYPE, FRAME_TYPE, decode_fd_frame, msg_to_frame
 
 SUFFIXES = (".asc", ".blf")
 

@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import zenoh
 
-from lagr.host import HostError
+from lagr.hosting.host import HostError
 
 
 class KeyFilter:

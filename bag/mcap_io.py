@@ -21,7 +21,7 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
-from lagr import messages
+from lagr.wire import messages
 
 PROFILE = "ros2"
 SCHEMA_ENCODING = "ros2msg"

@@ -25,9 +25,9 @@ import zenoh
 
 from bag.keyfilter import KeyFilter
 from bag.mcap_io import McapSink
-from lagr import messages
-from lagr.argtypes import positive
-from lagr.host import Host, HostError
+from lagr.hosting.argtypes import positive
+from lagr.hosting.host import Host, HostError
+from lagr.wire import messages
 
 FLUSH_PERIOD_S = 1.0
 CLOCK_TYPE = "rosgraph_msgs/msg/Clock"

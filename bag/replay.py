@@ -20,9 +20,9 @@ import zenoh
 
 from bag.keyfilter import KeyFilter
 from bag.mcap_io import read_messages
-from lagr import messages
-from lagr.argtypes import non_negative, positive
-from lagr.host import Host, HostError
+from lagr.hosting.argtypes import non_negative, positive
+from lagr.hosting.host import Host, HostError
+from lagr.wire import messages
 
 PROGRESS_PERIOD_S = 5.0
 

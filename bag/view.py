@@ -19,9 +19,9 @@ import foxglove
 import zenoh
 
 from bag.view_topics import ViewDeriver
-from lagr import messages
-from lagr.argtypes import port
-from lagr.host import Host, HostError
+from lagr.hosting.argtypes import port
+from lagr.hosting.host import Host, HostError
+from lagr.wire import messages
 
 
 class Viewer(Host):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from bench.figures import Figure, median_ms
-from lagr import images, messages
+from lagr.wire import images, messages
 
 
 def sample_pair(width: int = 320, height: int = 240):

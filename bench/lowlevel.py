@@ -36,11 +36,13 @@ import zenoh
 from bench.figures import Figure, percentile
 from bench.machine import StealTally, spinning_cores
 from deploy.processes import Child, cpu_seconds, python_module, router_process
-from lagr import agilex, can_db, cpu_latency, messages, realtime
-from lagr.can_zenoh import ZenohBus
-from lagr.keys import Keys
-from lagr.session import open_client, wait_for_subscribers
-from lagr.vehicle_profile import load_vehicle
+from lagr.hosting import cpu_latency, realtime
+from lagr.hosting.session import open_client, wait_for_subscribers
+from lagr.vehicle import agilex, can_db
+from lagr.vehicle.can_zenoh import ZenohBus
+from lagr.vehicle.vehicle_profile import load_vehicle
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 KEYS = Keys()
 TWIST = "geometry_msgs/msg/TwistStamped"

@@ -22,8 +22,8 @@ from pathlib import Path
 
 from bag.mcap_io import read_messages
 from bench.figures import Figure
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 KEYS = Keys()
 PERIODIC = {  # key -> (type, period s)

@@ -17,9 +17,9 @@ import numpy as np
 
 from bench.figures import Figure
 from deploy.processes import Child, cpu_seconds, python_module, router_process
-from lagr import images, messages
-from lagr.keys import PAIRS, Keys
-from lagr.session import open_client
+from lagr.hosting.session import open_client
+from lagr.wire import images, messages
+from lagr.wire.keys import PAIRS, Keys
 
 KEYS = Keys()
 IMAGE_SIZE = (240, 320)  # the simulator's cameras

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from bench.figures import Figure
 from bench.machine import CpuTimes, cpu_times, probe_ms, steal_share
-from lagr.argtypes import bounded
+from lagr.hosting.argtypes import bounded
 
 SUITES: dict[str, str] = {
     "codec": "bench.codec",

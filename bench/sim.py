@@ -10,7 +10,7 @@ import numpy as np
 
 from bench.figures import Figure
 from deploy.processes import Child, cpu_seconds, python_module, router_process
-from lagr.thread_pools import OPENCV_SPINNING
+from lagr.hosting.thread_pools import OPENCV_SPINNING
 from sim_bridge.cameras import CameraRig
 from sim_bridge.render import Scene
 from sim_bridge.vehicle import Vehicle

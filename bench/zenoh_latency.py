@@ -22,8 +22,8 @@ import zenoh
 
 from bench.figures import Figure, percentile
 from deploy.processes import Child, python_module, router_process
-from lagr.keys import Keys
-from lagr.session import open_client, wait_for_subscribers
+from lagr.hosting.session import open_client, wait_for_subscribers
+from lagr.wire.keys import Keys
 
 KEYS = Keys("lagrbench")
 STAMP = struct.Struct("<qI")  # send time (ns), sequence

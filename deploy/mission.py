@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import zenoh
 
-from lagr import messages, status
-from lagr.keys import Keys
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.wire import messages, status
+from lagr.wire.keys import Keys
 from sim_bridge.world import World, footprint_clearance
 
 OUTCOMES = ("goal", "collision", "stuck", "timeout")

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Circle, Patch, Polygon  # noqa: E402
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle  # noqa: E402
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle  # noqa: E402
 from planner_host.mapper import T_FAR, T_GROUND, T_OBSTACLE, MapperParams  # noqa: E402
 from sim_bridge.world import Log, World  # noqa: E402
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import socket
 
-from lagr.session import RouterUnreachable, open_client
+from lagr.hosting.session import RouterUnreachable, open_client
 
 ZENOH_ANSWER_TIMEOUT_S = 2.0
 

@@ -19,7 +19,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
-from lagr.netutil import free_port, tcp_endpoint
+from lagr.hosting.netutil import free_port, tcp_endpoint
 
 READY_MARK = "lagr router: listening on"
 

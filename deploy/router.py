@@ -11,8 +11,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from deploy.configs import config_for
-from lagr.host import Host
-from lagr.session import SessionOptions, build_config_dict
+from lagr.hosting.host import Host
+from lagr.hosting.session import SessionOptions, build_config_dict
 
 
 class Router(Host):
@@ -33,7 +33,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.prog = "lagr router"
     parser.set_defaults(mode="router", zenoh_config=str(config_for("router")))
     args = parser.parse_args(argv)
-    from lagr.host import configure_logging, run_host
+    from lagr.hosting.host import configure_logging, run_host
 
     configure_logging(args.log_level)
     return run_host(Router(args))

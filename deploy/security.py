@@ -36,7 +36,7 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-from lagr.keys import Keys
+from lagr.wire.keys import Keys
 
 # identity (certificate CN) -> host key name (None: not a host)
 IDENTITIES: dict[str, str | None] = {

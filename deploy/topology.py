@@ -15,7 +15,7 @@ from pathlib import Path
 
 from deploy.processes import python_module
 from deploy.supervisor import HostSpec
-from lagr.vehicle_profile import VehicleProfile, command_line_name, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, command_line_name, load_vehicle
 from planner_host.modes import DEFAULT_MODE
 from sim_bridge.world import World
 

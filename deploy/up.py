@@ -37,12 +37,12 @@ from deploy.processes import Child, ProcessStartError, python_module
 from deploy.security import identity_for, make_all
 from deploy.supervisor import HostSpec, Supervisor
 from deploy.topology import ROBOT_HOSTS, MissionOptions, host_specs, ros2_bridge_spec
-from lagr.argtypes import bounded, non_negative_int, positive
-from lagr.keys import Keys
-from lagr.netutil import free_port, tcp_endpoint
-from lagr.session import RouterUnreachable, SessionOptions, open_session
-from lagr.signals import stop_on_signals
-from lagr.vehicle_profile import add_vehicle_argument
+from lagr.hosting.argtypes import bounded, non_negative_int, positive
+from lagr.hosting.netutil import free_port, tcp_endpoint
+from lagr.hosting.session import RouterUnreachable, SessionOptions, open_session
+from lagr.hosting.signals import stop_on_signals
+from lagr.vehicle.vehicle_profile import add_vehicle_argument
+from lagr.wire.keys import Keys
 from planner_host.modes import DEFAULT_MODE, MODES, help_text
 from sim_bridge.world import WorldError, load_world, resolve_world_path
 
@@ -431,7 +431,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.exit(EXIT_USAGE, f"lagr up: error: {exc}\n")
 
     outcome = "interrupted"
-    with stop_on_signals(launch.interrupted.set):  # set from a thread of its own: lagr.signals
+    with stop_on_signals(launch.interrupted.set):  # set from a thread of its own: lagr.hosting.signals
         try:
             launch.start()
         except PortInUse as exc:

@@ -30,8 +30,8 @@ from experiments.random_worlds import write_random_worlds
 from experiments.runs import RunSpec, run_one
 from experiments.table import rows, write
 from experiments.vote_plot import vote_figure
-from lagr.argtypes import non_negative_int, positive, positive_int
-from lagr.vehicle_profile import add_vehicle_argument, command_line_name
+from lagr.hosting.argtypes import non_negative_int, positive, positive_int
+from lagr.vehicle.vehicle_profile import add_vehicle_argument, command_line_name
 from planner_host.modes import MODES, PAPER_MODES
 from sim_bridge.world import WorldError, load_world
 

@@ -30,11 +30,11 @@ from collections.abc import Sequence
 import numpy as np
 import zenoh
 
-from lagr import messages
-from lagr.argtypes import non_negative_int, positive
-from lagr.keys import Keys
-from lagr.session import SessionOptions, add_session_arguments, open_session
-from lagr.signals import stop_on_signals
+from lagr.hosting.argtypes import non_negative_int, positive
+from lagr.hosting.session import SessionOptions, add_session_arguments, open_session
+from lagr.hosting.signals import stop_on_signals
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 KINDS = ("random", "truncated", "wrong_type", "nonfinite", "huge", "stamp")
 

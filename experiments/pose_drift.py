@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from bag.mcap_io import NotMcap, read_messages
-from lagr import messages
+from lagr.wire import messages
 
 ODOM, TRUTH = "nav_msgs/msg/Odometry", "lagr_msgs/msg/SimTruth"
 

@@ -15,8 +15,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from lagr.keys import Keys
-from lagr.vehicle_profile import DEFAULT_VEHICLE
+from lagr.vehicle.vehicle_profile import DEFAULT_VEHICLE
+from lagr.wire.keys import Keys
 
 
 @dataclass(frozen=True)

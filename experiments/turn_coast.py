@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from bag.mcap_io import NotMcap, read_messages
-from lagr import messages
-from lagr.argtypes import positive
+from lagr.hosting.argtypes import positive
+from lagr.wire import messages
 
 TRUTH, TWIST = "lagr_msgs/msg/SimTruth", "geometry_msgs/msg/TwistStamped"
 BINS = ((0.5, 1.0), (1.0, 1.5), (1.5, math.inf))  # rad/s

@@ -14,8 +14,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bag.mcap_io import read_messages  # noqa: E402
-from lagr import messages  # noqa: E402
-from lagr.keys import Keys  # noqa: E402
+from lagr.wire import messages  # noqa: E402
+from lagr.wire.keys import Keys  # noqa: E402
 
 VOTES = "lagr_msgs/msg/Votes"
 

@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 import yaml
 
-from lagr.argtypes import float_tuple, image_size, positive
+from lagr.hosting.argtypes import float_tuple, image_size, positive
 
 MIN_PAIRS = 6  # fewer leave the intrinsics to noise; OpenCV's own minimum is one
 # a camera 1 m up looking straight ahead: x right, y down, z forward in base_link (x ahead, z up)

@@ -23,11 +23,12 @@ import numpy as np
 from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
 from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
-from lagr import images, messages, time_sync
-from lagr.argtypes import image_size, non_negative, positive
-from lagr.clock import RateLoop
-from lagr.host import Host, HostError
-from lagr.keys import PAIRS
+from lagr.hosting.argtypes import image_size, non_negative, positive
+from lagr.hosting.host import Host, HostError
+from lagr.timing import time_sync
+from lagr.timing.clock import RateLoop
+from lagr.wire import images, messages
+from lagr.wire.keys import PAIRS
 
 WHEEL_SLIP = 2  # lagr_msgs/Hazard.WHEEL_SLIP
 

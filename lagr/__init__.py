@@ -1,5 +1,6 @@
-"""The shared library of the LAGR stack: keys, messages, sessions, clock, host
-lifecycle and robot model. It imports no host."""
+"""The shared library of the LAGR stack, by concern: ``wire`` (keys, messages, status), ``timing`` (the clock
+and the computers' clock agreement), ``vehicle`` (profiles, CAN protocols, GPS) and ``hosting`` (the host
+lifecycle, sessions, options). It imports no host."""
 
 from importlib.metadata import PackageNotFoundError, version
 

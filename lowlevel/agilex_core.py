@@ -29,8 +29,8 @@ import logging
 
 import can
 
-from lagr import agilex
-from lagr.can_db import CanFrameError
+from lagr.vehicle import agilex
+from lagr.vehicle.can_db import CanFrameError
 from lowlevel.core import LowLevelCore
 
 log = logging.getLogger("lowlevel")

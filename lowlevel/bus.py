@@ -16,7 +16,7 @@ import argparse
 import can
 import can.util
 
-from lagr.argtypes import positive_int
+from lagr.hosting.argtypes import positive_int
 
 DEFAULT_INTERFACE = "zenoh"
 DEFAULT_CHANNEL = "vehicle"

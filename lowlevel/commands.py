@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 
 ABSURD_SPEED = 10.0  # m/s: beyond any ground robot, a corrupted command
 ABSURD_YAW_RATE = 20.0  # rad/s

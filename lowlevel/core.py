@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 
 import can
 
-from lagr import can_db, geo
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle import can_db, geo
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 from lowlevel.commands import CommandRejected, CommandShaper
 from lowlevel.hazards import HazardDetector
 from lowlevel.pose import PoseFilter
@@ -338,7 +338,7 @@ class LowLevelCore:
             self.hazards = HazardDetector(self.hazards.params, self.vehicle)
 
     def status(self) -> dict[str, object]:
-        """The status fields (``lagr/status.py``, lowlevel)."""
+        """The status fields (``lagr/wire/status.py``, lowlevel)."""
         with self.lock:
             return {
                 "mode": MODE_NAMES.get(self.state.mode, str(self.state.mode)),

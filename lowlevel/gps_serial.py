@@ -2,7 +2,7 @@
 
 ``python -m lowlevel --gps /dev/ttyACM0`` (or ``--gps socket://host:port``,
 ``--gps rfc2217://…``: whatever ``serial.serial_for_url`` opens) reads the
-receiver's NMEA 0183 (``lagr.nmea``: GGA, RMC, VTG, checksums checked) once
+receiver's NMEA 0183 (``lagr.vehicle.nmea``: GGA, RMC, VTG, checksums checked) once
 per poll and hands each fix to the low-level core as the vehicle's CAN GPS
 would be. A port that fails is closed, counted and opened again a second
 later; the host never stops for it.
@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import serial
 
-from lagr.nmea import Fix, NmeaReader
+from lagr.vehicle.nmea import Fix, NmeaReader
 
 log = logging.getLogger("lowlevel")
 REOPEN_S = 1.0

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 
 BUMPER, MOTOR_CURRENT, WHEEL_SLIP = 0, 1, 2
 

@@ -28,12 +28,12 @@ from pathlib import Path
 import can
 import numpy as np
 
-from lagr import messages, pose_cdr
-from lagr.argtypes import float_tuple, positive, positive_int
-from lagr.clock import RateLoop
-from lagr.host import Host, HostError
-from lagr.nmea import Fix
-from lagr.vehicle_profile import add_vehicle_argument
+from lagr.hosting.argtypes import float_tuple, positive, positive_int
+from lagr.hosting.host import Host, HostError
+from lagr.timing.clock import RateLoop
+from lagr.vehicle.nmea import Fix
+from lagr.vehicle.vehicle_profile import add_vehicle_argument
+from lagr.wire import messages, pose_cdr
 from lowlevel.agilex_core import AgileXCore
 from lowlevel.bus import add_bus_arguments, bus_config, open_bus
 from lowlevel.core import LowLevelCore, Outputs
@@ -90,7 +90,7 @@ class LowLevel(Host):
         self.pub_imu = self.publisher(self.keys.imu(), "sensor_msgs/msg/Imu")
         self.pub_gps = self.publisher(self.keys.gps(), "sensor_msgs/msg/NavSatFix")
         self.pub_hazard = self.publisher(self.keys.hazard(), "lagr_msgs/msg/Hazard")
-        # 50 Hz each: packed with struct, not built and encoded through rosbags (lagr.pose_cdr)
+        # 50 Hz each: packed with struct, not built and encoded through rosbags (lagr.wire.pose_cdr)
         self._odom_cdr = pose_cdr.odometry("map", "base_link")
         self._imu_cdr = pose_cdr.imu("base_link")
         initial_pose, datum = self.args.initial_pose, self.args.datum

@@ -1,4 +1,4 @@
-from lagr.thread_pools import settle_thread_pools
+from lagr.hosting.thread_pools import settle_thread_pools
 
 settle_thread_pools()  # before numpy and OpenCV load
 

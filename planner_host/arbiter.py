@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 from planner_host.controllers import ACTIONS, BodyGuard, Context, Controller, wrap
 
 

@@ -26,7 +26,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 
 ACTIONS = np.deg2rad(np.arange(-175.0, 180.1, 5.0))  # 72 actions, (-pi, pi]
 SWEEP_STEP = np.deg2rad(2.5)

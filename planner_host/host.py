@@ -33,11 +33,11 @@ import numpy as np
 import yaml
 import zenoh
 
-from lagr import messages
-from lagr.argtypes import float_tuple, positive
-from lagr.clock import RateLoop
-from lagr.host import Host, HostError
-from lagr.vehicle_profile import add_vehicle_argument
+from lagr.hosting.argtypes import float_tuple, positive
+from lagr.hosting.host import Host, HostError
+from lagr.timing.clock import RateLoop
+from lagr.vehicle.vehicle_profile import add_vehicle_argument
+from lagr.wire import messages
 from planner_host import controllers
 from planner_host.arbiter import Arbiter, Decision, Feedback
 from planner_host.controllers import ACTIONS, Context

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from lagr.vehicle_profile import VehicleProfile
+from lagr.vehicle.vehicle_profile import VehicleProfile
 from planner_host import controllers
 
 # The reactive controllers: avoid and veto on stereo obstacles and on colour obstacles.

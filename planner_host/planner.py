@@ -22,7 +22,7 @@ import math
 import cv2
 import numpy as np
 
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle.vehicle_profile import load_vehicle
 from planner_host.dstar import DStarLite
 from planner_host.gridmap import GridSpec
 from planner_host.mapper import LETHAL, UNKNOWN

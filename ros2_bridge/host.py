@@ -16,12 +16,12 @@ from typing import Any
 
 import zenoh
 
-from lagr import messages
-from lagr.argtypes import bounded, positive
-from lagr.clock import RateLoop
-from lagr.host import Host, HostError
-from lagr.keys import PAIRS
-from lagr.vehicle_profile import add_vehicle_argument
+from lagr.hosting.argtypes import bounded, positive
+from lagr.hosting.host import Host, HostError
+from lagr.timing.clock import RateLoop
+from lagr.vehicle.vehicle_profile import add_vehicle_argument
+from lagr.wire import messages
+from lagr.wire.keys import PAIRS
 from ros2_bridge import image_span, inputs, markers, topics, transforms
 from ros2_bridge.node import Endpoint, Ros2Node, Ros2Publisher
 from ros2_bridge.wire import Qos

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import struct
 
-from lagr.messages import CDR_LE_HEADER
+from lagr.wire.messages import CDR_LE_HEADER
 
 _U32 = struct.Struct("<I")
 HEADER_BYTES = 4  # the CDR encapsulation header

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from lagr.vehicle_profile import VehicleProfile
+from lagr.vehicle.vehicle_profile import VehicleProfile
 
 MAP_FRAMES = ("map", "odom")
 

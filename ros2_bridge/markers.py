@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from lagr import messages
+from lagr.wire import messages
 
 MARKER = "visualization_msgs/msg/Marker"
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from lagr.keys import PAIRS, Keys
+from lagr.wire.keys import PAIRS, Keys
 
 
 @dataclass(frozen=True)

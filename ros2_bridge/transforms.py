@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from lagr import messages
+from lagr.wire import messages
 
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 TRANSFORM = "geometry_msgs/msg/TransformStamped"

@@ -20,7 +20,7 @@ import hashlib
 import struct
 from dataclasses import dataclass
 
-from lagr import messages
+from lagr.wire import messages
 
 LIVELINESS_PREFIX = "@ros2_lv"
 GID_BYTES = 16

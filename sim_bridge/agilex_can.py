@@ -23,8 +23,8 @@ from collections import Counter
 
 import can
 
-from lagr import agilex
-from lagr.can_db import CanFrameError
+from lagr.vehicle import agilex
+from lagr.vehicle.can_db import CanFrameError
 from sim_bridge.sensors import Sensors
 from sim_bridge.simulated_base import SimulatedBase
 from sim_bridge.vehicle import Vehicle

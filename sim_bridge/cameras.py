@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr import messages
+from lagr.wire import messages
 from sim_bridge.render import OPTICAL_IN_BODY, Camera, Frame, Intrinsics, Scene, render, rot_y, rot_z
 
 PAIR_YAW_SIGN = {"left": 1.0, "right": -1.0}

@@ -21,13 +21,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lagr import images, messages
-from lagr.argtypes import image_size, non_negative, non_negative_int, port, positive
-from lagr.can_zenoh import ZenohBus
-from lagr.clock import CLOCK_PERIOD_S, SimClock
-from lagr.host import Host, HostError
-from lagr.keys import PAIRS
-from lagr.vehicle_profile import add_vehicle_argument
+from lagr.hosting.argtypes import image_size, non_negative, non_negative_int, port, positive
+from lagr.hosting.host import Host, HostError
+from lagr.timing.clock import CLOCK_PERIOD_S, SimClock
+from lagr.vehicle.can_zenoh import ZenohBus
+from lagr.vehicle.vehicle_profile import add_vehicle_argument
+from lagr.wire import images, messages
+from lagr.wire.keys import PAIRS
 from sim_bridge.agilex_can import AgileXCanSide
 from sim_bridge.camera_pipeline import CameraPipeline
 from sim_bridge.cameras import CameraRig, RigParams

@@ -21,9 +21,9 @@ from collections import Counter
 
 import zenoh
 
-from lagr import messages
-from lagr.keys import Keys
-from lagr.session import in_arrival_order
+from lagr.hosting.session import in_arrival_order
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 log = logging.getLogger("sim")
 

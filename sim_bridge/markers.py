@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from lagr import messages
+from lagr.wire import messages
 from sim_bridge.render import OBSTACLE_COLOURS
 from sim_bridge.world import Log, Rock, Round, World
 

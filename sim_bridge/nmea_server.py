@@ -15,8 +15,8 @@ import math
 import socket
 import threading
 
-from lagr import nmea
-from lagr.netutil import LOOPBACK
+from lagr.hosting.netutil import LOOPBACK
+from lagr.vehicle import nmea
 
 log = logging.getLogger("sim")
 FIX_PERIOD_S = 0.2

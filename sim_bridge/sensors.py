@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lagr import can_db, geo
+from lagr.vehicle import can_db, geo
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.world import World
 

@@ -87,7 +87,7 @@ class SimulatedBase:
             period = self.cycle_time_s(name)
             self._next_due[name] = max(self._next_due[name] + period, now + period * 0.5)
         if self.batch:
-            self.bus.send_batch(frames)  # one Zenoh sample for the cycle's frames (lagr.can_zenoh)
+            self.bus.send_batch(frames)  # one Zenoh sample for the cycle's frames (lagr.vehicle.can_zenoh)
         else:
             for frame in frames:
                 self.bus.send(frame)

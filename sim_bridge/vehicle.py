@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pymunk
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 from sim_bridge.world import Log, Rock, Round, World
 
 GRAVITY = 9.81

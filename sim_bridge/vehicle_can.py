@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import can
 
-from lagr import can_db
+from lagr.vehicle import can_db
 from sim_bridge.sensors import Sensors
 from sim_bridge.simulated_base import SimulatedBase
 from sim_bridge.vehicle import Vehicle

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from lagr.vehicle_profile import VehicleProfile, load_vehicle
-from lagr.yaml_fields import FieldReader, parse_yaml, resolve_shipped, shipped_names
+from lagr.hosting.yaml_fields import FieldReader, parse_yaml, resolve_shipped, shipped_names
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 
 OBSTACLE_KINDS = ("tree", "log", "rock", "bush")
 ZONE_KINDS = ("grass", "dirt", "mud")

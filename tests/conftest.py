@@ -21,8 +21,8 @@ from collections.abc import Iterator
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr.netutil import free_port, tcp_endpoint
-from lagr.session import SessionOptions, open_client, open_session
+from lagr.hosting.netutil import free_port, tcp_endpoint
+from lagr.hosting.session import SessionOptions, open_client, open_session
 from tests.helpers.cul_de_sac import cul_de_sac_mission
 
 

@@ -8,8 +8,8 @@ import can
 import numpy as np
 import pytest
 
-from lagr import agilex
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle import agilex
+from lagr.vehicle.vehicle_profile import load_vehicle
 from sim_bridge.agilex_can import AgileXCanSide
 from sim_bridge.sensors import Sensors
 from sim_bridge.vehicle import Vehicle

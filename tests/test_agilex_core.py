@@ -8,8 +8,8 @@ import math
 import can
 import pytest
 
-from lagr import agilex
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle import agilex
+from lagr.vehicle.vehicle_profile import load_vehicle
 from lowlevel.agilex_core import AgileXCore
 from tests.helpers.virtual_can import FakeTime, virtual_bus_pair
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle.vehicle_profile import load_vehicle
 from planner_host.arbiter import Arbiter, Feedback
 from planner_host.controllers import ACTIONS, Context, Veto
 from planner_host.gridmap import GridSpec

@@ -1,10 +1,10 @@
-"""Every command's numbers are read by one bounded type (``lagr.argtypes``) and refused in one line."""
+"""Every command's numbers are read by one bounded type (``lagr.hosting.argtypes``) and refused in one line."""
 
 import argparse
 
 import pytest
 
-from lagr.argtypes import bounded, float_tuple, image_size, non_negative, port, positive, positive_int
+from lagr.hosting.argtypes import bounded, float_tuple, image_size, non_negative, port, positive, positive_int
 
 
 @pytest.mark.parametrize("parse, text, value", [
@@ -41,7 +41,7 @@ def test_a_bad_number_is_refused_in_one_line(parse, text, message):
 
 
 def test_no_command_reads_a_bare_float_or_int():
-    """A bare ``type=float`` would take nan and inf; every command goes through lagr.argtypes."""
+    """A bare ``type=float`` would take nan and inf; every command goes through lagr.hosting.argtypes."""
     import re
     from pathlib import Path
 

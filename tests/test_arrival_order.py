@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import threading
 
-from lagr import messages
-from lagr.clock import SimClock
-from lagr.keys import Keys
-from lagr.session import in_arrival_order, wait_for_subscribers
+from lagr.hosting.session import in_arrival_order, wait_for_subscribers
+from lagr.timing.clock import SimClock
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 KEYS = Keys()
 N = 1500

@@ -21,8 +21,8 @@ from mcap_ros2.decoder import DecoderFactory
 from bag.info import bag_info
 from bag.mcap_io import read_messages, stream_messages
 from deploy.processes import Child, python_module
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from tests.helpers.status import status_values
 
 KEYS = Keys()

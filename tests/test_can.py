@@ -10,7 +10,7 @@ import can
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr import can_db
+from lagr.vehicle import can_db
 from tests.helpers.stopping import interruptible, stopped
 
 
@@ -106,10 +106,10 @@ def test_zenoh_bus_between_processes_with_filters_and_own_messages(router, polle
 def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_counted(router, polled):
     import zenoh
 
-    from lagr import messages
-    from lagr.can_cdr import BATCH_TYPE, frame_to_msg
-    from lagr.keys import Keys
-    from lagr.session import open_client
+    from lagr.hosting.session import open_client
+    from lagr.wire import messages
+    from lagr.wire.can_cdr import BATCH_TYPE, frame_to_msg
+    from lagr.wire.keys import Keys
 
     b = can.Bus(interface="zenoh", channel="vehicle", connect=router, polled=polled,
                 can_filters=[{"can_id": 0x200, "can_mask": 0x700}])
@@ -140,7 +140,7 @@ def test_a_batch_of_frames_arrives_frame_by_frame_in_order_and_a_bad_batch_is_co
 @pytest.mark.scenario
 @pytest.mark.parametrize("polled", [False, True], ids=["queued", "polled"])
 def test_drain_takes_every_frame_received_so_far_in_order(router, polled):
-    from lagr.can_zenoh import ZenohBus
+    from lagr.vehicle.can_zenoh import ZenohBus
 
     reader = ZenohBus("vehicle", connect=router, polled=polled, can_filters=[{"can_id": 0x200, "can_mask": 0x700}])
     try:
@@ -162,7 +162,7 @@ def test_drain_takes_every_frame_received_so_far_in_order(router, polled):
 
 
 def test_a_polled_bus_takes_no_listener_and_its_options_parse_as_flags(router):
-    from lagr.can_zenoh import ZenohBus
+    from lagr.vehicle.can_zenoh import ZenohBus
 
     bus = ZenohBus("vehicle", connect=router, polled="true", receive_own_messages="0")
     try:
@@ -217,7 +217,7 @@ def test_python_can_logger_and_player_work_on_the_zenoh_bus(router, tmp_path):
 
 
 def test_a_frame_sent_right_after_two_buses_open_is_never_lost(router):
-    """As on a wire: a bus that can.Bus() returned hears every frame sent after (lagr.can_members)."""
+    """As on a wire: a bus that can.Bus() returned hears every frame sent after (lagr.vehicle.can_members)."""
     lost = 0
     for i in range(20):
         channel = f"join-{i}"

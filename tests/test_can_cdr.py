@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagr import can_cdr, messages
-from lagr.can_cdr import BATCH_TYPE, FRAME_TYPE, frame_to_msg, msg_to_frame
+from lagr.wire import can_cdr, messages
+from lagr.wire.can_cdr import BATCH_TYPE, FRAME_TYPE, frame_to_msg, msg_to_frame
 
 
 @st.composite

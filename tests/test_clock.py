@@ -11,8 +11,8 @@ from itertools import pairwise
 
 import pytest
 
-from lagr import messages
-from lagr.clock import CLOCK_PERIOD_S, SimClock, WallClock
+from lagr.timing.clock import CLOCK_PERIOD_S, SimClock, WallClock
+from lagr.wire import messages
 
 
 def test_wall_clock_rate_loop_runs_at_rate():
@@ -521,8 +521,8 @@ def test_a_budget_lets_the_simulator_run_on_and_ends_at_its_time(hz, start):
 
 
 def test_clock_samples_of_every_cdr_form_are_read_and_garbage_is_counted(client):
-    from lagr.keys import Keys
-    from lagr.session import wait_for_subscribers
+    from lagr.hosting.session import wait_for_subscribers
+    from lagr.wire.keys import Keys
 
     sender, receiver = client(), client()
     clock = SimClock()

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from deploy.processes import python_module
-from lagr import cpu_latency
+from lagr.hosting import cpu_latency
 from tests.helpers.status import running_with_status
 
 READ_ONLY_FILE = "/sys/devices/system/cpu/online"  # sysfs refuses writing even to root

@@ -18,7 +18,7 @@ import yaml
 
 from deploy.router import Router
 from eye.host import Eye
-from lagr.session import SessionOptions, build_config_dict, zenoh_config
+from lagr.hosting.session import SessionOptions, build_config_dict, zenoh_config
 from lowlevel.host import LowLevel
 from planner_host.host import PlannerHost
 from sim_bridge.host import SimBridge

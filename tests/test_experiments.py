@@ -15,8 +15,8 @@ from experiments.random_worlds import random_cul_de_sac, write_random_worlds
 from experiments.runs import RunSpec, run_one
 from experiments.table import markdown, rows
 from experiments.vote_plot import vetoed_moment, vote_figure
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from planner_host.controllers import ACTIONS
 from sim_bridge.world import Log, load_world
 

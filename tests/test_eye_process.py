@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from sim_bridge.world import obstacle_distance, parse_world
 from tests.helpers.driver import Commander
 from tests.helpers.hosts import lockstep_lowlevel_and_eyes, lockstep_sim

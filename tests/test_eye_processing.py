@@ -14,7 +14,7 @@ from eye.geometry import planar_transform, pose_transform, transform_points
 from eye.processor import Calibration, EyeProcessor
 from eye.stereo import Matcher
 from eye.terrain import TerrainParams, obstacle_range
-from lagr import geo
+from lagr.vehicle import geo
 from lowlevel.hazards import WHEEL_SLIP, HazardDetector
 from sim_bridge.cameras import CameraRig
 from sim_bridge.render import LABELS, Scene

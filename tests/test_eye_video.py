@@ -16,8 +16,8 @@ import zenoh
 
 from deploy.processes import python_module
 from eye.video_source import CalibrationError, load_calibration
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from sim_bridge.cameras import CameraRig
 from sim_bridge.render import Scene
 from sim_bridge.world import obstacle_distance, parse_world

@@ -139,7 +139,7 @@ def test_an_eye_losing_its_link_for_5_s_crashes_nothing_and_its_data_flows_again
     assert summary["outcome"] == "goal" and summary["collisions"] == 0, summary
     assert summary["restarts"] == {}, "nothing crashed"
     from bag.mcap_io import read_messages
-    from lagr.keys import Keys
+    from lagr.wire.keys import Keys
 
     terrain = [m.log_time_ns / 1e9 for m in read_messages(tmp_path / "run.mcap") if m.key == Keys().terrain("left")]
     # the link went down at the first progress line, seconds into the run: terrain near the end is after it

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lagr import messages, status
-from lagr.host import Host
+from lagr.hosting.host import Host
+from lagr.wire import messages, status
 from planner_host.arbiter import Arbiter
 from planner_host.controllers import Controller
 

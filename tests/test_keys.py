@@ -1,4 +1,4 @@
-"""Keys come from one namespace, and no module but lagr/keys.py spells one."""
+"""Keys come from one namespace, and no module but lagr/wire/keys.py spells one."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from lagr.keys import KeyExprError, Keys, resolve_namespace
+from lagr.wire.keys import KeyExprError, Keys, resolve_namespace
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ["lagr", "eye", "planner_host", "lowlevel", "sim_bridge", "deploy", "bench", "experiments", "bag"]
@@ -47,12 +47,12 @@ def test_no_key_literal_outside_keys_module():
     offenders = []
     for package in PACKAGES:
         for path in (ROOT / package).rglob("*.py"):
-            if path == ROOT / "lagr" / "keys.py":
+            if path == ROOT / "lagr" / "wire" / "keys.py":
                 continue
             for number, line in enumerate(path.read_text().splitlines(), 1):
                 if KEY_LITERAL.search(line):
                     offenders.append(f"{path.relative_to(ROOT)}:{number}: {line.strip()}")
-    assert not offenders, "key literals outside lagr/keys.py:\n" + "\n".join(offenders)
+    assert not offenders, "key literals outside lagr/wire/keys.py:\n" + "\n".join(offenders)
 
 
 def test_no_host_but_the_simulator_touches_truth_keys():

@@ -16,8 +16,8 @@ import queue
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 KEYS = Keys()
 TICK_TYPE = "lagr_msgs/msg/LockstepTick"

@@ -17,9 +17,9 @@ import threading
 import pytest
 import zenoh
 
-from lagr.can_zenoh import ZenohBus
-from lagr.host import Host
-from lagr.session import SessionOptions, in_arrival_order, open_session, wait_for_subscribers
+from lagr.hosting.host import Host
+from lagr.hosting.session import SessionOptions, in_arrival_order, open_session, wait_for_subscribers
+from lagr.vehicle.can_zenoh import ZenohBus
 from lowlevel.bus import add_bus_arguments, open_bus
 
 SAMPLES = 200

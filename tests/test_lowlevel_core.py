@@ -9,8 +9,8 @@ import can
 import numpy as np
 import pytest
 
-from lagr import can_db
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle import can_db
+from lagr.vehicle.vehicle_profile import load_vehicle
 from lowlevel.commands import CommandLimits, CommandRejected, CommandShaper
 from lowlevel.core import LowLevelCore, Outputs
 from lowlevel.hazards import BUMPER, WHEEL_SLIP, HazardDetector
@@ -426,7 +426,7 @@ def test_after_a_slip_the_gps_fixes_move_the_pose_back_rather_than_learn_a_bias(
     """Mud: the wheels spin twice as far as the robot goes for 6 s. Slip is found only
     after a 3 s window of it, its over-travel already in the pose; the fixes must then
     pull the position back (in the mud world a metre of it stayed for two minutes)."""
-    from lagr import geo
+    from lagr.vehicle import geo
 
     host_bus, _ = buses
     clock = FakeTime()
@@ -457,7 +457,7 @@ def _drive_through_mud(core: LowLevelCore, clock: FakeTime, datum: tuple[float, 
     """Mud at 0.8 m/s: for 6 s the robot makes 65 % of the wheels' travel, mild enough that
     only the 6 s window finds it (as in mud_field, seed 2); the receiver reads ``receiver_bias_m`` east of
     the truth, with 0.3 m of white noise. Returns the position error at every encoder frame."""
-    from lagr import geo
+    from lagr.vehicle import geo
 
     rng = np.random.default_rng(3)
     truth = wheels = 0.0

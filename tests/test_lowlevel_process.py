@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr import can_db, messages
-from lagr.can_zenoh import ZenohBus
-from lagr.keys import Keys
+from lagr.vehicle import can_db
+from lagr.vehicle.can_zenoh import ZenohBus
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from lowlevel.commands import CommandLimits
 from sim_bridge.world import load_world
 from tests.helpers.driver import Commander, OdomRecorder, TruthRecorder

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagr import images, messages
+from lagr.wire import images, messages
 from tests.helpers.publisher import odometry
 
 WIRE_TYPES = messages.wire_types()
@@ -126,7 +126,7 @@ def test_prepare_builds_the_codec_and_names_an_unknown_type():
 
 
 def test_a_hosts_subscriptions_publishers_and_clock_are_prepared_at_setup(router):
-    from lagr.host import Host
+    from lagr.hosting.host import Host
 
     store = messages.typestore()
     types = ("geometry_msgs/msg/TwistStamped", "nav_msgs/msg/Odometry", "rosgraph_msgs/msg/Clock")

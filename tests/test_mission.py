@@ -13,8 +13,8 @@ import time
 import pytest
 
 from deploy.mission import MissionMonitor, MissionRules
-from lagr import messages, status
-from lagr.keys import Keys
+from lagr.wire import messages, status
+from lagr.wire.keys import Keys
 from sim_bridge.world import load_world
 
 KEYS = Keys()

@@ -11,7 +11,7 @@ import time
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr.nmea import NmeaReader, gga, rmc, vtg
+from lagr.vehicle.nmea import NmeaReader, gga, rmc, vtg
 from lowlevel.gps_serial import GpsOpenError, SerialGps
 from sim_bridge.nmea_server import NmeaServer
 from tests.helpers.status import running_with_status

@@ -9,8 +9,8 @@ import math
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from tests.helpers.driver import TruthRecorder
 from tests.helpers.hosts import lockstep_lowlevel_and_eyes, lockstep_sim
 

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lagr import messages, pose_cdr
-from lagr.pose_cdr import IMU_FLOATS, IMU_TYPE, ODOMETRY_FLOATS, ODOMETRY_TYPE
+from lagr.wire import messages, pose_cdr
+from lagr.wire.pose_cdr import IMU_FLOATS, IMU_TYPE, ODOMETRY_FLOATS, ODOMETRY_TYPE
 
 stamps = st.one_of(st.just(0.0), st.floats(min_value=0.0, max_value=2.1e9))
 names = st.text(max_size=12)

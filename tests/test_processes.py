@@ -12,10 +12,10 @@ import pytest
 import zenoh
 
 from deploy.processes import Child, python_module
-from lagr import messages
-from lagr.keys import Keys
-from lagr.netutil import free_port, tcp_endpoint
-from lagr.session import wait_for_subscribers
+from lagr.hosting.netutil import free_port, tcp_endpoint
+from lagr.hosting.session import wait_for_subscribers
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from tests.helpers.status import status_values
 
 KEYS = Keys()

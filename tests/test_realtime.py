@@ -16,7 +16,7 @@ import sys
 import pytest
 
 from deploy.processes import python_module
-from lagr import realtime
+from lagr.hosting import realtime
 from tests.helpers.status import running_with_status
 
 PRIORITY = 7
@@ -87,7 +87,7 @@ def test_not_permitted_stops_the_host_with_a_clear_message():
 def test_reset_puts_every_thread_back():
     code = """
 import os, threading
-from lagr import realtime
+from lagr.hosting import realtime
 stop = threading.Event()
 before = threading.Thread(target=stop.wait); before.start()
 realtime.set_priority(3)

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from lagr import messages
+from lagr.wire import messages
 
 SIM_SECONDS = 25
 # what the robot does, each by the fields that must repeat

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from deploy.processes import Child
-from lagr import images, messages
-from lagr.keys import Keys
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle.vehicle_profile import load_vehicle
+from lagr.wire import images, messages
+from lagr.wire.keys import Keys
 from tests.helpers.ros2_probe import probe, probe_binary, start_probe
 from tests.helpers.status import running_with_status
 

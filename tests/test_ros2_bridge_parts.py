@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from lagr import images, messages
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle.vehicle_profile import load_vehicle
+from lagr.wire import images, messages
 from ros2_bridge import image_span, inputs, markers, transforms
 
 

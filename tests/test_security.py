@@ -17,10 +17,10 @@ import pytest
 
 from deploy.processes import READY_MARK, Child, python_module
 from deploy.security import IDENTITIES, SHIPPED_CERT_DIR, secure_config
-from lagr import messages
-from lagr.keys import Keys
-from lagr.netutil import free_port
-from lagr.session import RouterUnreachable, SessionOptions, open_session, wait_for_subscribers
+from lagr.hosting.netutil import free_port
+from lagr.hosting.session import RouterUnreachable, SessionOptions, open_session, wait_for_subscribers
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from tests.helpers.status import status_values
 
 ROOT = Path(__file__).resolve().parents[1]

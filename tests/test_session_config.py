@@ -10,7 +10,7 @@ import pytest
 import zenoh
 
 from deploy.configs import HOST_CONFIGS, config_dir
-from lagr.session import (
+from lagr.hosting.session import (
     LOSSLESS_PUBLICATION,
     RouterUnreachable,
     SessionConfigError,

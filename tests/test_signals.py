@@ -1,4 +1,4 @@
-"""Stop signals never deadlock a process (``lagr.signals``), and a host stops on one.
+"""Stop signals never deadlock a process (``lagr.hosting.signals``), and a host stops on one.
 
 A handler that set a ``threading.Event`` itself could interrupt the main thread while it held
 that event's lock, and wait for it for ever (a simulator can hang so); the same storm

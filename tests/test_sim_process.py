@@ -13,8 +13,8 @@ import time
 import pytest
 
 from deploy.processes import Child, python_module
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 from tests.helpers.driver import Driver, TruthRecorder
 
 KEYS = Keys()
@@ -184,7 +184,7 @@ def test_bad_camera_size_is_a_usage_error():
 
 @pytest.mark.scenario
 def test_a_can_sample_that_does_not_decode_is_counted_and_the_vehicle_carries_on(router, client, inbox):
-    from lagr.can_zenoh import ZenohBus
+    from lagr.vehicle.can_zenoh import ZenohBus
     from tests.helpers.status import status_values
 
     session = client()

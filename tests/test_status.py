@@ -1,11 +1,11 @@
-"""The status schema (``lagr/status.py``): typed values out and back, undeclared fields and wrong types refused
+"""The status schema (``lagr/wire/status.py``): typed values out and back, undeclared fields and wrong types refused
 when a host writes them, malformed samples refused in one line when a reader reads them."""
 
 from __future__ import annotations
 
 import pytest
 
-from lagr import messages, status
+from lagr.wire import messages, status
 
 
 def _array(*entries: tuple[str, list[tuple[str, str]]]):

@@ -1,7 +1,7 @@
 """Hosts keep OpenCV's and OpenBLAS's pool threads from spinning while they wait for work.
 
 On a machine the whole robot shares, a pool thread that spins takes a core from a
-host with work to do (lagr/thread_pools.py). Each host's entry point settles the
+host with work to do (lagr/hosting/thread_pools.py). Each host's entry point settles the
 pools before numpy and OpenCV load. What the settled pool saves is a benchmark
 figure, not a test: ``lagr bench --only sim`` (``sim.cpu_share_rtf1`` against
 the OpenCV pool spinning).
@@ -16,7 +16,7 @@ import sys
 
 import pytest
 
-from lagr.thread_pools import POOL_ENVIRONMENT
+from lagr.hosting.thread_pools import POOL_ENVIRONMENT
 
 ENTRY_ENV = """
 import json, os, runpy, sys
@@ -25,7 +25,7 @@ try:
     runpy.run_module(sys.argv[0], run_name="__main__")
 except SystemExit:
     pass
-from lagr.thread_pools import POOL_ENVIRONMENT
+from lagr.hosting.thread_pools import POOL_ENVIRONMENT
 print(json.dumps({name: os.environ.get(name) for name in POOL_ENVIRONMENT}))
 """
 

@@ -9,9 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from lagr import time_sync
-from lagr.clock import ClockShift, WallClock
-from lagr.keys import Keys
+from lagr.timing import time_sync
+from lagr.timing.clock import ClockShift, WallClock
+from lagr.wire.keys import Keys
 
 
 def test_the_estimate_finds_the_offset_through_asymmetric_and_late_answers():

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from experiments.fuzz import KINDS, garbage, targets
-from lagr import images, messages, validate
-from lagr.keys import Keys
+from lagr.wire import images, messages, validate
+from lagr.wire.keys import Keys
 
 
 def test_real_messages_pass():

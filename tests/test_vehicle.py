@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle.vehicle_profile import load_vehicle
 from sim_bridge.vehicle import Vehicle
 from sim_bridge.world import parse_world
 from tests.helpers.worlds import world_yaml

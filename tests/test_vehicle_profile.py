@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from lagr.vehicle_profile import VehicleError, load_vehicle, parse_vehicle, shipped_vehicles
+from lagr.vehicle.vehicle_profile import VehicleError, load_vehicle, parse_vehicle, shipped_vehicles
 
-SHIPPED = Path(__file__).resolve().parents[1] / "lagr" / "vehicles"
+SHIPPED = Path(__file__).resolve().parents[1] / "lagr" / "vehicle" / "vehicles"
 GOOD = (SHIPPED / "lagr.yaml").read_text()
 
 
@@ -31,7 +31,7 @@ def test_a_profile_is_found_by_path_as_well_as_by_name(tmp_path, monkeypatch):
     mine.write_text(GOOD.replace("name: lagr", "name: mine"))
     monkeypatch.chdir(tmp_path.parent)  # a directory named like a profile does not shadow it
     assert load_vehicle(str(mine)).name == "mine"
-    assert load_vehicle("lagr").source.endswith("lagr/vehicles/lagr.yaml")
+    assert load_vehicle("lagr").source.endswith("lagr/vehicle/vehicles/lagr.yaml")
 
 
 def test_the_body_geometry_follows_the_turning_axis():

@@ -20,8 +20,8 @@ from websockets.sync.client import connect
 
 from bag.view_topics import ViewDeriver
 from deploy.processes import Child, python_module
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 ROOT = Path(__file__).resolve().parents[1]
 KEYS = Keys()

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from lagr.vehicle_profile import load_vehicle
+from lagr.vehicle.vehicle_profile import load_vehicle
 from sim_bridge.world import WorldError, load_world, obstacle_distance, parse_world, shipped_worlds
 
 LAGR = load_vehicle("lagr")

@@ -14,9 +14,9 @@ import pytest
 
 from deploy.configs import config_for
 from deploy.processes import Child
-from lagr.keys import Keys
-from lagr.netutil import free_port, tcp_endpoint
-from lagr.session import open_client, wait_for_subscribers
+from lagr.hosting.netutil import free_port, tcp_endpoint
+from lagr.hosting.session import open_client, wait_for_subscribers
+from lagr.wire.keys import Keys
 
 ZENOHD = shutil.which("zenohd")
 

@@ -23,7 +23,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from lagr.argtypes import positive, positive_int
+from lagr.hosting.argtypes import positive, positive_int
 
 ROOT = Path(__file__).resolve().parent.parent
 MEASURE = "from bench.lowlevel import _cpu_share; print(_cpu_share({seconds}, clock={clock!r}))"

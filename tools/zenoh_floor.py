@@ -1,7 +1,7 @@
 """The floor under ``lowlevel.cpu_share``: the CPU of a Python process whose Zenoh
 subscriber receives N samples a second and does nothing with them but copy the
 payload, on the thread the samples arrive on, as a host's subscribers run
-(``lagr.session.in_arrival_order``). The low-level host hears
+(``lagr.hosting.session.in_arrival_order``). The low-level host hears
 about 160 a second on the simulator's clock (100 clock ticks, 50 batches of the
 vehicle's frames, 10 commands; its own frames are not sent back to it) and 60 on
 the system clock.
@@ -16,11 +16,11 @@ import sys
 import time
 
 from deploy.processes import cpu_seconds, router_process
-from lagr.session import open_client
+from lagr.hosting.session import open_client
 
 SUB = r'''
 import sys, time
-from lagr.session import in_arrival_order, open_client
+from lagr.hosting.session import in_arrival_order, open_client
 s = open_client(sys.argv[1]); n = [0]
 def cb(sample):
     sample.payload.to_bytes(); n[0] += 1

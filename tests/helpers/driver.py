@@ -12,11 +12,12 @@ import threading
 import time
 from collections.abc import Callable
 
-from lagr import can_db, messages
-from lagr.can_zenoh import ZenohBus
-from lagr.clock import SimClock
-from lagr.keys import Keys
-from lagr.session import open_client
+from lagr.hosting.session import open_client
+from lagr.timing.clock import SimClock
+from lagr.vehicle import can_db
+from lagr.vehicle.can_zenoh import ZenohBus
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 Schedule = Callable[[float], tuple[float, float]]
 

@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 from deploy.processes import Child
-from lagr import messages, validate
-from lagr.keys import Keys
-from lagr.session import open_client
+from lagr.hosting.session import open_client
+from lagr.wire import messages, validate
+from lagr.wire.keys import Keys
 from lowlevel.commands import CommandLimits
 from sim_bridge.host import TICK_S
 from sim_bridge.vehicle import Vehicle

@@ -11,8 +11,8 @@ import time
 
 import zenoh
 
-from lagr import messages
-from lagr.session import open_client, wait_for_subscribers
+from lagr.hosting.session import open_client, wait_for_subscribers
+from lagr.wire import messages
 
 
 def odometry(i: int):

@@ -19,7 +19,7 @@ import sys
 import threading
 import time
 
-from lagr.session import SessionOptions, in_arrival_order, open_session, wait_for_subscribers
+from lagr.hosting.session import SessionOptions, in_arrival_order, open_session, wait_for_subscribers
 
 
 def relay(endpoint: str, in_key: str, out_key: str) -> int:

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from bag.mcap_io import read_messages
-from lagr import messages
-from lagr.keys import Keys
+from lagr.wire import messages
+from lagr.wire.keys import Keys
 
 KEYS = Keys()
 

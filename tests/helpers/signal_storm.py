@@ -1,6 +1,6 @@
 """A process for tests/test_signals.py: its main thread takes an Event's lock over and over
 (``Event.wait`` with a tiny timeout) for ``SECONDS`` while stop signals come, each of which
-``lagr.signals.stop_on_signals`` turns into a call that takes the same lock. Prints ``ready``,
+``lagr.hosting.signals.stop_on_signals`` turns into a call that takes the same lock. Prints ``ready``,
 then ``stopped N`` (the calls made) and exits 0 — unless a signal handler deadlocked it.
 
 ``python -m tests.helpers.signal_storm SECONDS``
@@ -12,7 +12,7 @@ import sys
 import threading
 import time
 
-from lagr.signals import stop_on_signals
+from lagr.hosting.signals import stop_on_signals
 
 
 def main(seconds: float) -> int:

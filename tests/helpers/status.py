@@ -8,12 +8,12 @@ from contextlib import contextmanager
 from typing import Any
 
 from deploy.processes import Child, python_module
-from lagr import messages, status
-from lagr.keys import Keys
+from lagr.wire import messages, status
+from lagr.wire.keys import Keys
 
 
 def status_values(sample) -> dict[str, Any]:
-    """A host's status sample, typed (``lagr/status.py``): its fields and counters in one mapping."""
+    """A host's status sample, typed (``lagr/wire/status.py``): its fields and counters in one mapping."""
     msg = messages.decode_sample(sample.payload.to_bytes(), str(sample.encoding), status.ARRAY)
     return status.from_message(msg).values()
 

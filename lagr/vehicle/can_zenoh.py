@@ -8,7 +8,7 @@ host on the Zenoh network, and so do python-can's own tools::
     python -m can.player -i zenoh -c vehicle trace.asc
 
 Frames travel as ``lagr_msgs/CanFrame`` (``can_msgs/Frame`` layout, its CDR
-packed by :mod:`lagr.can_cdr`) on ``<ns>/can/<channel>``, CAN FD frames (up
+packed by :mod:`lagr.wire.can_cdr`) on ``<ns>/can/<channel>``, CAN FD frames (up
 to 64 bytes, bit-rate switch, error state indicator) as ``lagr_msgs/CanFdFrame``;
 :meth:`ZenohBus.send_batch` puts the frames of one bus cycle into one
 ``lagr_msgs/CanFrameBatch`` sample on the same key (the simulator sends its
@@ -49,11 +49,11 @@ from typing import Any
 import can
 import zenoh
 
-from lagr import can_cdr, messages
-from lagr.can_cdr import BATCH_TYPE, FD_FRAME_TYPE, FRAME_TYPE
-from lagr.can_members import ChannelMembership
-from lagr.keys import Keys
-from lagr.session import DEFAULT_ROUTER, in_arrival_order, open_client
+from lagr.hosting.session import DEFAULT_ROUTER, in_arrival_order, open_client
+from lagr.vehicle.can_members import ChannelMembership
+from lagr.wire import can_cdr, messages
+from lagr.wire.can_cdr import BATCH_TYPE, FD_FRAME_TYPE, FRAME_TYPE
+from lagr.wire.keys import Keys
 
 _BATCH_ENCODING = messages.encoding_for(BATCH_TYPE)
 _FRAME_ENCODING = messages.encoding_for(FRAME_TYPE)
@@ -127,7 +127,7 @@ class ZenohBus(can.BusABC):
         handler = zenoh.handlers.RingChannel(POLLED_RING_SAMPLES) if self.polled else in_arrival_order(self._on_sample)
         self._subscriber = session.declare_subscriber(self.key, handler, allowed_origin=origin)
         # Only once every bus already on the channel knows this subscriber: a frame sent after
-        # can.Bus() returned is never lost to it, as on a wire (lagr.can_members).
+        # can.Bus() returned is never lost to it, as on a wire (lagr.vehicle.can_members).
         self._membership = ChannelMembership(session, self._keys, self.channel, self._id.hex())
         self._membership.join()
         self.channel_info = f"Zenoh CAN on {self.key}"

@@ -3,7 +3,7 @@
 A host subclasses :class:`Host`, sets ``name`` (its key path, such as
 ``planner`` or ``eye/left``), and overrides :meth:`setup` (declare
 subscriptions and publishers; nothing of the kind happens in ``__init__``),
-:meth:`loops` (its periodic work as :class:`lagr.clock.RateLoop` s, which the
+:meth:`loops` (its periodic work as :class:`lagr.timing.clock.RateLoop` s, which the
 default :meth:`run` runs on the host's clock, lock-step or not) and
 :meth:`teardown`. ``Host.main`` parses the command line, opens the Zenoh
 session, announces a liveliness token ``<ns>/alive/<name>``, publishes its
@@ -12,15 +12,15 @@ cleanly within 2 s on SIGINT or SIGTERM.
 
 Subscriptions made with :meth:`Host.subscribe` decode with the shared codec;
 a malformed sample is counted and dropped, so is one that decodes but is
-implausible (:mod:`lagr.validate`: non-finite numbers, oversized arrays,
+implausible (:mod:`lagr.wire.validate`: non-finite numbers, oversized arrays,
 absurd stamps; counted as ``rejected``), and an exception in a handler is
 logged and counted, never fatal. In lock-step (``--lockstep``) the host's
 session is lossless: every publisher on it, the Zenoh CAN bus's too, waits when
 a queue on the way is full instead of dropping the sample
 (``SessionOptions.lossless``). ``--rt-priority N`` runs the host's threads,
-Zenoh's among them, at real-time priority N (:mod:`lagr.realtime`);
+Zenoh's among them, at real-time priority N (:mod:`lagr.hosting.realtime`);
 ``--cpu-latency-us N`` keeps the machine's idle cores within N µs of waking
-while the host runs (:mod:`lagr.cpu_latency`).
+while the host runs (:mod:`lagr.hosting.cpu_latency`).
 """
 
 from __future__ import annotations
@@ -37,11 +37,9 @@ from typing import Any
 
 import zenoh
 
-from lagr import cpu_latency, messages, realtime, status, time_sync, validate
-from lagr.argtypes import bounded, positive
-from lagr.clock import Clock, ClockShift, RateLoop, SimClock, WallClock
-from lagr.keys import KeyExprError, Keys
-from lagr.session import (
+from lagr.hosting import cpu_latency, realtime
+from lagr.hosting.argtypes import bounded, positive
+from lagr.hosting.session import (
     RouterUnreachable,
     SessionConfigError,
     SessionOptions,
@@ -49,7 +47,11 @@ from lagr.session import (
     in_arrival_order,
     open_session,
 )
-from lagr.signals import stop_on_signals
+from lagr.hosting.signals import stop_on_signals
+from lagr.timing import time_sync
+from lagr.timing.clock import Clock, ClockShift, RateLoop, SimClock, WallClock
+from lagr.wire import messages, status, validate
+from lagr.wire.keys import KeyExprError, Keys
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -164,11 +166,11 @@ class Host:
         """The clock went back from ``old`` to ``new``: reset time-based state."""
         self.log.warning("clock jumped back from %.3f to %.3f s; resetting time-based state", old, new)
 
-    # the status fields of a host from outside this project (a shipped host's are declared in lagr/status.py)
+    # the status fields of a host from outside this project (a shipped host's are declared in lagr/wire/status.py)
     status_fields: tuple[status.Field, ...] = ()
 
     def status_values(self) -> dict[str, Any]:
-        """This kind of host's own status fields, typed (each declared in ``lagr/status.py`` or
+        """This kind of host's own status fields, typed (each declared in ``lagr/wire/status.py`` or
         :attr:`status_fields`; a value of None is left out)."""
         return {}
 

@@ -33,7 +33,7 @@ def _fields(*fields: Field) -> dict[str, Field]:
     return {f.name: f for f in fields}
 
 
-# Every host: the framework's own (lagr.host.Host) and the clock's agreement with the reference (time_sync).
+# Every host: the framework's own (lagr.hosting.host.Host) and the clock's agreement with the reference (time_sync).
 FIELDS = _fields(
     Field("uptime_s", float, "seconds since the host started", 1),
     Field("pid", int, "its process id"),
@@ -189,7 +189,7 @@ def encode_fields(host: str, values: Mapping[str, Any], own: Iterable[Field] = (
     out = []
     for name, value in values.items():
         if name not in declared:
-            raise StatusError(f"status field {name!r} of {host} is not declared (lagr/status.py, or the host's "
+            raise StatusError(f"status field {name!r} of {host} is not declared (lagr/wire/status.py, or the host's "
                               "status_fields)")
         if value is not None:
             out.append((name, _text(declared[name], value)))

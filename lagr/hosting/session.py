@@ -20,7 +20,7 @@ from typing import Any
 import json5
 import zenoh
 
-from lagr.argtypes import positive
+from lagr.hosting.argtypes import positive
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MODES = ("client", "peer", "router")

@@ -1,7 +1,7 @@
 """CDR of the CAN frames on Zenoh, straight to and from python-can frames.
 
 ``lagr_msgs/CanFrame`` and ``lagr_msgs/CanFrameBatch`` are the Zenoh CAN bus's
-wire types (:mod:`lagr.can_zenoh`). Through rosbags' generic codec each frame
+wire types (:mod:`lagr.vehicle.can_zenoh`). Through rosbags' generic codec each frame
 became a message object (a header, a stamp, a numpy array) and then a
 ``can.Message``: 120 µs of the low-level host's CPU for each 8-frame bus cycle
 it received and 70 µs for each drive frame it sent, a tenth of its share of a
@@ -13,7 +13,7 @@ as message objects (recordings, ``bag export-can``), stay with rosbags;
 
 Little-endian CDR is written and read; a big-endian payload, which no sender of
 ours makes, is read through rosbags. Decoding raises only
-:class:`lagr.messages.DecodeError`.
+:class:`lagr.wire.messages.DecodeError`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import Any
 import can
 import numpy as np
 
-from lagr import messages
+from lagr.wire import messages
 
 FRAME_TYPE = "lagr_msgs/msg/CanFrame"
 BATCH_TYPE = "lagr_msgs/msg/CanFrameBatch"

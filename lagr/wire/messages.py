@@ -56,7 +56,7 @@ class DecodeError(ValueError):
 
 
 def _project_msg_sources() -> dict[str, str]:
-    folder = resources.files("lagr") / "msgs" / "lagr_msgs" / "msg"
+    folder = resources.files("lagr.wire") / "msgs" / "lagr_msgs" / "msg"
     return {
         f"lagr_msgs/msg/{entry.name.removesuffix('.msg')}": entry.read_text()
         for entry in folder.iterdir()

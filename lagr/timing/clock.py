@@ -31,11 +31,11 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
-from lagr import messages
-from lagr.session import in_arrival_order
+from lagr.hosting.session import in_arrival_order
+from lagr.wire import messages
 
 JumpCallback = Callable[[float, float], None]
-log = logging.getLogger("lagr.clock")
+log = logging.getLogger("lagr.timing.clock")
 
 # The simulator publishes its clock every tick of its physics, 10 ms of sim time, in lock-step and
 # free-running alike: a longer step between two samples is a sample lost on the way.

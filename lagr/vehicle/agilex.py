@@ -1,8 +1,8 @@
 """The AgileX UGV CAN protocol, version 2 (Scout 2.0, Scout Mini, Bunker): what both sides of its bus share.
 
-The frames are declared in ``lagr/vehicles/agilex_v2.dbc`` (big-endian
+The frames are declared in ``lagr/vehicle/vehicles/agilex_v2.dbc`` (big-endian
 signals, standard ids, DLC 8), read with cantools through
-:class:`lagr.can_db.CanDatabase`. This module names what the frames' numbers
+:class:`lagr.vehicle.can_db.CanDatabase`. This module names what the frames' numbers
 mean, as the vendor's SDK (``agilexrobotics/ugv_sdk``, ``src/protocol_v2``)
 reads them: the control and vehicle states of 0x211, its error bits, the
 motor drivers' state bits of 0x261..0x264, and the base's timing.
@@ -17,7 +17,7 @@ from __future__ import annotations
 from functools import cache
 from importlib import resources
 
-from lagr.can_db import CanDatabase, load
+from lagr.vehicle.can_db import CanDatabase, load
 
 COMMAND_PERIOD_S = 0.02  # the SDK's 50 Hz for 0x111
 PROTECTION_S = 0.5  # the base's own watchdog: no 0x111 for this long and it stops
@@ -70,4 +70,4 @@ def driver_faults(state: int) -> list[str]:
 
 @cache
 def database() -> CanDatabase:
-    return load(str(resources.files("lagr") / "vehicles" / "agilex_v2.dbc"))
+    return load(str(resources.files("lagr.vehicle") / "vehicles" / "agilex_v2.dbc"))

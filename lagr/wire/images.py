@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lagr import messages
+from lagr.wire import messages
 
 ENCODINGS = {"rgb8": (np.uint8, 3), "bgr8": (np.uint8, 3), "mono8": (np.uint8, 1), "32FC1": (np.float32, 1)}
 

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import zenoh
 
-from lagr import messages
+from lagr.wire import messages
 
 EXCHANGE = "lagr_msgs/msg/TimeExchange"
 PERIOD_S = 1.0

@@ -27,9 +27,9 @@ import threading
 
 import zenoh
 
-from lagr.keys import Keys
+from lagr.wire.keys import Keys
 
-log = logging.getLogger("lagr.can_zenoh")
+log = logging.getLogger("lagr.vehicle.can_zenoh")
 ACK_TIMEOUT_S = 2.0
 
 

@@ -4,7 +4,7 @@ Decoding catches garbage that is not CDR of the expected type. What decodes
 can still be poison: NaN or infinite numbers, arrays far larger than any
 publisher sends, an image whose data does not match its size, a stamp decades
 away from the receiver's clock. :func:`problem` names the first such defect
-(or returns None); :class:`lagr.host.Host` drops and counts those samples as
+(or returns None); :class:`lagr.hosting.host.Host` drops and counts those samples as
 ``rejected``, so no handler ever sees them.
 """
 

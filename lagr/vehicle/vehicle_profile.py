@@ -7,7 +7,7 @@ base speaks (with the DBC that declares its frames), and which sensors the
 base itself provides. The planner's optimistic circle and pessimistic
 inflation, the controllers' swept footprint, the simulator's body, the
 low-level host's command limits and the mission's clearance all come from
-it. Shipped profiles live in ``lagr/vehicles/``; ``--vehicle NAME|PATH``
+it. Shipped profiles live in ``lagr/vehicle/vehicles/``; ``--vehicle NAME|PATH``
 picks one (default ``lagr``, the paper's robot). A file with a missing or
 impossible value is refused with one line naming the file and the field.
 
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lagr.yaml_fields import FieldReader, parse_yaml, resolve_shipped, shipped_names
+from lagr.hosting.yaml_fields import FieldReader, parse_yaml, resolve_shipped, shipped_names
 
 DEFAULT_VEHICLE = "lagr"
 PROTOCOLS = ("lagr", "agilex_v2")  # the CAN protocols the low-level host and the simulator speak
@@ -100,11 +100,11 @@ class VehicleProfile:
 
 
 def shipped_vehicles() -> list[str]:
-    return shipped_names("lagr", "vehicles")
+    return shipped_names("lagr.vehicle", "vehicles")
 
 
 def resolve_vehicle_path(name_or_path: str) -> Path:
-    return resolve_shipped(name_or_path, "lagr", "vehicles", "vehicle", VehicleError)
+    return resolve_shipped(name_or_path, "lagr.vehicle", "vehicles", "vehicle", VehicleError)
 
 
 @cache

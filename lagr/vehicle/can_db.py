@@ -3,8 +3,8 @@ simulator's vehicle and the low-level host, plus the checks cantools leaves to
 the application: checksum, signal ranges and rolling counters.
 
 :class:`CanDatabase` is one DBC; the module's functions (``encode``,
-``decode``, ...) are those of the lagr protocol (``lagr/vehicles/lagr.dbc``),
-whose constants are here too. The AgileX protocol's are in :mod:`lagr.agilex`.
+``decode``, ...) are those of the lagr protocol (``lagr/vehicle/vehicles/lagr.dbc``),
+whose constants are here too. The AgileX protocol's are in :mod:`lagr.vehicle.agilex`.
 
 Decoding a frame either returns ``(name, signals)`` or raises
 :class:`CanFrameError` whose ``kind`` says what was wrong (``unknown_id``,
@@ -37,7 +37,7 @@ class CanFrameError(ValueError):
 
 def dbc_path() -> str:
     """The lagr protocol's DBC (other protocols' are named by their vehicle profiles)."""
-    return str(resources.files("lagr") / "vehicles" / "lagr.dbc")
+    return str(resources.files("lagr.vehicle") / "vehicles" / "lagr.dbc")
 
 
 @dataclass(frozen=True)

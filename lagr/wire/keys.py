@@ -72,7 +72,7 @@ class Keys:
         return f"{self.ns}/sim/control"
 
     def time_reference(self) -> str:
-        """The low-level host's clock, answering time exchanges (``lagr.time_sync``)."""
+        """The low-level host's clock, answering time exchanges (``lagr.timing.time_sync``)."""
         return f"{self.ns}/time/reference"
 
     def lockstep_member(self, host: str) -> str:
@@ -106,7 +106,7 @@ class Keys:
     def can_all(self) -> str:
         return f"{self.ns}/can/**"
 
-    # CAN buses' membership of a channel (liveliness tokens and their acknowledgements: lagr.can_members)
+    # CAN buses' membership of a channel (liveliness tokens and their acknowledgements: lagr.vehicle.can_members)
     def can_member(self, channel: str, member: str) -> str:
         return f"{self.ns}/canbus/{_segment(channel, 'CAN channel')}/{_segment(member, 'CAN bus id')}"
 

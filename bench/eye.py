@@ -87,10 +87,11 @@ def run(quick: bool = False) -> list[Figure]:
     small = _measure(320, 240, 15 if quick else 60)
     large = _measure(640, 480, 6 if quick else 20)
     return [
-        Figure("eye.pair_ms", small["ms"], "ms", "<= 30", peer="SGBM alone", peer_value=small["sgbm_ms"],
+        # Their target is a ratio to an earlier revision (docs/performance.md, lagr bench --base), not a time.
+        Figure("eye.pair_ms", small["ms"], "ms", peer="SGBM alone", peer_value=small["sgbm_ms"],
                note="320x240, stereo + traversability + projection, one thread; the peer is the matcher "
                     "(disparity) alone on the same pairs, the floor of the eye's work"),
-        Figure("eye.pair_ms_640", large["ms"], "ms", "<= 100", peer="SGBM alone", peer_value=large["sgbm_ms"]),
+        Figure("eye.pair_ms_640", large["ms"], "ms", peer="SGBM alone", peer_value=large["sgbm_ms"]),
         Figure("eye.rss_mb", max(small["rss_mb"], large["rss_mb"]), "MB", "<= 300",
                note="peak resident memory of a process running only the eye's processing"),
     ]

@@ -54,9 +54,8 @@ def track(path: Path) -> dict[str, dict[float, tuple]]:
 @pytest.mark.timeout(480)
 def test_the_same_mission_twice_in_lockstep_is_the_same_run(tmp_path):
     dirs = [tmp_path / "a", tmp_path / "b"]
-    # Both at once, so each runs on a loaded machine. Before lock-step's publishers waited for a full
-    # queue, Zenoh dropped a sample now and then under load and the runs parted (once at 23.7 s on CI;
-    # docs/architecture.md#repeatable-runs).
+    # Both at once, so each runs on a loaded machine: a sample Zenoh dropped under load would part the
+    # runs (docs/decisions.md#lossless-lock-step).
     with ThreadPoolExecutor(2) as pool:
         results = list(pool.map(run, dirs))
     for code, text in results:

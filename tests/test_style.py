@@ -51,6 +51,12 @@ _HISTORY = re.compile("|".join([
     r"\.\./" + "shared",  # a path out of the repository
     r"(?-i:DES" + r"IGN\.md)",  # the design brief (in capitals: rmw_zenoh's design.md is not it)
     "before" + "-stop",  # a hook outside the repository
+    # history told in a reference page, code or test (it belongs in CHANGELOG.md and commit messages)
+    r"\b20[0-9]{2}-[01][0-9]-[0-3][0-9]\b",  # a date
+    r"\bbefore\b[^.;:]{0,60}\b(existed|was (added|written|built|introduced|there))\b",
+    r"\b(was|were) " + "tried\\b",
+    r"\bwe (first|then|once|used to|tried|found)\b",
+    r"\bonce (at|on) [0-9.]+ s on CI\b",  # a run's log
 ]), re.IGNORECASE)
 
 
@@ -82,3 +88,18 @@ def test_no_file_tells_of_development_stages_or_leans_outside_the_repository():
             if _HISTORY.search(line):
                 found.append(f"{rel}:{n}: {line.strip()[:80]}")
     assert not found, "\n".join(found[:40])
+
+
+@pytest.mark.parametrize(("line", "history"), [
+    # (each built from pieces, so that this file does not match itself)
+    ("### Measured (one run of each, 2026-12" + "-14)", True),
+    ("Bef" + "ore the back-out existed a robot stood in the corner.", True),
+    ("What was " + "tried, and whether it is in the code:", True),
+    ("We " + "first measured the eye alone.", True),
+    ("the runs parted (once at 23.7 s " + "on CI)", True),
+    ("Before each next tick the simulator waits for every member.", False),
+    ("The eye remembers what the cameras no longer see.", False),
+    ("a lever measured side by side, and whether it is kept", False),
+])
+def test_history_is_found_the_way_a_reader_would_find_it(line, history):
+    assert bool(_HISTORY.search(line)) is history

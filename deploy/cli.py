@@ -17,6 +17,7 @@ import lagr
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "router": ("deploy.router", "run the robot's Zenoh router (tcp/127.0.0.1:7447 by default)"),
     "up": ("deploy.up", "run the whole robot for one mission: lagr up --world cul_de_sac"),
+    "status": ("deploy.status", "print every running host's status, typed: lagr status --connect ENDPOINT"),
     "certs": ("deploy.security", "make a CA, host certificates and mTLS + access-control Zenoh configs"),
     "record": ("bag.record", "record every message on <ns>/** to MCAP: lagr record -o run.mcap"),
     "replay": ("bag.replay", "publish a recording back onto Zenoh with its timing"),

@@ -20,7 +20,7 @@ from lagr.hosting.argtypes import bounded, positive
 from lagr.hosting.host import Host, HostError
 from lagr.timing.clock import RateLoop
 from lagr.vehicle.vehicle_profile import add_vehicle_argument
-from lagr.wire import messages
+from lagr.wire import messages, status
 from lagr.wire.keys import PAIRS
 from ros2_bridge import image_span, inputs, markers, topics, transforms
 from ros2_bridge.node import Endpoint, Ros2Node, Ros2Publisher
@@ -80,6 +80,7 @@ class Ros2Bridge(Host):
         for pair in PAIRS:
             self._declared.append(self.session.declare_subscriber(
                 self.keys.stereo(pair), lambda sample, pair=pair: self._on_stereo(pair, sample)))
+        self.subscribe(self.keys.status_all(), status.ARRAY, self._on_status)
         self.subscribe(self.keys.votes(), "lagr_msgs/msg/Votes", self._on_votes)
         self.subscribe(self.keys.feedback(), "lagr_msgs/msg/FeedbackPoint", self._on_feedback)
         self.subscribe(self.keys.hazard(), "lagr_msgs/msg/Hazard", self._on_hazard)
@@ -119,6 +120,15 @@ class Ros2Bridge(Host):
     def _put(self, topic: topics.Topic, msg: Any) -> None:
         self.publishers[topic.ros_name].put(messages.encode(msg))
         self.count("out")
+
+    def _on_status(self, msg: Any) -> None:
+        """A host's status to ROS 2's ``/diagnostics``, once it fits the declared schema."""
+        try:
+            status.from_message(msg)
+        except status.StatusError:
+            self.count("malformed")
+            return
+        self._put(topics.DIAGNOSTICS, msg)
 
     def _on_odom(self, odom: Any) -> None:
         self._put(topics.TF, transforms.from_odometry(odom))

@@ -46,7 +46,9 @@ def camera_info(pair: str) -> Topic:
                  f"left camera of <ns>/sim/camera/{pair}/stereo", reliable=False)
 
 
-DERIVED = (TF, MARKERS, *[t for pair in PAIRS for t in (image(pair), camera_info(pair))])
+DIAGNOSTICS = Topic("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray",
+                    "every host's <ns>/<host>/status, read through lagr/wire/status.py (rqt_robot_monitor)")
+DERIVED = (TF, MARKERS, DIAGNOSTICS, *[t for pair in PAIRS for t in (image(pair), camera_info(pair))])
 
 GOAL = Topic("goal_pose", "geometry_msgs/msg/PoseStamped", "becomes the mission's goal on <ns>/goal", key=Keys.goal)
 TELEOP = Topic("cmd_vel", "geometry_msgs/msg/Twist",

@@ -182,7 +182,8 @@ def test_lagr_up_ros2_on_a_router_it_joins_drives_to_the_goal_hiroz_sends(tmp_pa
     try:
         launcher.wait_for_line("all hosts up", 120)
         assert f"joined the Zenoh router at {router}" in launcher.text()
-        listed = probe(router, "topics", "30", "/lagr/odom", "/lagr/map", "/lagr/plan", "/lagr/goal_pose")
+        listed = probe(router, "topics", "30", "/lagr/odom", "/lagr/map", "/lagr/plan", "/lagr/goal_pose",
+                       "/diagnostics")
         assert listed.returncode == 0, listed.stdout + listed.stderr
         for topic, kind in (("/lagr/odom", "odom"), ("/lagr/map", "map"), ("/lagr/plan", "plan")):
             received = probe(router, "echo", topic, kind, "1", "60", timeout=90)

@@ -17,15 +17,27 @@ import time
 from bench.figures import Figure
 from deploy.processes import Child, python_module
 
+# The rigs measured: (width, height, horizontal field of view in degrees, baseline m, height m, pitch down
+# in degrees, yaw of the pair in degrees). The simulator's; a 640x480 12 cm rig on the same mount; a car
+# rig's 1242x375 54 cm pair, level at 1.65 m and looking ahead (a public driving dataset's geometry).
+RIGS = {
+    "eye.pair_ms": (320, 240, 66.0, 0.12, 1.0, 12.0, 20.0),
+    "eye.pair_ms_640": (640, 480, 66.0, 0.12, 1.0, 12.0, 20.0),
+    "eye.pair_ms_1242": (1242, 375, 81.5, 0.54, 1.65, 0.0, 0.0),
+}
 
-def _render(width: int, height: int, path: str) -> None:
+
+def _render(rig_name: str, path: str) -> None:
     import numpy as np
 
     from sim_bridge.cameras import CameraRig, RigParams
     from sim_bridge.render import Scene
     from sim_bridge.world import load_world
 
-    scene, rig = Scene(load_world("cul_de_sac"), 0), CameraRig(RigParams(width=width, height=height))
+    width, height, hfov, baseline, mount_z, pitch, pair_yaw = RIGS[rig_name]
+    scene = Scene(load_world("cul_de_sac"), 0)
+    rig = CameraRig(RigParams(width=width, height=height, hfov_deg=hfov, baseline_m=baseline, mount_z=mount_z,
+                              pitch_deg=pitch, pair_yaw_deg=pair_yaw))
     pairs = [rig.render_pair(scene, (0.2 * i, 0.05 * i, 0.1 * i), "left") for i in range(8)]
     k = rig.intrinsics
     pose = rig.left_in_base("left")
@@ -60,17 +72,21 @@ def _process(path: str, repeat: int) -> dict:
         processor.process(lefts[j], rights[j], cal, (0.2 * j, 0.05 * j, 0.1 * j), hazards)
         samples.append((time.perf_counter() - start) * 1e3)
         start = time.perf_counter()  # the floor of the eye's work: the matcher alone on the same pair
-        processor.matcher.disparity(lefts[j], rights[j])
+        work = processor.rig.work_size  # the matcher works at the rig's working resolution
+        left, right = (cv2.resize(image, work, interpolation=cv2.INTER_AREA) if processor.rig.scale != 1.0
+                       else image for image in (lefts[j], rights[j]))
+        processor.matcher.disparity(left, right)
         sgbm.append((time.perf_counter() - start) * 1e3)
     with open("/proc/self/status") as fh:
         peak_kb = next(int(line.split()[1]) for line in fh if line.startswith("VmHWM"))
-    return {"ms": statistics.median(samples[2:]), "sgbm_ms": statistics.median(sgbm[2:]), "rss_mb": peak_kb / 1024}
+    return {"ms": statistics.median(samples[2:]), "sgbm_ms": statistics.median(sgbm[2:]), "rss_mb": peak_kb / 1024,
+            "work_width": processor.rig.work_size[0], "disparities": processor.rig.num_disparities}
 
 
-def _measure(width: int, height: int, repeat: int) -> dict:
+def _measure(rig_name: str, repeat: int) -> dict:
     with tempfile.TemporaryDirectory() as folder:
         path = os.path.join(folder, "pairs.npz")
-        render = Child(python_module("bench.eye", "--render", str(width), str(height), path), name="bench-render")
+        render = Child(python_module("bench.eye", "--render", rig_name, path), name="bench-render")
         if render.proc.wait(timeout=300) != 0:
             raise RuntimeError(render.text())
         render.stop()
@@ -84,23 +100,28 @@ def _measure(width: int, height: int, repeat: int) -> dict:
 
 
 def run(quick: bool = False) -> list[Figure]:
-    small = _measure(320, 240, 15 if quick else 60)
-    large = _measure(640, 480, 6 if quick else 20)
-    return [
-        # Their target is a ratio to an earlier revision (docs/performance.md, lagr bench --base), not a time.
-        Figure("eye.pair_ms", small["ms"], "ms", peer="SGBM alone", peer_value=small["sgbm_ms"],
-               note="320x240, stereo + traversability + projection, one thread; the peer is the matcher "
-                    "(disparity) alone on the same pairs, the floor of the eye's work"),
-        Figure("eye.pair_ms_640", large["ms"], "ms", peer="SGBM alone", peer_value=large["sgbm_ms"]),
-        Figure("eye.rss_mb", max(small["rss_mb"], large["rss_mb"]), "MB", "<= 300",
-               note="peak resident memory of a process running only the eye's processing"),
-    ]
+    measured = {name: _measure(name, (15 if quick else 60) if name == "eye.pair_ms" else (6 if quick else 20))
+                for name in RIGS}
+    figures = []
+    for name, m in measured.items():
+        width, height, _, baseline, mount_z, *_ = RIGS[name]
+        # Their target is a ratio to an earlier revision (docs/performance.md, lagr bench --base), not a
+        # time; the 4 Hz budget, 250 ms a pair, is the car rig's.
+        figures.append(Figure(name, m["ms"], "ms", "<= 250" if width > 640 else "", peer="SGBM alone",
+                              peer_value=m["sgbm_ms"],
+                              note=f"{width}x{height}, {baseline:g} m baseline, {mount_z:g} m up: worked at "
+                                   f"{m['work_width']} px wide with {m['disparities']} disparities; stereo + "
+                                   "traversability + projection, one thread; the peer is the matcher alone"))
+    figures.append(Figure("eye.rss_mb", max(m["rss_mb"] for m in measured.values()), "MB", "<= 300",
+                          note="peak resident memory of a process running only the eye's processing"))
+    return figures
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 5 and sys.argv[1] == "--render":
-        _render(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4])
+    if len(sys.argv) == 4 and sys.argv[1] == "--render" and sys.argv[2] in RIGS:
+        _render(sys.argv[2], sys.argv[3])
     elif len(sys.argv) == 4 and sys.argv[1] == "--process":
         print(json.dumps(_process(sys.argv[2], int(sys.argv[3]))), flush=True)
     else:
-        sys.exit("usage: python -m bench.eye --render W H FILE | --process FILE REPEAT (run by lagr bench)")
+        sys.exit(f"usage: python -m bench.eye --render {{{'|'.join(RIGS)}}} FILE | --process FILE REPEAT "
+                 "(run by lagr bench)")

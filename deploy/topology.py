@@ -96,8 +96,8 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
         # a restarted low-level host carry on.
         HostSpec("lowlevel", python_module("lowlevel", *lowlevel, "--fresh-state"),
                  restart_argv=python_module("lowlevel", *lowlevel)),
-        HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), "--pair", "left")),
-        HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), "--pair", "right")),
+        HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), *vehicle, "--pair", "left")),
+        HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), *vehicle, "--pair", "right")),
         # A fresh map for the mission; a restarted planner gets its saved map back.
         HostSpec("planner", python_module("planner_host", *_common(o, "planner"), *planner, "--fresh-map"),
                  restart_argv=python_module("planner_host", *_common(o, "planner"), *planner)),

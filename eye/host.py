@@ -22,11 +22,14 @@ import numpy as np
 
 from eye.geometry import PoseHistory, pose_transform, yaw_of
 from eye.processor import Calibration, EyeProcessor, EyeResult
+from eye.rig import RigError, RigOverrides
+from eye.terrain import MIN_GROUND_POINTS
 from eye.video_source import CalibrationError, VideoStereoSource, load_calibration
-from lagr.hosting.argtypes import image_size, non_negative, positive
+from lagr.hosting.argtypes import bounded, image_size, non_negative, positive
 from lagr.hosting.host import Host, HostError
 from lagr.timing import time_sync
 from lagr.timing.clock import RateLoop
+from lagr.vehicle.vehicle_profile import add_vehicle_argument
 from lagr.wire import images, messages
 from lagr.wire.keys import PAIRS
 
@@ -60,13 +63,41 @@ class Eye(Host):
                            "(see eye/calibration_example.yaml)")
         video.add_argument("--video-fps", type=non_negative, default=0.0,
                            help="pace reading at this rate (for files; 0 = as fast as the cameras give)")
+        rig = parser.add_argument_group("the rig's settings (each derived from the calibration and the vehicle; "
+                                        "docs/eye.md, Your own cameras)")
+        add_vehicle_argument(rig)
+        metres = bounded(0.05, 500.0)
+        rig.add_argument("--work-width", type=bounded(16, 8192, integer=True), metavar="PX",
+                         help="process pairs at this width (default: the largest the 4 Hz budget allows)")
+        rig.add_argument("--min-range", type=metres, metavar="M",
+                         help="the nearest depth the disparity search covers (default: where the cameras first "
+                              "see the body's height, and no nearer than its front plus margin)")
+        rig.add_argument("--num-disparities", type=bounded(16, 512, integer=True), metavar="N",
+                         help="the disparity search range, a multiple of 16 (default: from --min-range)")
+        rig.add_argument("--max-range", type=metres, metavar="M",
+                         help="the terrain's far limit (default: where stereo's depth error reaches 0.54 m)")
+        rig.add_argument("--ground-band", type=metres, metavar="M",
+                         help="fit the ground plane to points within this range (default: half the far limit)")
+        rig.add_argument("--label-range", type=metres, metavar="M",
+                         help="the colour model learns within this range (default: three quarters of the far "
+                              "limit, and only where stereo is precise)")
+        rig.add_argument("--max-height", type=metres, metavar="M",
+                         help="the height window's top (default: the body's height plus 0.3 m, or 0.1 m below "
+                              "the cameras if higher)")
 
     @classmethod
     def host_name(cls, args: argparse.Namespace) -> str:
         return f"eye/{args.pair}"
 
     def setup(self) -> None:
-        self.processor = EyeProcessor()
+        a = self.args
+        if a.num_disparities is not None and a.num_disparities % 16:
+            raise HostError(f"--num-disparities {a.num_disparities}: must be a multiple of 16")
+        overrides = RigOverrides(a.work_width, a.min_range, a.num_disparities, a.max_range, a.ground_band,
+                                 a.label_range, a.max_height)
+        self.processor = EyeProcessor(vehicle=a.vehicle, overrides=overrides)
+        self._told: set[tuple] = set()  # the rigs whose settings were logged
+        self._no_ground = False
         self.poses = PoseHistory()
         self.hazards: list[tuple[float, float, float]] = []  # (stamp, x, y)
         self._lock = threading.Lock()
@@ -91,10 +122,11 @@ class Eye(Host):
             raise HostError("--source video needs --video-left, --video-right and --calibration")
         try:
             calibration = load_calibration(args.calibration)
+            self._tune(calibration.rectified)  # a calibration the eye cannot work with: refused at start
             self.video = VideoStereoSource(args.video_left, args.video_right, calibration, self.clock.now,
                                            self._on_frames, fps=args.video_fps)
-        except CalibrationError as exc:
-            raise HostError(str(exc)) from None
+        except (CalibrationError, RigError) as exc:
+            raise HostError(f"{args.calibration}: {exc}" if isinstance(exc, RigError) else str(exc)) from None
         self.video.start()
         self.log.info("cameras %s and %s, calibration %s", args.video_left, args.video_right, args.calibration)
 
@@ -183,7 +215,22 @@ class Eye(Host):
                               estimate.offset_s * 1e3 if estimate else float("nan"))
         return not refusing
 
+    def _tune(self, cal: Calibration):
+        """The rig's settings (derived once per rig and logged then); RigError if it cannot be used."""
+        tuned = self.processor.tune(cal)
+        if cal.key() not in self._told:
+            self._told.add(cal.key())
+            self.log.info("rig %dx%d, %.0f px, %.3f m baseline, %.2f m up: %s", cal.width, cal.height, cal.fx,
+                          cal.baseline, cal.left_in_base[2, 3], tuned.rig.describe())
+        return tuned
+
     def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> tuple | None:
+        try:
+            self._tune(cal)
+        except RigError as exc:
+            self.count("bad_calibration")
+            self._log_rarely("bad_calibration", "dropped a stereo pair: %s", exc)
+            return None
         pose = self.poses.at(stamp)
         if pose is None:
             self.count("no_pose")
@@ -191,9 +238,25 @@ class Eye(Host):
             return None
         start = time.perf_counter()
         result = self.processor.process(left, right, cal, pose, hazards)
+        self._say_ground(result.ground_points)
         self.processed += 1
         self.cycle_ms = (self.cycle_ms + [(time.perf_counter() - start) * 1e3])[-20:]
         return stamp, pose, result
+
+    def _say_ground(self, points: int) -> None:
+        """A line when the ground plane can no longer be fitted (and what stands in for it), and when it can."""
+        missing = points < MIN_GROUND_POINTS
+        if missing != self._no_ground:
+            self._no_ground = missing
+            rig = self.processor.rig
+            if missing:
+                self.log.warning("no ground plane: %d stereo points on the ground within %g m (%d needed); heights "
+                                 "are taken above the mount as calibrated, where a 1° error in its pitch puts them "
+                                 "±%.2f m off at %g m", points, rig.ground_band_m, MIN_GROUND_POINTS,
+                                 np.tan(np.radians(1.0)) * rig.max_range_m, rig.max_range_m)
+            else:
+                self.log.info("ground plane fitted again (%d points)", points)
+        self.ground_points = points
 
     def _publish(self, stamp: float, pose, result: EyeResult) -> None:
         robot = messages.default("geometry_msgs/msg/Pose")
@@ -230,6 +293,14 @@ class Eye(Host):
         if getattr(self, "processor", None) is not None:
             values["colour_updates"] = int(self.processor.model.updates)
             values["hazards_known"] = len(self.hazards)
+            if self.processor.rig is not None:
+                values.update(self.processor.rig.status())
+                rig = self.processor.rig
+                fitted = getattr(self, "ground_points", 0) >= MIN_GROUND_POINTS
+                values["ground_plane"] = "fitted" if fitted else "nominal"
+                values["ground_points"] = int(getattr(self, "ground_points", 0))
+                # the nominal plane's uncertainty: a 1° error in the mount's pitch, at the far limit
+                values["ground_uncertainty_m"] = 0.0 if fitted else float(np.tan(np.radians(1.0)) * rig.max_range_m)
         return values
 
 

@@ -6,14 +6,17 @@ rendered pairs and benchmarked on its own.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
+import cv2
 import numpy as np
 
 from eye.geometry import planar_transform, transform_points
+from eye.rig import RigOverrides, RigSettings, derive
 from eye.stereo import Matcher, MatcherParams, points_camera
-from eye.terrain import Cells, TerrainParams, bin_cells, fit_ground, group_cells, heights, obstacle_range
+from eye.terrain import Cells, TerrainParams, bin_cells, fit_ground_counted, group_cells, heights, obstacle_range
 from eye.traversability import ColourModel, ColourParams, colour_bins
+from lagr.vehicle.vehicle_profile import VehicleProfile, load_vehicle
 
 
 @dataclass
@@ -27,6 +30,17 @@ class Calibration:
     cy: float
     baseline: float
     left_in_base: np.ndarray  # 4×4
+
+    def key(self) -> tuple:
+        return (self.width, self.height, self.fx, self.cx, self.cy, self.baseline, self.left_in_base.tobytes())
+
+    def scaled(self, scale: float, size: tuple[int, int]) -> Calibration:
+        """The same rig at a working resolution (pixel centres kept where they are)."""
+        if scale == 1.0:
+            return self
+        sx, sy = size[0] / self.width, size[1] / self.height
+        return Calibration(size[0], size[1], self.fx * sx, (self.cx + 0.5) * sx - 0.5, (self.cy + 0.5) * sy - 0.5,
+                           self.baseline, self.left_in_base)
 
 
 @dataclass
@@ -55,14 +69,33 @@ class EyeParams:
 class EyeResult:
     terrain: Cells
     traversability: TraversabilityCells
-    disparity: np.ndarray
+    disparity: np.ndarray  # at the working resolution
     cost_image: np.ndarray  # per processed pixel (step grid), NaN above the horizon
+    ground_points: int = 0  # the ground fit's candidates; fewer than MIN_GROUND_POINTS: the nominal plane
+    labelled: int = 0  # pixels the colour model learnt from
+
+
+@dataclass(frozen=True)
+class _Tuned:
+    """The processing of one rig: its settings, and the parameters they make."""
+
+    rig: RigSettings
+    matcher: Matcher
+    terrain: TerrainParams
+    label_range: float
 
 
 class EyeProcessor:
-    def __init__(self, params: EyeParams | None = None) -> None:
+    """One eye's processing; every stereo and terrain setting follows from each calibration it is given
+    (:mod:`eye.rig`), for ``vehicle``'s body, with ``overrides`` set by hand."""
+
+    def __init__(self, params: EyeParams | None = None, vehicle: VehicleProfile | None = None,
+                 overrides: RigOverrides | None = None) -> None:
         self.params = params or EyeParams()
-        self.matcher = Matcher(self.params.matcher)
+        self.vehicle = vehicle or load_vehicle()
+        self.overrides = overrides or RigOverrides()
+        self._tuned: dict[tuple, _Tuned] = {}
+        self.rig: RigSettings | None = None  # the settings of the last rig processed
         self.model = ColourModel(self.params.colour)
         self.rng = np.random.default_rng(self.params.terrain.seed)
         self._rays: dict = {}
@@ -81,16 +114,41 @@ class EyeProcessor:
             self._rays[key] = (rays.reshape(-1, 3).astype(np.float32), rows.reshape(-1), cols.reshape(-1))
         return self._rays[key]
 
+    def tune(self, cal: Calibration) -> _Tuned:
+        """The settings for ``cal``'s rig (derived once per rig; :class:`eye.rig.RigError` if it is unusable)."""
+        key = cal.key()
+        tuned = self._tuned.get(key)
+        if tuned is None:
+            rig = derive(cal.width, cal.height, cal.fx, cal.cx, cal.cy, cal.baseline, cal.left_in_base,
+                         self.vehicle, self.overrides)
+            p = self.params
+            matcher = Matcher(replace(p.matcher, num_disparities=rig.num_disparities))
+            terrain = replace(p.terrain, max_range=rig.max_range_m, near_field=rig.ground_band_m,
+                              max_height=rig.max_height_m)
+            tuned = self._tuned[key] = _Tuned(rig, matcher, terrain, rig.label_range_m)
+        return tuned
+
+    @property
+    def matcher(self) -> Matcher:
+        """The matcher of the last rig (the default rig's before any)."""
+        return self._last.matcher if getattr(self, "_last", None) else Matcher(self.params.matcher)
+
     def process(self, left: np.ndarray, right: np.ndarray, cal: Calibration, pose: tuple[float, float, float],
                 hazards: np.ndarray | None = None) -> EyeResult:
-        p = self.params
+        tuned = self._last = self.tune(cal)
+        self.rig = tuned.rig
+        if tuned.rig.scale != 1.0:  # the working resolution: what the 4 Hz budget allows at this rig
+            left = cv2.resize(left, tuned.rig.work_size, interpolation=cv2.INTER_AREA)
+            right = cv2.resize(right, tuned.rig.work_size, interpolation=cv2.INTER_AREA)
+            cal = cal.scaled(tuned.rig.scale, tuned.rig.work_size)
+        p = replace(self.params, terrain=tuned.terrain, label_range=tuned.label_range)
         base_to_map = planar_transform(*pose)
-        disparity = self.matcher.disparity(left, right)
+        disparity = tuned.matcher.disparity(left, right)
 
         # --- stereo terrain ---
         pts_cam, pix = points_camera(disparity, cal.fx, cal.cx, cal.cy, cal.baseline, p.step)
         pts_base = transform_points(cal.left_in_base, pts_cam)
-        plane = fit_ground(pts_base, p.terrain, self.rng)
+        plane, ground_points = fit_ground_counted(pts_base, p.terrain, self.rng)
         h = heights(pts_base, plane)
         flat = np.hypot(pts_base[:, 0], pts_base[:, 1])
         in_range = (flat >= p.terrain.min_range) & (flat <= p.terrain.max_range)
@@ -155,7 +213,8 @@ class EyeProcessor:
 
         # --- cells ---
         traversability = self._cells(where_map[seen], cost[seen], np.hypot(*where_base[seen].T))
-        return EyeResult(terrain, traversability, disparity, cost_image)
+        return EyeResult(terrain, traversability, disparity, cost_image, ground_points,
+                         int(ground_label.sum() + obstacle_label.sum()))
 
     def _recall(self, hazards: np.ndarray) -> np.ndarray:
         """Colour bins of remembered ground pixels near hazards not seen before."""

@@ -30,7 +30,7 @@ class TerrainParams:
     min_range: float = 0.5
     max_range: float = 8.0
     obstacle_height: float = 0.15
-    max_height: float = 0.9  # above the 0.6 m robot, below the 1 m cameras, where sky pixels matched on noise land
+    max_height: float = 0.9  # eye.rig derives it: above the body, below the cameras (where sky matched on noise lands)
     ground_height: float = 0.08
     min_obstacle_points: int = 3
     near_field: float = 4.0
@@ -56,12 +56,23 @@ class Cells:
     kind: np.ndarray
 
 
+NOMINAL_PLANE = np.array([0.0, 0.0, 1.0, 0.0])  # the ground as the mount says it lies: z = 0 in base_link
+MIN_GROUND_POINTS = 50
+
+
 def fit_ground(points: np.ndarray, params: TerrainParams, rng: np.random.Generator) -> np.ndarray:
     """Plane (a, b, c, d) with a·x + b·y + c·z + d = 0, c > 0, fitted to near ground points."""
+    return fit_ground_counted(points, params, rng)[0]
+
+
+def fit_ground_counted(points: np.ndarray, params: TerrainParams,
+                       rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """:func:`fit_ground`, and how many candidate points it had: fewer than ``MIN_GROUND_POINTS`` and the
+    plane is the nominal one (the mount's), not a fit."""
     flat = np.hypot(points[:, 0], points[:, 1])
     candidates = points[(flat < params.near_field) & (np.abs(points[:, 2]) < 0.3)]
-    if len(candidates) < 50:
-        return np.array([0.0, 0.0, 1.0, 0.0])
+    if len(candidates) < MIN_GROUND_POINTS:
+        return NOMINAL_PLANE.copy(), len(candidates)
     # All hypotheses at once: the same draws, normals and counts as one at a time (the first best
     # wins ties, as before), scored in one matrix product instead of a loop (3.8 -> 1.4 ms a pair).
     picks = np.array([rng.choice(len(candidates), 3, replace=False) for _ in range(params.ransac_iterations)])
@@ -81,7 +92,7 @@ def fit_ground(points: np.ndarray, params: TerrainParams, rng: np.random.Generat
         counts = np.count_nonzero(np.abs(candidates @ normals.T + offsets) < params.ransac_tolerance, axis=0)
         first_best = int(np.argmax(counts))
         best = np.append(normals[first_best], offsets[first_best])
-    return refine_plane(candidates, best, params.ransac_tolerance)
+    return refine_plane(candidates, best, params.ransac_tolerance), len(candidates)
 
 
 def refine_plane(points: np.ndarray, plane: np.ndarray, tolerance: float) -> np.ndarray:

@@ -134,6 +134,12 @@ class VideoStereoSource:
                  on_pair: Callable, max_skew_s: float = 0.02, loop: bool = False, fps: float = 0.0) -> None:
         self.sources = (left, right)
         self.captures = (_open(left), _open(right))
+        for source, capture in zip(self.sources, self.captures, strict=True):
+            size = (int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+            if all(size) and size != tuple(calibration.size):  # 0 x 0: the backend cannot tell before a frame
+                raise CalibrationError(f"camera {source!r} gives {size[0]}x{size[1]} frames; the calibration is "
+                                       f"for {calibration.size[0]}x{calibration.size[1]}: the image size is not "
+                                       "the camera's")
         self.calibration = calibration
         self.now = now
         self.on_pair = on_pair

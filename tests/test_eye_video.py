@@ -99,3 +99,28 @@ def test_video_source_needs_its_options(router):
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "--source video needs --video-left" in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.scenario
+@pytest.mark.parametrize("fault", ["frame size", "mount under the ground"])
+def test_a_calibration_that_does_not_fit_the_cameras_is_refused_at_start_in_one_line(router, tmp_path, fault):
+    import subprocess
+
+    import yaml
+
+    calibration = yaml.safe_load(open(EXAMPLE).read())
+    width, height = calibration["image_size"]
+    size = (width // 2, height // 2) if fault == "frame size" else (width, height)
+    if fault == "mount under the ground":
+        calibration["left_in_base"]["xyz"][2] = -0.3
+    path = tmp_path / "cal.yaml"
+    path.write_text(yaml.safe_dump(calibration))
+    for side in ("left", "right"):
+        cv2.imwrite(str(tmp_path / f"{side}_000.png"), np.zeros((size[1], size[0], 3), np.uint8))
+    result = subprocess.run(python_module("eye", "--pair", "left", "--source", "video", "--connect", router,
+                                          "--video-left", str(tmp_path / "left_%03d.png"),
+                                          "--video-right", str(tmp_path / "right_%03d.png"),
+                                          "--calibration", str(path)), capture_output=True, text=True, timeout=60)
+    said = [line for line in result.stderr.splitlines() if line.startswith("eye")]
+    assert result.returncode == 2 and len(said) == 1, result.stderr
+    assert ("the image size is not the camera's" if fault == "frame size" else "at or under it") in said[0]

@@ -81,6 +81,7 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
     x, y, yaw = w.start
     gx, gy = w.goal
     vehicle = ["--vehicle", command_line_name(o.vehicle)]
+    eye = [*vehicle, "--image-size", o.vehicle.cameras.image_size]  # the simulator renders the vehicle's rig
     b = w.bounds
     planner = [f"--goal={gx:g},{gy:g}", "--control", o.mode, *vehicle, "--map-size", f"{map_size_for(w):g}",
                f"--area={b.xmin:g},{b.ymin:g},{b.xmax:g},{b.ymax:g}",  # "=": the values may start with "-"
@@ -96,8 +97,8 @@ def host_specs(o: MissionOptions) -> list[HostSpec]:
         # a restarted low-level host carry on.
         HostSpec("lowlevel", python_module("lowlevel", *lowlevel, "--fresh-state"),
                  restart_argv=python_module("lowlevel", *lowlevel)),
-        HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), *vehicle, "--pair", "left")),
-        HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), *vehicle, "--pair", "right")),
+        HostSpec("eye/left", python_module("eye", *_common(o, "eye/left"), *eye, "--pair", "left")),
+        HostSpec("eye/right", python_module("eye", *_common(o, "eye/right"), *eye, "--pair", "right")),
         # A fresh map for the mission; a restarted planner gets its saved map back.
         HostSpec("planner", python_module("planner_host", *_common(o, "planner"), *planner, "--fresh-map"),
                  restart_argv=python_module("planner_host", *_common(o, "planner"), *planner)),

@@ -64,8 +64,9 @@ class SimBridge(Host):
         group.add_argument("--rtf", type=positive, default=1.0, help="free-run at this real-time factor (default 1)")
         group.add_argument("--seed", type=non_negative_int, default=0,
                            help="seed of sensor and image noise (default 0)")
-        group.add_argument("--camera-size", type=camera_size, default=(320, 240), metavar="WxH",
-                           help="image size per camera, up to 640x480 (default 320x240)")
+        group.add_argument("--camera-size", type=camera_size, default=None, metavar="WxH",
+                           help="image size per camera, up to 640x480 (default: the vehicle profile's cameras; "
+                                "320x240 for the shipped profiles)")
         group.add_argument("--camera-hz", type=positive, default=4.0, help="stereo pair rate per pair (default 4)")
         group.add_argument("--camera-latency", type=non_negative, default=0.05, metavar="S",
                            help="publish a pair S sim seconds after its capture, rendering meanwhile on a worker "
@@ -119,8 +120,11 @@ class SimBridge(Host):
             except OSError as exc:
                 raise HostError(f"cannot serve NMEA on 127.0.0.1:{args.nmea_port}: {exc.strerror}") from None
             self.log.info("GPS as NMEA 0183 on tcp 127.0.0.1:%d", self.nmea.port)
-        width, height = args.camera_size
-        self.rig = CameraRig(RigParams(width=width, height=height))
+        cams = args.vehicle.cameras  # the vehicle's rig (the simulator's default unless its profile says)
+        width, height = args.camera_size or (cams.width, cams.height)
+        self.rig = CameraRig(RigParams(width=width, height=height, hfov_deg=cams.hfov_deg, baseline_m=cams.baseline_m,
+                                       mount_x=cams.mount_x_m, mount_z=cams.mount_z_m, pitch_deg=cams.pitch_deg,
+                                       pair_yaw_deg=cams.pair_yaw_deg))
         self.scene = None if args.no_cameras else Scene(self.world, args.seed)
         # The cameras' own noise stream: renders run on a worker thread, apart from the sensors' draws.
         self.camera_rng = np.random.default_rng([args.seed, 1])

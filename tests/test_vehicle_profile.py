@@ -69,3 +69,32 @@ def test_a_bad_profile_is_refused_naming_the_file_and_the_field(change, message)
 def test_an_unknown_vehicle_name_lists_the_shipped_ones():
     with pytest.raises(VehicleError, match="no vehicle named 'tank'; shipped vehicles: agilex_scout2"):
         load_vehicle("tank")
+
+
+HIGH_RIG = (SHIPPED / "lagr_high_rig.yaml").read_text()
+
+
+def test_a_profile_may_bring_its_own_stereo_rig_and_the_others_have_the_simulator_s():
+    from deploy.topology import MissionOptions, host_specs
+    from sim_bridge.world import load_world, resolve_world_path
+
+    assert load_vehicle("lagr").cameras.image_size == "320x240"
+    high = load_vehicle("lagr_high_rig")
+    assert (high.cameras.width, high.cameras.baseline_m, high.cameras.mount_z_m) == (480, 0.30, 1.5)
+    world = load_world("cul_de_sac")
+    specs = {s.name: s.argv for s in host_specs(MissionOptions(resolve_world_path("cul_de_sac"), world, vehicle=high))}
+    for eye in ("eye/left", "eye/right"):
+        argv = specs[eye]
+        assert argv[argv.index("--image-size") + 1] == "480x320" and "lagr_high_rig" in argv
+
+
+@pytest.mark.parametrize("change, message", [
+    (("  width: 480", "  width: 480.5"), "cameras.width: must be a whole number of pixels"),
+    (("  baseline_m: 0.30", "  baseline_m: 0"), "cameras.baseline_m: must be positive"),
+    (("  mount_z_m: 1.5", "  mount_z_m: -1.5"), "cameras.mount_z_m: must be positive"),
+    (("  pitch_deg: 15.0", "  pitch_deg: 15.0\n  roll_deg: 2"), "unknown field(s) roll_deg"),
+])
+def test_a_bad_camera_rig_in_a_profile_is_refused_in_one_line(change, message):
+    with pytest.raises(VehicleError) as refused:
+        parse_vehicle(HIGH_RIG.replace(*change), "my.yaml", SHIPPED)
+    assert message in str(refused.value) and "\n" not in str(refused.value)

@@ -4,7 +4,8 @@ A profile gives the body (length, width, height, mass, where the turning
 axis sits), the wheels (track, radius), the limits (speed, acceleration,
 yaw rate), the controllers' safety margin, the CAN protocol and bitrate the
 base speaks (with the DBC that declares its frames), and which sensors the
-base itself provides. The planner's optimistic circle and pessimistic
+base itself provides, and optionally its stereo cameras (``cameras``: image size, field of view,
+baseline, mount; the simulator's rig when absent). The planner's optimistic circle and pessimistic
 inflation, the controllers' swept footprint, the simulator's body, the
 low-level host's command limits and the mission's clearance all come from
 it. Shipped profiles live in ``lagr/vehicle/vehicles/``; ``--vehicle NAME|PATH``
@@ -30,7 +31,27 @@ from lagr.hosting.yaml_fields import FieldReader, parse_yaml, resolve_shipped, s
 DEFAULT_VEHICLE = "lagr"
 PROTOCOLS = ("lagr", "agilex_v2")  # the CAN protocols the low-level host and the simulator speak
 SENSORS = ("wheel_odometry", "imu", "gps", "bumper", "motor_currents", "estop", "rc")
-_SECTIONS = {"name", "description", "body", "wheels", "limits", "safety_margin_m", "can", "sensors"}
+_SECTIONS = {"name", "description", "body", "wheels", "limits", "safety_margin_m", "can", "sensors", "cameras"}
+_CAMERA_FIELDS = {"width", "height", "hfov_deg", "baseline_m", "mount_x_m", "mount_z_m", "pitch_deg", "pair_yaw_deg"}
+
+
+@dataclass(frozen=True)
+class CameraMount:
+    """The robot's two stereo pairs (left and right, mirrored): image size, horizontal field of view, baseline,
+    where the pair's middle sits ahead of ``base_link`` and above the ground, pitched down, yawed out."""
+
+    width: int = 320
+    height: int = 240
+    hfov_deg: float = 66.0
+    baseline_m: float = 0.12
+    mount_x_m: float = 0.05
+    mount_z_m: float = 1.0
+    pitch_deg: float = 12.0
+    pair_yaw_deg: float = 20.0
+
+    @property
+    def image_size(self) -> str:
+        return f"{self.width}x{self.height}"
 
 
 class VehicleError(ValueError):
@@ -57,6 +78,7 @@ class VehicleProfile:
     bitrate: int
     sensors: tuple[str, ...]
     source: str = ""
+    cameras: CameraMount = CameraMount()  # the simulator's rig unless the profile says otherwise
 
     @property
     def front_m(self) -> float:
@@ -158,8 +180,31 @@ def parse_vehicle(text: str, source: str = "<vehicle>", folder: Path | None = No
         bitrate=int(bitrate),
         sensors=r.names(data, "sensors", SENSORS),
         source=source,
+        cameras=_cameras(r, data),
     )
     return vehicle
+
+
+def _cameras(r: FieldReader, data: dict) -> CameraMount:
+    if "cameras" not in data:
+        return CameraMount()
+    cams = r.section(data, "cameras")
+    r.only(cams, _CAMERA_FIELDS, "cameras")
+    size = {}
+    for key, low, high in (("width", 64, 1280), ("height", 48, 960)):
+        value = r.number(cams, key, "cameras", low=low, high=high)
+        if value != int(value):
+            r.fail(f"cameras.{key}", f"must be a whole number of pixels, got {cams[key]!r}")
+        size[key] = int(value)
+    return CameraMount(
+        **size,
+        hfov_deg=r.number(cams, "hfov_deg", "cameras", low=10.0, high=150.0),
+        baseline_m=r.number(cams, "baseline_m", "cameras", positive=True, high=2.0),
+        mount_x_m=r.number(cams, "mount_x_m", "cameras", low=-5.0, high=5.0),
+        mount_z_m=r.number(cams, "mount_z_m", "cameras", positive=True, high=5.0),
+        pitch_deg=r.number(cams, "pitch_deg", "cameras", low=-30.0, high=60.0),
+        pair_yaw_deg=r.number(cams, "pair_yaw_deg", "cameras", low=0.0, high=90.0),
+    )
 
 
 def command_line_name(vehicle: VehicleProfile) -> str:

@@ -1,7 +1,8 @@
 """The paper's central result, as full distributed runs over localhost: in
 the cul-de-sac, the planner with feedback to the map reaches the goal; the
 planner with reactive controllers but no feedback does not (and does not
-collide); free-running on a loaded machine, the robot with feedback still gets out."""
+collide); on a second, wide and high stereo rig the same; free-running on a loaded machine, the robot with
+feedback still gets out."""
 
 from __future__ import annotations
 
@@ -37,6 +38,19 @@ def test_an_agilex_scout2_on_its_own_protocol_leaves_the_cul_de_sac_with_feedbac
     assert s["vehicle"] == "agilex_scout2"
     assert s["outcome"] == "goal", brief(s)
     assert s["collisions"] == 0 and s["feedback_points"] >= 1, brief(s)
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(960)
+def test_on_a_wide_high_stereo_rig_the_robot_with_feedback_leaves_the_cul_de_sac_and_without_it_does_not(tmp_path):
+    """A second rig (lagr_high_rig: 480x320, 80°, 0.30 m apart, 1.5 m up): the simulator renders it, the eyes
+    derive their settings from its calibration, and the paper's claim holds on it as on the paper's rig."""
+    s = cul_de_sac_mission(tmp_path / "feedback", "feedback", "--vehicle", "lagr_high_rig")
+    assert s["vehicle"] == "lagr_high_rig" and s["outcome"] == "goal", brief(s)
+    assert s["collisions"] == 0 and s["feedback_points"] >= 1, brief(s)
+    s = cul_de_sac_mission(tmp_path / "planner-reactive", "planner-reactive", "--vehicle", "lagr_high_rig",
+                           "--timeout", "240", "--stuck-after", "60")
+    assert s["outcome"] in ("stuck", "timeout") and s["collisions"] == 0, brief(s)
 
 
 @pytest.mark.scenario

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -81,6 +83,22 @@ def run(base: str, suites: list[str], rounds: int, quick: bool) -> list[Compared
     except BaseRunError:
         raise BaseRunError(f"{base!r} is not a revision of the checkout at {ROOT}") from None
     compared: dict[str, Compared] = {}
+    # SIGTERM (a job stopped, a session's end) as an exit, so that the worktree is removed on the way out
+    previous = signal.signal(signal.SIGTERM, _exit_on_sigterm) if threading.current_thread() is \
+        threading.main_thread() else None
+    try:
+        return _run_rounds(revision, suites, rounds, quick, compared)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _exit_on_sigterm(_signum, _frame) -> None:
+    raise SystemExit(128 + signal.SIGTERM)
+
+
+def _run_rounds(revision: str, suites: list[str], rounds: int, quick: bool,
+                compared: dict[str, Compared]) -> list[Compared]:
     with tempfile.TemporaryDirectory(prefix="lagr-bench-base-") as tmp:
         tmp_path = Path(tmp)
         base_tree = tmp_path / "base"

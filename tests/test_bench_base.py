@@ -50,3 +50,25 @@ def test_a_figure_s_peer_is_compared_as_a_figure_of_its_own():
     assert sorted(compared) == ["eye.pair_ms", "eye.pair_ms (SGBM alone)"]
     assert compared["eye.pair_ms"].ratios == [30.0 / 36.0]
     assert compared["eye.pair_ms (SGBM alone)"].ratios == [20.5 / 20.0]
+
+
+@pytest.mark.scenario
+@pytest.mark.timeout(300)
+def test_a_base_run_stopped_by_sigterm_removes_its_worktree():
+    import signal
+
+    from deploy.processes import Child
+
+    def worktrees() -> str:
+        return subprocess.run(["git", "-C", str(against_base.ROOT), "worktree", "list"], capture_output=True,
+                              text=True).stdout
+
+    bench = Child(["lagr", "bench", "--only", "codec", "--quick", "--base", "HEAD"], name="bench")
+    try:
+        bench.wait_for_line("round 1/3", 120)  # the worktree is there once the first round starts
+        assert "lagr-bench-base-" in worktrees()
+        bench.signal(signal.SIGTERM)
+        bench.proc.wait(timeout=60)
+    finally:
+        bench.stop()
+    assert "lagr-bench-base-" not in worktrees(), "the base's worktree was left behind"

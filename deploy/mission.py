@@ -17,8 +17,9 @@ feedback points and every host's status, and decides when the run is over:
 * ``timeout``   sim time reached ``timeout_s``.
 
 The goal is the one the planning host drives to: the world's, or one sent while the mission runs (ROS 2's
-*2D Goal Pose*, the goal key), heard on the goal key and in the planner's status (``goal_x``, ``goal_y``);
-progress towards a new goal counts from the moment it came.
+*2D Goal Pose*, the goal key), as the planner's status says (``goal_x``, ``goal_y``): a goal the planner
+refused (an implausible sample, which it drops) is not the mission's either. Progress towards a new goal
+counts from the moment the status named it.
 
 It also keeps the trajectory, path length, bumper hits, the smallest
 clearance between the real footprint and any obstacle, and warns (through
@@ -126,7 +127,6 @@ class MissionMonitor:
                                                                        self._on_feedback)),
             session.declare_subscriber(keys.status_all(), self._on_status),
             session.declare_subscriber(keys.odom(), self._decoded("nav_msgs/msg/Odometry", self._on_odom)),
-            session.declare_subscriber(keys.goal(), self._decoded("geometry_msgs/msg/PoseStamped", self._on_goal)),
         ]
         self._last_pose_error_t = -math.inf
 
@@ -227,13 +227,6 @@ class MissionMonitor:
             if min(self._best_route - route, driven) >= r.progress_m:
                 self._best_route_at = s.sim_time_s
             self._best_route, self._best_route_pose = route, (s.x, s.y)
-
-    def _on_goal(self, m) -> None:
-        """A goal sent while the mission runs (ROS 2's *2D Goal Pose*, the goal key): what the planner drives
-        to from now on, so what the mission is judged against."""
-        goal = (m.pose.position.x, m.pose.position.y)
-        if all(math.isfinite(v) for v in goal):  # as the planning host takes it
-            self._adopt_goal(goal)
 
     def _adopt_goal(self, goal: tuple[float, float]) -> None:
         """Judge the mission against ``goal`` from now on (call under the lock); progress counts afresh."""

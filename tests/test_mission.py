@@ -143,12 +143,6 @@ def test_a_route_the_map_shortens_while_the_robot_rocks_in_place_is_not_progress
     assert rocking.state.outcome == "stuck" and rocking.state.sim_time_s < 40
 
 
-def _goal(x: float, y: float):
-    msg = messages.default("geometry_msgs/msg/PoseStamped", header=messages.header(0.0, "map"))
-    msg.pose.position.x, msg.pose.position.y = x, y
-    return msg
-
-
 @pytest.mark.timeout(60)
 def test_a_goal_sent_while_the_mission_runs_is_the_one_it_is_judged_against(client):
     world = load_world("open_field")
@@ -165,8 +159,8 @@ def test_a_goal_sent_while_the_mission_runs_is_the_one_it_is_judged_against(clie
             at(float(step), float(step))
         for step in range(4, 11):
             at(float(step), 3.0)
-        monitor._take(monitor._on_goal, _goal(31.0, -14.0))  # rviz2's 2D Goal Pose at 10 s, further than the old
-        monitor._take(monitor._on_goal, _goal(float("nan"), 0.0))  # not a goal the planner takes either
+        # rviz2's 2D Goal Pose at 10 s, further than the old one, as the planner's status names it
+        monitor._on_status(_Sample(KEYS.status("planner"), _status("planner", goal_x=31.0, goal_y=-14.0)))
         for step in range(11, 21):  # 17 s without progress towards the old goal, 10 s since the new one
             at(float(step), 3.0)
         assert not monitor.finished.is_set(), "progress towards the new goal counts from its arrival"

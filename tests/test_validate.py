@@ -60,3 +60,13 @@ def test_every_fuzz_message_that_decodes_is_caught_or_harmless():
                     not isinstance(v, np.ndarray) or v.size <= validate.MAX_ARRAY for _, v in validate._fields(msg))
                 assert reason is not None or default or bounded, (typename, kind)
     assert KINDS
+
+
+def test_a_stamp_hours_from_a_simulated_clock_that_has_not_started_is_refused_too():
+    """Before its first tick a simulated clock reads 0: a goal stamped 2**31 - 1 s (the fuzzer's) is as
+    implausible then as later, and a host that took it would drive to a garbage goal."""
+    goal = messages.default("geometry_msgs/msg/PoseStamped", header=messages.header(0.0, "map"))
+    goal.header.stamp.sec = 2**31 - 1
+    assert "from the clock" in validate.problem(goal, now=0.0)
+    goal.header.stamp.sec = 3
+    assert validate.problem(goal, now=0.0) is None, "a stamp near the start of sim time is fine"

@@ -202,7 +202,7 @@ class Host:
                 self.count("malformed")
                 self._log_rarely("malformed", "dropped malformed sample on %s: %s", str(sample.key_expr), exc)
                 return
-            reason = validate.problem(msg, self.clock.now() if getattr(self.clock, "started", True) else None)
+            reason = validate.problem(msg, self.clock.now() if getattr(self.clock, "started", True) else 0.0)
             if reason is not None:
                 self.count("rejected")
                 self._log_rarely("rejected", "dropped implausible sample on %s: %s", str(sample.key_expr), reason)

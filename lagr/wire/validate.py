@@ -44,12 +44,13 @@ def _fields(msg: Any, path: str = ""):
 
 
 def problem(msg: Any, now: float | None = None) -> str | None:
-    """What makes ``msg`` implausible, or None. ``now``: the receiver's clock, if it runs."""
+    """What makes ``msg`` implausible, or None. ``now``: the receiver's clock (a simulated clock that has not
+    started reads 0: sim time starts there, so a stamp hours from it is as implausible then as later)."""
     t = _stamp(msg)
     if t is not None and t != 0.0:  # 0 is "unstamped", which some tools send
         if t < 0:
             return f"negative stamp {t:.0f} s"
-        if now is not None and now > 0 and abs(t - now) > STAMP_WINDOW_S:
+        if now is not None and abs(t - now) > STAMP_WINDOW_S:
             return f"stamp {t:.0f} s is {abs(t - now):.0f} s from the clock"
     for name, value in _fields(msg):
         if isinstance(value, float):

@@ -17,27 +17,23 @@ import time
 from bench.figures import Figure
 from deploy.processes import Child, python_module
 
-# The rigs measured: (width, height, horizontal field of view in degrees, baseline m, height m, pitch down
-# in degrees, yaw of the pair in degrees). The simulator's; a 640x480 12 cm rig on the same mount; a car
-# rig's 1242x375 54 cm pair, level at 1.65 m and looking ahead (a public driving dataset's geometry).
-RIGS = {
-    "eye.pair_ms": (320, 240, 66.0, 0.12, 1.0, 12.0, 20.0),
-    "eye.pair_ms_640": (640, 480, 66.0, 0.12, 1.0, 12.0, 20.0),
-    "eye.pair_ms_1242": (1242, 375, 81.5, 0.54, 1.65, 0.0, 0.0),
-}
+
+def _rigs() -> dict:
+    """The rigs measured, by figure: the simulator's; a 640x480 12 cm rig on the same mount; a car rig."""
+    from sim_bridge.cameras import CAR_RIG, RigParams
+
+    return {"eye.pair_ms": RigParams(), "eye.pair_ms_640": RigParams(width=640, height=480),
+            "eye.pair_ms_1242": CAR_RIG}
 
 
 def _render(rig_name: str, path: str) -> None:
     import numpy as np
 
-    from sim_bridge.cameras import CameraRig, RigParams
+    from sim_bridge.cameras import CameraRig
     from sim_bridge.render import Scene
     from sim_bridge.world import load_world
 
-    width, height, hfov, baseline, mount_z, pitch, pair_yaw = RIGS[rig_name]
-    scene = Scene(load_world("cul_de_sac"), 0)
-    rig = CameraRig(RigParams(width=width, height=height, hfov_deg=hfov, baseline_m=baseline, mount_z=mount_z,
-                              pitch_deg=pitch, pair_yaw_deg=pair_yaw))
+    scene, rig = Scene(load_world("cul_de_sac"), 0), CameraRig(_rigs()[rig_name])
     pairs = [rig.render_pair(scene, (0.2 * i, 0.05 * i, 0.1 * i), "left") for i in range(8)]
     k = rig.intrinsics
     pose = rig.left_in_base("left")
@@ -75,7 +71,7 @@ def _process(path: str, repeat: int) -> dict:
         work = processor.rig.work_size  # the matcher works at the rig's working resolution
         left, right = (cv2.resize(image, work, interpolation=cv2.INTER_AREA) if processor.rig.scale != 1.0
                        else image for image in (lefts[j], rights[j]))
-        processor.matcher.disparity(left, right)
+        processor.tuned.matcher.disparity(left, right)
         sgbm.append((time.perf_counter() - start) * 1e3)
     with open("/proc/self/status") as fh:
         peak_kb = next(int(line.split()[1]) for line in fh if line.startswith("VmHWM"))
@@ -100,11 +96,13 @@ def _measure(rig_name: str, repeat: int) -> dict:
 
 
 def run(quick: bool = False) -> list[Figure]:
+    rigs = _rigs()
     measured = {name: _measure(name, (15 if quick else 60) if name == "eye.pair_ms" else (6 if quick else 20))
-                for name in RIGS}
+                for name in rigs}
     figures = []
     for name, m in measured.items():
-        width, height, _, baseline, mount_z, *_ = RIGS[name]
+        r = rigs[name]
+        width, height, baseline, mount_z = r.width, r.height, r.baseline_m, r.mount_z
         # Their target is a ratio to an earlier revision (docs/performance.md, lagr bench --base), not a
         # time; the 4 Hz budget, 250 ms a pair, is the car rig's.
         figures.append(Figure(name, m["ms"], "ms", "<= 250" if width > 640 else "", peer="SGBM alone",
@@ -118,10 +116,10 @@ def run(quick: bool = False) -> list[Figure]:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 4 and sys.argv[1] == "--render" and sys.argv[2] in RIGS:
+    if len(sys.argv) == 4 and sys.argv[1] == "--render" and sys.argv[2] in _rigs():
         _render(sys.argv[2], sys.argv[3])
     elif len(sys.argv) == 4 and sys.argv[1] == "--process":
         print(json.dumps(_process(sys.argv[2], int(sys.argv[3]))), flush=True)
     else:
-        sys.exit(f"usage: python -m bench.eye --render {{{'|'.join(RIGS)}}} FILE | --process FILE REPEAT "
+        sys.exit(f"usage: python -m bench.eye --render {{{'|'.join(_rigs())}}} FILE | --process FILE REPEAT "
                  "(run by lagr bench)")

@@ -95,8 +95,7 @@ class Eye(Host):
             raise HostError(f"--num-disparities {a.num_disparities}: must be a multiple of 16")
         overrides = RigOverrides(a.work_width, a.min_range, a.num_disparities, a.max_range, a.ground_band,
                                  a.label_range, a.max_height)
-        self.processor = EyeProcessor(vehicle=a.vehicle, overrides=overrides)
-        self._told: set[tuple] = set()  # the rigs whose settings were logged
+        self.processor = EyeProcessor(vehicle=a.vehicle, overrides=overrides, on_new_rig=self._say_rig)
         self._no_ground = False
         self.poses = PoseHistory()
         self.hazards: list[tuple[float, float, float]] = []  # (stamp, x, y)
@@ -122,7 +121,7 @@ class Eye(Host):
             raise HostError("--source video needs --video-left, --video-right and --calibration")
         try:
             calibration = load_calibration(args.calibration)
-            self._tune(calibration.rectified)  # a calibration the eye cannot work with: refused at start
+            self.processor.tune(calibration.rectified)  # a calibration the eye cannot work with: refused at start
             self.video = VideoStereoSource(args.video_left, args.video_right, calibration, self.clock.now,
                                            self._on_frames, fps=args.video_fps)
         except (CalibrationError, RigError) as exc:
@@ -215,29 +214,24 @@ class Eye(Host):
                               estimate.offset_s * 1e3 if estimate else float("nan"))
         return not refusing
 
-    def _tune(self, cal: Calibration):
-        """The rig's settings (derived once per rig and logged then); RigError if it cannot be used."""
-        tuned = self.processor.tune(cal)
-        if cal.key() not in self._told:
-            self._told.add(cal.key())
-            self.log.info("rig %dx%d, %.0f px, %.3f m baseline, %.2f m up: %s", cal.width, cal.height, cal.fx,
-                          cal.baseline, cal.left_in_base[2, 3], tuned.rig.describe())
-        return tuned
+    def _say_rig(self, cal: Calibration, rig) -> None:
+        """The settings the eye derived for a rig, once, when it first sees it."""
+        self.log.info("rig %dx%d, %.0f px, %.3f m baseline, %.2f m up: %s", cal.width, cal.height, cal.fx,
+                      cal.baseline, cal.left_in_base[2, 3], rig.describe())
 
     def _process(self, stamp: float, left, right, cal: Calibration, hazards) -> tuple | None:
-        try:
-            self._tune(cal)
-        except RigError as exc:
-            self.count("bad_calibration")
-            self._log_rarely("bad_calibration", "dropped a stereo pair: %s", exc)
-            return None
         pose = self.poses.at(stamp)
         if pose is None:
             self.count("no_pose")
             self._log_rarely("no_pose", "skipped a pair at %.3f s: no pose near its stamp", stamp)
             return None
         start = time.perf_counter()
-        result = self.processor.process(left, right, cal, pose, hazards)
+        try:
+            result = self.processor.process(left, right, cal, pose, hazards)
+        except RigError as exc:
+            self.count("bad_calibration")
+            self._log_rarely("bad_calibration", "dropped a stereo pair: %s", exc)
+            return None
         self._say_ground(result.ground_points)
         self.processed += 1
         self.cycle_ms = (self.cycle_ms + [(time.perf_counter() - start) * 1e3])[-20:]
@@ -253,7 +247,7 @@ class Eye(Host):
                 self.log.warning("no ground plane: %d stereo points on the ground within %g m (%d needed); heights "
                                  "are taken above the mount as calibrated, where a 1° error in its pitch puts them "
                                  "±%.2f m off at %g m", points, rig.ground_band_m, MIN_GROUND_POINTS,
-                                 np.tan(np.radians(1.0)) * rig.max_range_m, rig.max_range_m)
+                                 rig.nominal_ground_error_m, rig.max_range_m)
             else:
                 self.log.info("ground plane fitted again (%d points)", points)
         self.ground_points = points
@@ -294,13 +288,12 @@ class Eye(Host):
             values["colour_updates"] = int(self.processor.model.updates)
             values["hazards_known"] = len(self.hazards)
             if self.processor.rig is not None:
-                values.update(self.processor.rig.status())
                 rig = self.processor.rig
-                fitted = getattr(self, "ground_points", 0) >= MIN_GROUND_POINTS
+                values.update(rig.status())
+                fitted = not self._no_ground
                 values["ground_plane"] = "fitted" if fitted else "nominal"
                 values["ground_points"] = int(getattr(self, "ground_points", 0))
-                # the nominal plane's uncertainty: a 1° error in the mount's pitch, at the far limit
-                values["ground_uncertainty_m"] = 0.0 if fitted else float(np.tan(np.radians(1.0)) * rig.max_range_m)
+                values["ground_uncertainty_m"] = 0.0 if fitted else rig.nominal_ground_error_m
         return values
 
 

@@ -6,6 +6,7 @@ rendered pairs and benchmarked on its own.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -76,13 +77,12 @@ class EyeResult:
 
 
 @dataclass(frozen=True)
-class _Tuned:
-    """The processing of one rig: its settings, and the parameters they make."""
+class Tuned:
+    """The processing of one rig: its settings, and the matcher and parameters they make."""
 
     rig: RigSettings
     matcher: Matcher
-    terrain: TerrainParams
-    label_range: float
+    params: EyeParams
 
 
 class EyeProcessor:
@@ -90,12 +90,14 @@ class EyeProcessor:
     (:mod:`eye.rig`), for ``vehicle``'s body, with ``overrides`` set by hand."""
 
     def __init__(self, params: EyeParams | None = None, vehicle: VehicleProfile | None = None,
-                 overrides: RigOverrides | None = None) -> None:
+                 overrides: RigOverrides | None = None,
+                 on_new_rig: Callable[[Calibration, RigSettings], None] | None = None) -> None:
         self.params = params or EyeParams()
         self.vehicle = vehicle or load_vehicle()
         self.overrides = overrides or RigOverrides()
-        self._tuned: dict[tuple, _Tuned] = {}
-        self.rig: RigSettings | None = None  # the settings of the last rig processed
+        self.on_new_rig = on_new_rig  # told once per rig, when its settings are derived
+        self._tuned: dict[tuple, Tuned] = {}
+        self.tuned: Tuned | None = None  # the last rig's
         self.model = ColourModel(self.params.colour)
         self.rng = np.random.default_rng(self.params.terrain.seed)
         self._rays: dict = {}
@@ -114,34 +116,35 @@ class EyeProcessor:
             self._rays[key] = (rays.reshape(-1, 3).astype(np.float32), rows.reshape(-1), cols.reshape(-1))
         return self._rays[key]
 
-    def tune(self, cal: Calibration) -> _Tuned:
+    def tune(self, cal: Calibration) -> Tuned:
         """The settings for ``cal``'s rig (derived once per rig; :class:`eye.rig.RigError` if it is unusable)."""
         key = cal.key()
         tuned = self._tuned.get(key)
         if tuned is None:
-            rig = derive(cal.width, cal.height, cal.fx, cal.cx, cal.cy, cal.baseline, cal.left_in_base,
-                         self.vehicle, self.overrides)
+            rig = derive(cal, self.vehicle, self.overrides)
             p = self.params
-            matcher = Matcher(replace(p.matcher, num_disparities=rig.num_disparities))
             terrain = replace(p.terrain, max_range=rig.max_range_m, near_field=rig.ground_band_m,
                               max_height=rig.max_height_m)
-            tuned = self._tuned[key] = _Tuned(rig, matcher, terrain, rig.label_range_m)
+            tuned = self._tuned[key] = Tuned(rig, Matcher(replace(p.matcher, num_disparities=rig.num_disparities)),
+                                             replace(p, terrain=terrain, label_range=rig.label_range_m))
+            if self.on_new_rig is not None:
+                self.on_new_rig(cal, rig)
         return tuned
 
     @property
-    def matcher(self) -> Matcher:
-        """The matcher of the last rig (the default rig's before any)."""
-        return self._last.matcher if getattr(self, "_last", None) else Matcher(self.params.matcher)
+    def rig(self) -> RigSettings | None:
+        """The settings of the last rig processed."""
+        return self.tuned.rig if self.tuned is not None else None
 
     def process(self, left: np.ndarray, right: np.ndarray, cal: Calibration, pose: tuple[float, float, float],
                 hazards: np.ndarray | None = None) -> EyeResult:
-        tuned = self._last = self.tune(cal)
-        self.rig = tuned.rig
+        """One pair (RigError, before any work, for a calibration no eye can use)."""
+        tuned = self.tuned = self.tune(cal)
         if tuned.rig.scale != 1.0:  # the working resolution: what the 4 Hz budget allows at this rig
             left = cv2.resize(left, tuned.rig.work_size, interpolation=cv2.INTER_AREA)
             right = cv2.resize(right, tuned.rig.work_size, interpolation=cv2.INTER_AREA)
             cal = cal.scaled(tuned.rig.scale, tuned.rig.work_size)
-        p = replace(self.params, terrain=tuned.terrain, label_range=tuned.label_range)
+        p = tuned.params
         base_to_map = planar_transform(*pose)
         disparity = tuned.matcher.disparity(left, right)
 

@@ -26,10 +26,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from lagr.vehicle.vehicle_profile import VehicleProfile
+
+if TYPE_CHECKING:
+    from eye.processor import Calibration
 
 MATCH_BUDGET = 20e6  # working pixels × disparities a pair may cost
 SCALES = (1.0, 1 / 2, 1 / 3, 1 / 4)
@@ -79,6 +83,11 @@ class RigSettings:
                 f"{self.ground_band_m:g} m, colour learnt within {self.label_range_m:g} m, obstacles up to "
                 f"{self.max_height_m:g} m{by_hand}")
 
+    @property
+    def nominal_ground_error_m(self) -> float:
+        """How far off the mount's own ground plane may put heights at the far limit: a 1° pitch error."""
+        return float(np.tan(np.radians(1.0)) * self.max_range_m)
+
     def status(self) -> dict[str, object]:
         return {"rig_work_width": self.work_size[0], "rig_disparities": self.num_disparities,
                 "rig_nearest_m": self.nearest_m, "rig_max_range_m": self.max_range_m,
@@ -90,9 +99,10 @@ def _ceil16(value: float) -> int:
     return int(16 * math.ceil(value / 16 - 1e-9))
 
 
-def check_calibration(width: int, height: int, fx: float, cx: float, cy: float, baseline: float,
-                      left_in_base: np.ndarray) -> None:
+def check_calibration(cal: Calibration) -> None:
     """Refuse a calibration no eye can use, in one line."""
+    width, height, fx, cx, cy, baseline, left_in_base = (cal.width, cal.height, cal.fx, cal.cx, cal.cy,
+                                                         cal.baseline, cal.left_in_base)
     if width < 16 or height < 16:
         raise RigError(f"image size {width}x{height}: too small for stereo")
     if not (np.isfinite([fx, cx, cy, baseline]).all() and fx > 0):
@@ -108,29 +118,29 @@ def check_calibration(width: int, height: int, fx: float, cx: float, cy: float, 
                        "under it (left_in_base's z is the height above the ground)")
 
 
-def _downward(left_in_base: np.ndarray, fx: float, cx: float, cy: float, width: int, height: int) -> float:
+def _downward(cal: Calibration) -> float:
     """The steepest downward slope of the image's rays in base_link per unit of depth (optical z), over the
     image's border (negative: downward)."""
-    us = np.linspace(0, width - 1, 9)
-    vs = np.linspace(0, height - 1, 9)
-    border = np.array([(u, height - 1) for u in us] + [(u, 0) for u in us] + [(0, v) for v in vs]
-                      + [(width - 1, v) for v in vs], float)
-    rays = np.c_[(border[:, 0] - cx) / fx, (border[:, 1] - cy) / fx, np.ones(len(border))]
-    return float((rays @ left_in_base[:3, :3].T)[:, 2].min())
+    us = np.linspace(0, cal.width - 1, 9)
+    vs = np.linspace(0, cal.height - 1, 9)
+    border = np.array([(u, cal.height - 1) for u in us] + [(u, 0) for u in us] + [(0, v) for v in vs]
+                      + [(cal.width - 1, v) for v in vs], float)
+    rays = np.c_[(border[:, 0] - cal.cx) / cal.fx, (border[:, 1] - cal.cy) / cal.fx, np.ones(len(border))]
+    return float((rays @ cal.left_in_base[:3, :3].T)[:, 2].min())
 
 
-def derive(width: int, height: int, fx: float, cx: float, cy: float, baseline: float, left_in_base: np.ndarray,
-           vehicle: VehicleProfile, overrides: RigOverrides | None = None) -> RigSettings:
-    """The eye's settings for this rig and body (see the module's docstring for the rules)."""
+def derive(cal: Calibration, vehicle: VehicleProfile, overrides: RigOverrides | None = None) -> RigSettings:
+    """The eye's settings for ``cal``'s rig and ``vehicle``'s body (see the module's docstring for the rules)."""
     o = overrides or RigOverrides()
-    check_calibration(width, height, fx, cx, cy, baseline, left_in_base)
+    check_calibration(cal)
+    width, height, fx, baseline, left_in_base = cal.width, cal.height, cal.fx, cal.baseline, cal.left_in_base
     by_hand = tuple(name for name in RigOverrides.__dataclass_fields__ if getattr(o, name) is not None)
     camera_height, camera_ahead = float(left_in_base[2, 3]), float(left_in_base[0, 3])
     reach = max(0.1, vehicle.front_m + vehicle.safety_margin_m - camera_ahead)
     if o.min_range is not None:
         nearest = o.min_range
     else:
-        slope = _downward(left_in_base, fx, cx, cy, width, height)
+        slope = _downward(cal)
         drop = camera_height - vehicle.height_m
         body_seen = drop / -slope if slope < 0 and drop > 0 else reach  # depth at which the body's height shows
         nearest = max(reach, body_seen)

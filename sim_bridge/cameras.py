@@ -13,23 +13,40 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lagr.vehicle.vehicle_profile import CameraMount
 from lagr.wire import messages
 from sim_bridge.render import OPTICAL_IN_BODY, Camera, Frame, Intrinsics, Scene, render, rot_y, rot_z
 
 PAIR_YAW_SIGN = {"left": 1.0, "right": -1.0}
 
 
+_MOUNT = CameraMount()  # the simulator's own rig, declared with the vehicle profiles' cameras
+
+
 @dataclass
 class RigParams:
-    width: int = 320
-    height: int = 240
-    hfov_deg: float = 66.0
-    mount_x: float = 0.05  # ahead of base_link
-    mount_z: float = 1.0  # above the ground
-    pitch_deg: float = 12.0
-    pair_yaw_deg: float = 20.0
-    baseline_m: float = 0.12
+    width: int = _MOUNT.width
+    height: int = _MOUNT.height
+    hfov_deg: float = _MOUNT.hfov_deg
+    mount_x: float = _MOUNT.mount_x_m  # ahead of base_link
+    mount_z: float = _MOUNT.mount_z_m  # above the ground
+    pitch_deg: float = _MOUNT.pitch_deg
+    pair_yaw_deg: float = _MOUNT.pair_yaw_deg
+    baseline_m: float = _MOUNT.baseline_m
     noise_sigma: float = 1.5
+
+    @classmethod
+    def from_mount(cls, mount: CameraMount, size: tuple[int, int] | None = None) -> RigParams:
+        """A vehicle profile's cameras (``size``: another image size)."""
+        width, height = size or (mount.width, mount.height)
+        return cls(width, height, mount.hfov_deg, mount.mount_x_m, mount.mount_z_m, mount.pitch_deg,
+                   mount.pair_yaw_deg, mount.baseline_m)
+
+
+# A car rig: a public driving dataset's geometry (1242x375, 81.5° wide, 0.54 m apart, 1.65 m up, level,
+# looking ahead), for the eye's benchmarks and tests on a rig far from the simulator's.
+CAR_RIG = RigParams(width=1242, height=375, hfov_deg=81.5, mount_z=1.65, pitch_deg=0.0, pair_yaw_deg=0.0,
+                    baseline_m=0.54)
 
 
 def quaternion_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:

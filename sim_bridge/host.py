@@ -120,11 +120,8 @@ class SimBridge(Host):
             except OSError as exc:
                 raise HostError(f"cannot serve NMEA on 127.0.0.1:{args.nmea_port}: {exc.strerror}") from None
             self.log.info("GPS as NMEA 0183 on tcp 127.0.0.1:%d", self.nmea.port)
-        cams = args.vehicle.cameras  # the vehicle's rig (the simulator's default unless its profile says)
-        width, height = args.camera_size or (cams.width, cams.height)
-        self.rig = CameraRig(RigParams(width=width, height=height, hfov_deg=cams.hfov_deg, baseline_m=cams.baseline_m,
-                                       mount_x=cams.mount_x_m, mount_z=cams.mount_z_m, pitch_deg=cams.pitch_deg,
-                                       pair_yaw_deg=cams.pair_yaw_deg))
+        # the vehicle's rig (the simulator's default unless its profile says)
+        self.rig = CameraRig(RigParams.from_mount(args.vehicle.cameras, args.camera_size))
         self.scene = None if args.no_cameras else Scene(self.world, args.seed)
         # The cameras' own noise stream: renders run on a worker thread, apart from the sensors' draws.
         self.camera_rng = np.random.default_rng([args.seed, 1])

@@ -1,36 +1,30 @@
 """The rig decides (``eye.rig``): every stereo and terrain setting follows from the calibration and the body.
 The simulator's rig keeps the values the paper's runs were made with; a car rig (1242x375, 0.54 m, 1.65 m up,
 level: a public driving dataset's geometry) gets its own; calibrations no eye can use are refused in one line;
-and on pairs rendered through that car rig the eye sees obstacles 6-15 m ahead that the simulator's settings
-left out."""
+and on pairs rendered through that car rig the eye sees obstacles 6-17 m ahead that the simulator's settings
+leave out."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from eye.geometry import pose_transform
+from experiments.eye_figure import rendered_pair, rig_calibration
 from eye.processor import Calibration, EyeProcessor
 from eye.rig import RigError, RigOverrides, derive
 from eye.terrain import FAR_OBSTACLE, OBSTACLE
 from lagr.vehicle.vehicle_profile import load_vehicle
-from sim_bridge.cameras import CameraRig, RigParams
-from sim_bridge.render import Scene
-from sim_bridge.world import parse_world
+from sim_bridge.cameras import CAR_RIG, CameraRig, RigParams
+from sim_bridge.render import _solid_box
 
 LAGR = load_vehicle("lagr")
-CAR_RIG = RigParams(width=1242, height=375, hfov_deg=81.5, baseline_m=0.54, mount_z=1.65, pitch_deg=0.0,
-                    pair_yaw_deg=0.0)
 
 
 def _calibration(params: RigParams) -> Calibration:
-    rig = CameraRig(params)
-    k = rig.intrinsics
-    return Calibration(k.width, k.height, k.fx, k.cx, k.cy, params.baseline_m, pose_transform(rig.left_in_base("left")))
+    return rig_calibration(CameraRig(params))
 
 
-def _derive(cal: Calibration, overrides: RigOverrides | None = None, vehicle=LAGR):
-    return derive(cal.width, cal.height, cal.fx, cal.cx, cal.cy, cal.baseline, cal.left_in_base, vehicle, overrides)
+def _derive(cal: Calibration, overrides: RigOverrides | None = None):
+    return derive(cal, LAGR, overrides)
 
 
 def test_the_simulator_s_rig_keeps_the_settings_its_runs_were_made_with():
@@ -74,42 +68,24 @@ def test_a_calibration_no_eye_can_use_is_refused_in_one_line(change, message):
     assert "\n" not in str(refused.value)
 
 
-# Rocks 0.4-1.5 m high, 6-15 m ahead of a car rig, none behind another.
-_WORLD = """
-name: rig_test
-gps_origin: {lat: 33.7756, lon: -84.3963}
-bounds: {xmin: -5, ymin: -15, xmax: 30, ymax: 15}
-start: {x: 0.0, y: 0.0, yaw: 0.0}
-goal: {x: 25.0, y: 0.0}
-obstacles:
-- {kind: rock, polygon: [[6.0, -3.2], [6.6, -3.2], [6.6, -2.6], [6.0, -2.6]], height: 0.6}
-- {kind: rock, polygon: [[9.0, 1.6], [9.8, 1.6], [9.8, 2.4], [9.0, 2.4]], height: 1.0}
-- {kind: rock, polygon: [[12.0, -1.0], [13.0, -1.0], [13.0, 0.0], [12.0, 0.0]], height: 1.5}
-- {kind: rock, polygon: [[14.0, 4.0], [14.8, 4.0], [14.8, 4.8], [14.0, 4.8]], height: 0.4}
-"""
-
-
-def _found(processor: EyeProcessor, world, cal: Calibration, left, right) -> list[bool]:
-    result = processor.process(left, right, cal, (0.0, 0.0, 0.0))
-    t = result.terrain
+def _found(processor: EyeProcessor, obstacles, cal: Calibration, left, right) -> list[bool]:
+    """For each obstacle, whether the eye marks a standing cell within two cells of its footprint's box."""
+    t = processor.process(left, right, cal, (0.0, 0.0, 0.0)).terrain
     standing = (t.kind == OBSTACLE) | (t.kind == FAR_OBSTACLE)
     found = []
-    for rock in world.obstacles:
-        poly = np.array(rock.polygon)
-        near = ((t.x >= poly[:, 0].min() - 0.2) & (t.x <= poly[:, 0].max() + 0.2)
-                & (t.y >= poly[:, 1].min() - 0.2) & (t.y <= poly[:, 1].max() + 0.2))
-        found.append(bool((near & standing).any()))
+    for solid in obstacles:
+        box, _ = _solid_box(solid)
+        (x0, y0), (x1, y1) = box.min(axis=0) - 0.2, box.max(axis=0) + 0.2
+        found.append(bool(((t.x >= x0) & (t.x <= x1) & (t.y >= y0) & (t.y <= y1) & standing).any()))
     return found
 
 
 def test_on_a_car_rig_the_eye_sees_obstacles_the_simulator_s_settings_left_out():
-    world = parse_world(_WORLD)
-    scene, rig = Scene(world, 0), CameraRig(CAR_RIG)
-    cal = _calibration(CAR_RIG)
-    left, right = (frame.rgb for frame in rig.render_pair(scene, (0.0, 0.0, 0.0), "left"))
-    derived = _found(EyeProcessor(vehicle=LAGR), world, cal, left, right)
-    assert derived == [True] * 4, derived
-    # the simulator's settings on the same pair (its disparities, 8 m, 0.9 m): the far rocks are not there
+    left, right, cal, obstacles = rendered_pair()  # rocks 0.4-1.5 m high 6-15 m ahead, a tree at 17 m
+    assert len(obstacles) == 5
+    derived = _found(EyeProcessor(vehicle=LAGR), obstacles, cal, left, right)
+    assert derived == [True] * 5, derived
+    # the simulator's settings on the same pair (its disparities, 8 m, 0.9 m): all but the nearest rock missing
     fixed = RigOverrides(work_width=1242, num_disparities=64, max_range=8.0, ground_band=4.0, label_range=6.0,
                          max_height=0.9)
-    assert _found(EyeProcessor(vehicle=LAGR, overrides=fixed), world, cal, left, right)[1:] == [False] * 3
+    assert _found(EyeProcessor(vehicle=LAGR, overrides=fixed), obstacles, cal, left, right)[1:] == [False] * 4

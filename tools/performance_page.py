@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -37,12 +38,6 @@ SHOWN = {
     "eye.pair_ms_640": "≤ 0.5",
 }
 GREATER_IS_BETTER = {"system.rtf_lockstep"}
-
-
-def _median(values: list[float]) -> float:
-    ordered = sorted(values)
-    mid = len(ordered) // 2
-    return ordered[mid] if len(ordered) % 2 else (ordered[mid - 1] + ordered[mid]) / 2
 
 
 def _number(value: float, unit: str) -> str:
@@ -70,8 +65,9 @@ def table(runs: dict[str, dict]) -> str:
             continue
         run_name, f = found[name]
         ratios = f["ratios"]
-        lines.append(f"| `{name}` | **{f['ratio_median']:.2f}** ({min(ratios):.2f}–{max(ratios):.2f}) | "
-                     f"{_number(_median(f['new']), f['unit'])} | {_number(_median(f['base']), f['unit'])} | "
+        new, base = (_number(statistics.median(f[side]), f["unit"]) for side in ("new", "base"))
+        spread = f"({min(ratios):.2f}–{max(ratios):.2f})"
+        lines.append(f"| `{name}` | **{f['ratio_median']:.2f}** {spread} | {new} | {base} | "
                      f"{_meets(name, f['ratio_median'], target)} | {run_name} |")
     lines.append("")
     for run_name, run in sorted(runs.items()):

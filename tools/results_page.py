@@ -17,9 +17,8 @@ import json
 import shutil
 from pathlib import Path
 
-from experiments.cli import expectations
+from experiments.cli import PAPER_MODES, expectations  # the experiments compose the hosts; tools read them
 from experiments.table import markdown, rows
-from planner_host.modes import PAPER_MODES
 
 ROOT = Path(__file__).resolve().parents[1]
 TEMPLATE = Path(__file__).with_name("results_page.template.md")

@@ -1,10 +1,12 @@
 """What the eye makes of one stereo pair on a rig: the left image, the disparity, the terrain cells seen from
 above and the colour cost per pixel, in one figure (docs/eye.md, Your own cameras).
 
-    python3 -m tools.eye_figure --out docs/results/eye-car-rig.png
+    python3 -m experiments.eye_figure --out docs/results/eye-car-rig.png
 
-renders a pair through a car rig (1242x375, 0.54 m baseline, 1.65 m up, level) in a world of rocks 6-15 m
-ahead and runs it through the eye's own cycle with every setting derived from the calibration;
+renders a pair through a car rig (``sim_bridge.cameras.CAR_RIG``: 1242x375, 0.54 m baseline, 1.65 m up,
+level) in a world of rocks 6-15 m ahead and a tree at 17 m (:data:`CAR_RIG_WORLD`, which
+``tests/test_eye_rig.py`` checks the eye against) and runs it through the eye's own cycle with every setting
+derived from the calibration;
 ``--calibration FILE --left IMG --right IMG`` does the same for a real pair (the images rectified as the
 calibration says, the robot at the origin).
 """
@@ -25,9 +27,11 @@ from eye.geometry import pose_transform  # noqa: E402
 from eye.processor import Calibration, EyeProcessor  # noqa: E402
 from eye.terrain import FAR_OBSTACLE, GROUND, OBSTACLE  # noqa: E402
 from eye.video_source import load_calibration  # noqa: E402
+from sim_bridge.cameras import CAR_RIG, CameraRig  # noqa: E402
+from sim_bridge.render import Scene  # noqa: E402
+from sim_bridge.world import parse_world  # noqa: E402
 
-CAR_RIG = dict(width=1242, height=375, hfov_deg=81.5, baseline_m=0.54, mount_z=1.65, pitch_deg=0.0, pair_yaw_deg=0.0)
-WORLD = """
+CAR_RIG_WORLD = """
 name: car_rig
 gps_origin: {lat: 33.7756, lon: -84.3963}
 bounds: {xmin: -5, ymin: -15, xmax: 30, ymax: 15}
@@ -42,18 +46,19 @@ obstacles:
 """
 
 
-def rendered_pair() -> tuple[np.ndarray, np.ndarray, Calibration, list]:
-    from sim_bridge.cameras import CameraRig, RigParams
-    from sim_bridge.render import Scene
-    from sim_bridge.world import parse_world
-
-    world = parse_world(WORLD)
-    rig = CameraRig(RigParams(**CAR_RIG))
-    left, right = (f.rgb for f in rig.render_pair(Scene(world, 0), (0.0, 0.0, 0.0), "left"))
+def rig_calibration(rig: CameraRig, pair: str = "left") -> Calibration:
+    """The eye's calibration of one of a simulated rig's pairs (what the simulator sends with its images)."""
     k = rig.intrinsics
-    cal = Calibration(k.width, k.height, k.fx, k.cx, k.cy, CAR_RIG["baseline_m"],
-                      pose_transform(rig.left_in_base("left")))
-    return left, right, cal, world.obstacles
+    return Calibration(k.width, k.height, k.fx, k.cx, k.cy, rig.params.baseline_m,
+                       pose_transform(rig.left_in_base(pair)))
+
+
+def rendered_pair() -> tuple[np.ndarray, np.ndarray, Calibration, list]:
+    """A pair through :data:`sim_bridge.cameras.CAR_RIG` of :data:`CAR_RIG_WORLD`, the robot at the origin."""
+    world = parse_world(CAR_RIG_WORLD)
+    rig = CameraRig(CAR_RIG)
+    left, right = (f.rgb for f in rig.render_pair(Scene(world, 0), (0.0, 0.0, 0.0), "left"))
+    return left, right, rig_calibration(rig), world.obstacles
 
 
 def real_pair(calibration: str, left: str, right: str) -> tuple[np.ndarray, np.ndarray, Calibration, list]:
@@ -120,7 +125,7 @@ def figure(left: np.ndarray, right: np.ndarray, cal: Calibration, obstacles: lis
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python3 -m tools.eye_figure", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python3 -m experiments.eye_figure", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("docs/results/eye-car-rig.png"))
     parser.add_argument("--calibration", help="a real pair's calibration file (lagr calibrate stereo's)")
     parser.add_argument("--left", help="the real pair's left image")
